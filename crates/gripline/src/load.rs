@@ -1,0 +1,116 @@
+//! Reading car files.
+
+use std::path::Path;
+
+use crate::error::LoadError;
+use crate::spec::CarSpec;
+use crate::valid::{ValidCarSpec, MAX_CAR_FILE_BYTES};
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+impl CarSpec {
+    /// Parses a car file's text. `file` names it in errors.
+    ///
+    /// ```
+    /// let err = gripline::CarSpec::from_toml_str("name = 3", "x.toml").unwrap_err();
+    /// assert!(err.to_string().starts_with("x.toml:1:8: name: invalid type"), "{err}");
+    /// ```
+    pub fn from_toml_str(text: &str, file: &str) -> Result<CarSpec, LoadError> {
+        if text.len() > MAX_CAR_FILE_BYTES {
+            return Err(LoadError::NotACarFile {
+                file: file.into(),
+                reason: format!(
+                    "is {} bytes; a car file has at most {} bytes",
+                    text.len(),
+                    MAX_CAR_FILE_BYTES
+                ),
+            });
+        }
+        let de = toml::Deserializer::parse(text).map_err(|e| {
+            let (line, column) = e.span().map_or((0, 0), |s| line_col(text, s.start));
+            LoadError::Format {
+                file: file.into(),
+                line,
+                column,
+                path: ".".into(),
+                message: e.message().trim().to_string(),
+            }
+        })?;
+        serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            let (line, column) = inner.span().map_or((0, 0), |s| line_col(text, s.start));
+            LoadError::Format {
+                file: file.into(),
+                line,
+                column,
+                path,
+                message: inner.message().trim().to_string(),
+            }
+        })
+    }
+
+    /// Reads and parses a car file (not yet validated).
+    pub fn from_file(path: impl AsRef<Path>) -> Result<CarSpec, LoadError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let meta = std::fs::metadata(path).map_err(|source| LoadError::Io {
+            file: file.clone(),
+            source,
+        })?;
+        if meta.len() > MAX_CAR_FILE_BYTES as u64 {
+            return Err(LoadError::NotACarFile {
+                file,
+                reason: format!(
+                    "is {} bytes; a car file has at most {} bytes",
+                    meta.len(),
+                    MAX_CAR_FILE_BYTES
+                ),
+            });
+        }
+        let bytes = std::fs::read(path).map_err(|source| LoadError::Io {
+            file: file.clone(),
+            source,
+        })?;
+        let text = String::from_utf8(bytes).map_err(|_| LoadError::NotACarFile {
+            file: file.clone(),
+            reason: "is not UTF-8 text: a car file is TOML".into(),
+        })?;
+        if text.contains('\0') {
+            return Err(LoadError::NotACarFile {
+                file,
+                reason: "contains NUL bytes: a car file is TOML text".into(),
+            });
+        }
+        Self::from_toml_str(&text, &file)
+    }
+}
+
+/// Reads, parses and validates a car file.
+///
+/// ```no_run
+/// let car = gripline::load_car_file("cars/boxster-s-2004.toml")?;
+/// println!("{} kg", car.mass());
+/// # Ok::<(), gripline::LoadError>(())
+/// ```
+pub fn load_car_file(path: impl AsRef<Path>) -> Result<ValidCarSpec, LoadError> {
+    let file = path.as_ref().display().to_string();
+    CarSpec::from_file(path)?
+        .validate()
+        .map_err(|error| LoadError::Invalid { file, error })
+}
+
+/// Parses and validates a car file's text; `file` names it in errors.
+pub fn load_car_str(text: &str, file: &str) -> Result<ValidCarSpec, LoadError> {
+    CarSpec::from_toml_str(text, file)?
+        .validate()
+        .map_err(|error| LoadError::Invalid {
+            file: file.into(),
+            error,
+        })
+}

@@ -1,0 +1,243 @@
+//! Run a car without any physics engine: analytic ground (flat or inclined plane) and a
+//! rigid-body integration of the step's hand-off velocities. Used by gripline's own tests, and
+//! handy for tuning scripts. It models no chassis collisions: only the wheels touch the ground.
+
+use glam::{Quat, Vec3};
+
+use crate::frame::Corner;
+use crate::input::DriverInput;
+use crate::step::{Car, ChassisState, Sensed, StepOutput, Telemetry, WheelContact};
+use crate::valid::{ValidCarSpec, STANDARD_GRAVITY};
+
+/// A contact source: where a ray from `origin` along unit `direction` meets the ground within
+/// `max_distance`, as (point, normal, distance, surface friction).
+pub trait Ground {
+    /// Cast one wheel's ray.
+    fn cast(&self, origin: Vec3, direction: Vec3, max_distance: f32) -> Option<(Vec3, Vec3, f32, f32)>;
+    /// Unit normal of the ground below a point (for placing a car).
+    fn normal_at(&self, point: Vec3) -> Vec3;
+    /// Height of the ground below a point, along world Y.
+    fn height_at(&self, point: Vec3) -> f32;
+}
+
+/// An infinite plane through `point` with unit normal `normal`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plane {
+    /// A point of the plane (m).
+    pub point: Vec3,
+    /// Unit normal, pointing up out of the ground.
+    pub normal: Vec3,
+    /// Surface friction factor.
+    pub friction: f32,
+}
+
+impl Ground for Plane {
+    fn cast(&self, origin: Vec3, direction: Vec3, max_distance: f32) -> Option<(Vec3, Vec3, f32, f32)> {
+        let denom = self.normal.dot(direction);
+        if denom >= -1e-6 {
+            return None;
+        }
+        let t = self.normal.dot(self.point - origin) / denom;
+        if t > max_distance || t < -0.5 {
+            return None;
+        }
+        let t = t.max(0.0);
+        Some((origin + direction * t, self.normal, t, self.friction))
+    }
+    fn normal_at(&self, _point: Vec3) -> Vec3 {
+        self.normal
+    }
+    fn height_at(&self, point: Vec3) -> f32 {
+        // Solve n·(p − p0) = 0 for y.
+        let n = self.normal;
+        if n.y.abs() < 1e-6 {
+            return self.point.y;
+        }
+        self.point.y - (n.x * (point.x - self.point.x) + n.z * (point.z - self.point.z)) / n.y
+    }
+}
+
+/// Flat ground at height 0 with friction 1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlatGround(pub Plane);
+
+impl Default for FlatGround {
+    fn default() -> Self {
+        Self(Plane {
+            point: Vec3::ZERO,
+            normal: Vec3::Y,
+            friction: 1.0,
+        })
+    }
+}
+
+impl FlatGround {
+    /// Flat ground with a surface friction factor.
+    pub fn with_friction(friction: f32) -> Self {
+        let mut g = Self::default();
+        g.0.friction = friction;
+        g
+    }
+}
+
+impl Ground for FlatGround {
+    fn cast(&self, o: Vec3, d: Vec3, max: f32) -> Option<(Vec3, Vec3, f32, f32)> {
+        self.0.cast(o, d, max)
+    }
+    fn normal_at(&self, p: Vec3) -> Vec3 {
+        self.0.normal_at(p)
+    }
+    fn height_at(&self, p: Vec3) -> f32 {
+        self.0.height_at(p)
+    }
+}
+
+/// A plane through the origin that rises `grade` (rise over run, 0.3 = 30 %) toward the
+/// horizontal direction `uphill`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InclinedPlane(pub Plane);
+
+impl InclinedPlane {
+    /// A slope of `grade` rising toward `uphill` (projected to horizontal and normalised).
+    pub fn new(grade: f32, uphill: Vec3) -> Self {
+        let u = Vec3::new(uphill.x, 0.0, uphill.z).normalize_or(Vec3::NEG_Z);
+        let theta = grade.atan();
+        let normal = (Vec3::Y * theta.cos() - u * theta.sin()).normalize();
+        Self(Plane {
+            point: Vec3::ZERO,
+            normal,
+            friction: 1.0,
+        })
+    }
+}
+
+impl Ground for InclinedPlane {
+    fn cast(&self, o: Vec3, d: Vec3, max: f32) -> Option<(Vec3, Vec3, f32, f32)> {
+        self.0.cast(o, d, max)
+    }
+    fn normal_at(&self, p: Vec3) -> Vec3 {
+        self.0.normal_at(p)
+    }
+    fn height_at(&self, p: Vec3) -> f32 {
+        self.0.height_at(p)
+    }
+}
+
+/// A car on analytic ground, integrated from the step's hand-off velocities.
+#[derive(Debug, Clone)]
+pub struct Sandbox<G: Ground> {
+    car: Car,
+    ground: G,
+    chassis: ChassisState,
+    gravity: Vec3,
+    last: StepOutput,
+    time: f64,
+}
+
+impl<G: Ground> Sandbox<G> {
+    /// A car resting on the ground at the origin, facing −Z, under standard gravity.
+    pub fn new(spec: ValidCarSpec, ground: G) -> Self {
+        let mut s = Self {
+            car: Car::new(spec),
+            ground,
+            chassis: ChassisState::default(),
+            gravity: Vec3::new(0.0, -STANDARD_GRAVITY, 0.0),
+            last: StepOutput::default(),
+            time: 0.0,
+        };
+        s.place(Vec3::ZERO, 0.0);
+        s
+    }
+
+    /// Puts the car at rest on the ground below `at`, heading `yaw` (rad, positive left of −Z),
+    /// aligned with the ground's normal and at its static ride height.
+    pub fn place(&mut self, at: Vec3, yaw: f32) {
+        let ground = Vec3::new(at.x, self.ground.height_at(at), at.z);
+        let n = self.ground.normal_at(ground);
+        let rot = Quat::from_rotation_arc(Vec3::Y, n) * Quat::from_rotation_y(yaw);
+        self.chassis = ChassisState {
+            position_world: ground + n * self.car.spec().cg_height(),
+            rotation: rot,
+            linear_velocity_world: Vec3::ZERO,
+            angular_velocity_world: Vec3::ZERO,
+        };
+    }
+
+    /// Casts the four wheel rays.
+    pub fn sense(&self) -> Sensed {
+        let spec = self.car.spec();
+        let rot = self.chassis.rotation;
+        let down = rot * Vec3::NEG_Y;
+        let mut contacts = [None; 4];
+        for corner in Corner::ALL {
+            let origin = self.chassis.position_world + rot * spec.hardpoint(corner);
+            contacts[corner.index()] = self
+                .ground
+                .cast(origin, down, spec.ray_length(corner))
+                .map(|(p, n, d, f)| WheelContact {
+                    friction: f,
+                    ..WheelContact::new(p, n, d)
+                });
+        }
+        Sensed {
+            chassis: self.chassis,
+            contacts,
+            gravity_world: self.gravity,
+        }
+    }
+
+    /// Sense, step, and integrate the pose with the returned velocities (paper eq. 2.2.4).
+    pub fn step(&mut self, input: &DriverInput, dt: f32) -> &StepOutput {
+        let sensed = self.sense();
+        self.last = self.car.step(input, &sensed, dt);
+        if dt > 0.0 && dt.is_finite() {
+            let c = &mut self.chassis;
+            c.linear_velocity_world = self.last.linear_velocity_world;
+            c.angular_velocity_world = self.last.angular_velocity_world;
+            c.position_world += c.linear_velocity_world * dt;
+            let dq = Quat::from_scaled_axis(c.angular_velocity_world * dt);
+            c.rotation = (dq * c.rotation).normalize();
+            self.time += dt as f64;
+        }
+        &self.last
+    }
+
+    /// The chassis pose and velocities.
+    pub fn chassis(&self) -> &ChassisState {
+        &self.chassis
+    }
+    /// Mutable chassis, e.g. to give the car a starting speed.
+    pub fn chassis_mut(&mut self) -> &mut ChassisState {
+        &mut self.chassis
+    }
+    /// The car.
+    pub fn car(&self) -> &Car {
+        &self.car
+    }
+    /// The car, mutably (e.g. to change its spec).
+    pub fn car_mut(&mut self) -> &mut Car {
+        &mut self.car
+    }
+    /// The last step's output.
+    pub fn output(&self) -> &StepOutput {
+        &self.last
+    }
+    /// The last step's telemetry.
+    pub fn telemetry(&self) -> &Telemetry {
+        &self.last.telemetry
+    }
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Forward speed of the chassis (m/s).
+    pub fn forward_speed(&self) -> f32 {
+        self.chassis
+            .linear_velocity_world
+            .dot(self.chassis.rotation * crate::frame::FORWARD)
+    }
+    /// Sets the world gravity.
+    pub fn set_gravity(&mut self, g: Vec3) {
+        self.gravity = g;
+    }
+}

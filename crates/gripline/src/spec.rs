@@ -1,0 +1,638 @@
+//! The car file: what a game developer writes, as serde data.
+//!
+//! Every struct here is plain data read from TOML with `deny_unknown_fields`, so a typo fails
+//! loudly. Units follow the field suffix (`_kg`, `_m`, `_rpm`, `_deg`, `_bar`, ...); everything
+//! is converted to SI by [`CarSpec::validate`], which returns a [`ValidCarSpec`](crate::ValidCarSpec)
+//! or a [`SpecError`](crate::SpecError) naming the field. `Default` on every struct is a sane
+//! road car: the generic 1400 kg sedan of `shared/reference/parameters.md`.
+//!
+//! The format is documented field by field in `docs/car-file.md`.
+
+use serde::{Deserialize, Serialize};
+
+/// A whole car, as written in a car file.
+///
+/// ```
+/// let spec = gripline::CarSpec::default();
+/// let car = spec.validate().unwrap();
+/// assert!(car.mass() > 1000.0);
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CarSpec {
+    /// Display name of the car.
+    pub name: String,
+    /// Mass, size and centre of gravity.
+    pub chassis: ChassisSpec,
+    /// Track width, wheel size and steering per axle.
+    pub axles: AxlePair<AxleSpec>,
+    /// Springs and dampers per axle.
+    #[serde(default)]
+    pub suspension: AxlePair<SuspensionSpec>,
+    /// Tyres per axle.
+    #[serde(default)]
+    pub tyres: AxlePair<TyreSpec>,
+    /// The engine's torque curve and speed limits.
+    pub engine: EngineSpec,
+    /// Gear ratios, final drive, losses and shifting.
+    pub transmission: TransmissionSpec,
+    /// Which wheels are driven.
+    #[serde(default)]
+    pub drivetrain: DrivetrainSpec,
+    /// Brake and handbrake capacity.
+    #[serde(default)]
+    pub brakes: BrakeSpec,
+    /// Aerodynamic drag.
+    #[serde(default)]
+    pub aero: AeroSpec,
+    /// Numerical settings of the step (substepping, low-speed friction).
+    #[serde(default)]
+    pub simulation: SimulationSpec,
+    /// Real-world figures of the car, for `gripline validate`. Never used by the physics.
+    #[serde(default)]
+    pub published: Option<PublishedFigures>,
+}
+
+impl Default for CarSpec {
+    fn default() -> Self {
+        Self {
+            name: "Generic 1400 kg sedan".to_string(),
+            chassis: ChassisSpec::default(),
+            axles: AxlePair {
+                front: AxleSpec::default_front(),
+                rear: AxleSpec::default_rear(),
+            },
+            suspension: AxlePair::default(),
+            tyres: AxlePair::default(),
+            engine: EngineSpec::default(),
+            transmission: TransmissionSpec::default(),
+            drivetrain: DrivetrainSpec::default(),
+            brakes: BrakeSpec::default(),
+            aero: AeroSpec::default(),
+            simulation: SimulationSpec::default(),
+            published: None,
+        }
+    }
+}
+
+/// A front and a rear value of the same kind (`[axles.front]`, `[axles.rear]`, ...).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxlePair<T> {
+    /// The front axle.
+    pub front: T,
+    /// The rear axle.
+    pub rear: T,
+}
+
+impl Default for AxlePair<SuspensionSpec> {
+    fn default() -> Self {
+        Self {
+            front: SuspensionSpec::default_front(),
+            rear: SuspensionSpec::default_rear(),
+        }
+    }
+}
+
+impl Default for AxlePair<TyreSpec> {
+    fn default() -> Self {
+        Self {
+            front: TyreSpec::default(),
+            rear: TyreSpec::default(),
+        }
+    }
+}
+
+/// Mass, body size and the centre of gravity.
+///
+/// The axle positions can be given as `cg_to_front_axle_m` and `cg_to_rear_axle_m` (the paper's
+/// b and c), or as `wheelbase_m` with one of them, or as `wheelbase_m` with
+/// `front_weight_fraction`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChassisSpec {
+    /// Mass of the car with whatever it carries (kg). Test figures include a driver: add ~80 kg to curb mass.
+    pub mass_kg: f32,
+    /// Overall body length (m). Used for the box inertia (paper eq. 3.1.7) and the collider.
+    pub length_m: f32,
+    /// Overall body width (m). Used for the box inertia, the collider and the default frontal area.
+    pub width_m: f32,
+    /// Overall body height (m). Used for the box inertia, the collider and the default frontal area.
+    pub height_m: f32,
+    /// Distance between the axles (m). Optional when both b and c are given.
+    #[serde(default)]
+    pub wheelbase_m: Option<f32>,
+    /// b: horizontal distance from the centre of gravity to the front axle (m).
+    #[serde(default)]
+    pub cg_to_front_axle_m: Option<f32>,
+    /// c: horizontal distance from the centre of gravity to the rear axle (m).
+    #[serde(default)]
+    pub cg_to_rear_axle_m: Option<f32>,
+    /// Share of the static weight on the front axle (0..1), with `wheelbase_m` instead of b and c.
+    #[serde(default)]
+    pub front_weight_fraction: Option<f32>,
+    /// h: height of the centre of gravity above the ground at rest (m). Typical: sports car 0.45,
+    /// sedan 0.55, SUV 0.72. Raise it and the car rolls and pitches more.
+    #[serde(default = "default_cg_height")]
+    pub cg_height_m: f32,
+    /// Moment of inertia about the lateral axis, pitch (kg·m²). Default: the paper's box, eq. 3.1.7.
+    #[serde(default)]
+    pub pitch_inertia_kg_m2: Option<f32>,
+    /// Moment of inertia about the vertical axis, yaw (kg·m²). Default: the paper's box, eq. 3.1.7.
+    /// The box over-predicts measured yaw inertia by 15–40 %; a measured value is better.
+    #[serde(default)]
+    pub yaw_inertia_kg_m2: Option<f32>,
+    /// Moment of inertia about the longitudinal axis, roll (kg·m²). Default: the paper's box, eq. 3.1.7.
+    #[serde(default)]
+    pub roll_inertia_kg_m2: Option<f32>,
+    /// Clamp on the longitudinal weight transfer ΔW_long of eq. 4.1.8 (N). Default: the lighter
+    /// axle's static load, so no axle is ever unloaded below zero by the transfer.
+    #[serde(default)]
+    pub max_longitudinal_transfer_n: Option<f32>,
+    /// While no wheel touches the ground, gravity acts as if the centre of mass were this far lower
+    /// (m), which rights the car in the air (paper §6). 0 turns it off.
+    #[serde(default)]
+    pub airborne_cg_drop_m: f32,
+}
+
+fn default_cg_height() -> f32 {
+    0.55
+}
+
+impl Default for ChassisSpec {
+    fn default() -> Self {
+        Self {
+            mass_kg: 1400.0,
+            length_m: 4.6,
+            width_m: 1.8,
+            height_m: 1.45,
+            wheelbase_m: Some(2.6),
+            cg_to_front_axle_m: None,
+            cg_to_rear_axle_m: None,
+            front_weight_fraction: Some(0.6),
+            cg_height_m: default_cg_height(),
+            pitch_inertia_kg_m2: None,
+            yaw_inertia_kg_m2: None,
+            roll_inertia_kg_m2: None,
+            max_longitudinal_transfer_n: None,
+            airborne_cg_drop_m: 0.0,
+        }
+    }
+}
+
+/// Geometry of one axle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxleSpec {
+    /// Track width: distance between the centres of the two tyres' contact patches (m).
+    pub track_m: f32,
+    /// Rolling radius of the wheels on this axle (m). From the tyre code: rim·25.4/2 + width·aspect (mm).
+    pub wheel_radius_m: f32,
+    /// Road-wheel angle at full steering input (degrees). Default 35 front, 0 rear.
+    #[serde(default)]
+    pub max_steer_deg: Option<f32>,
+    /// Share of true Ackermann geometry (0 = both wheels steer the same angle, as the paper; 1 = full
+    /// Ackermann, the inner wheel steers more). Road cars: about 0.5.
+    #[serde(default)]
+    pub ackermann: f32,
+}
+
+impl AxleSpec {
+    fn default_front() -> Self {
+        Self {
+            track_m: 1.52,
+            wheel_radius_m: 0.31,
+            max_steer_deg: Some(35.0),
+            ackermann: 0.0,
+        }
+    }
+    fn default_rear() -> Self {
+        Self {
+            track_m: 1.52,
+            wheel_radius_m: 0.31,
+            max_steer_deg: Some(0.0),
+            ackermann: 0.0,
+        }
+    }
+}
+
+/// Spring and damper of one axle's wheels (paper §4.3).
+///
+/// Give either `spring_n_per_m` or `ride_frequency_hz`, and either the two damping rates or
+/// `damping_ratio`. The spring preload is derived so that the car rests at `rest_length_m` with
+/// its centre of gravity at `cg_height_m`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuspensionSpec {
+    /// Suspension length at rest, under the car's static weight: from the hard point on the body to
+    /// the wheel centre (m). Only geometry: it places the hard point.
+    #[serde(default = "default_rest_length")]
+    pub rest_length_m: f32,
+    /// Wheel travel in bump (compression) from rest to the bump stop (m). Road car: about 0.07.
+    #[serde(default = "default_bump_travel")]
+    pub bump_travel_m: f32,
+    /// Wheel travel in droop (extension) from rest to full droop (m). Road car: about 0.09.
+    /// The ray reaches rest + droop + wheel radius below the hard point.
+    #[serde(default = "default_droop_travel")]
+    pub droop_travel_m: f32,
+    /// Wheel rate (N/m). Raise it if the car bottoms out over crests.
+    #[serde(default)]
+    pub spring_n_per_m: Option<f32>,
+    /// Ride frequency of this axle (Hz), instead of `spring_n_per_m`. Comfort 1.0–1.4, sports 1.3–2.0.
+    #[serde(default)]
+    pub ride_frequency_hz: Option<f32>,
+    /// Damping rate in compression (N·s/m).
+    #[serde(default)]
+    pub bump_damping_n_s_per_m: Option<f32>,
+    /// Damping rate in extension (N·s/m).
+    #[serde(default)]
+    pub rebound_damping_n_s_per_m: Option<f32>,
+    /// Fraction of critical damping, instead of the two rates (bump gets 2/3 of it, rebound 4/3).
+    /// Road car 0.2–0.4, track 0.5–0.75. Raise it if the car keeps bouncing after a bump.
+    #[serde(default)]
+    pub damping_ratio: Option<f32>,
+    /// Clamp on this axle's lateral weight transfer ΔW_lat of eq. 4.1.9 (N). Default: one wheel's
+    /// static load, so the inner wheel is never pushed below zero load. Lower it for less body roll.
+    #[serde(default)]
+    pub max_lateral_transfer_n: Option<f32>,
+    /// Rate of the bump stop beyond full bump (N/m). Default: 10 × the wheel rate.
+    #[serde(default)]
+    pub bump_stop_n_per_m: Option<f32>,
+}
+
+fn default_rest_length() -> f32 {
+    0.30
+}
+fn default_bump_travel() -> f32 {
+    0.07
+}
+fn default_droop_travel() -> f32 {
+    0.09
+}
+
+impl SuspensionSpec {
+    fn with_frequency(hz: f32) -> Self {
+        Self {
+            rest_length_m: default_rest_length(),
+            bump_travel_m: default_bump_travel(),
+            droop_travel_m: default_droop_travel(),
+            spring_n_per_m: None,
+            ride_frequency_hz: Some(hz),
+            bump_damping_n_s_per_m: None,
+            rebound_damping_n_s_per_m: None,
+            damping_ratio: Some(0.3),
+            max_lateral_transfer_n: None,
+            bump_stop_n_per_m: None,
+        }
+    }
+    /// Default front suspension: 1.2 Hz, damping ratio 0.3 (parameters.md, generic road car).
+    pub fn default_front() -> Self {
+        Self::with_frequency(1.2)
+    }
+    /// Default rear suspension: 1.35 Hz (rear ≈ 12 % above front), damping ratio 0.3.
+    pub fn default_rear() -> Self {
+        Self::with_frequency(1.35)
+    }
+}
+
+impl Default for SuspensionSpec {
+    fn default() -> Self {
+        Self::default_front()
+    }
+}
+
+/// The lateral force curve of a tyre.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum TyreModel {
+    /// The paper's model (eqs. 3.1.2–3.1.3): slip angle × cornering stiffness, clamped at max grip.
+    #[default]
+    Linear,
+    /// A Magic-Formula shape μ·sin(C·atan(B·α)) with the same initial slope and peak μ; grip falls
+    /// off past the peak, so a sliding car is easier to catch (paper §6: a more realistic model).
+    MagicFormula,
+}
+
+/// One axle's tyres.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TyreSpec {
+    /// Peak friction coefficient μ on dry asphalt. All-season 1.0, summer 1.1, semi-slick 1.3.
+    /// Multiplied by the surface's friction.
+    #[serde(default = "default_grip")]
+    pub max_grip: f32,
+    /// Cornering stiffness per unit load C_cs (1/rad): lateral force per load per radian of slip
+    /// angle. Radial road tyre 8.6, low-profile performance 15. Raise for a sharper turn-in.
+    #[serde(default = "default_cornering_stiffness")]
+    pub cornering_stiffness_per_rad: f32,
+    /// Inflation pressure (bar), for the rolling resistance of eq. 2.1.7. Typical 2.0–2.5.
+    #[serde(default = "default_pressure")]
+    pub pressure_bar: f32,
+    /// Shape of the lateral force curve.
+    #[serde(default)]
+    pub model: TyreModel,
+    /// Shape factor C of the `magic_formula` model (1.3–1.5 for lateral force). Ignored by `linear`.
+    #[serde(default = "default_shape")]
+    pub shape_factor: f32,
+}
+
+fn default_grip() -> f32 {
+    1.0
+}
+fn default_cornering_stiffness() -> f32 {
+    15.0
+}
+fn default_pressure() -> f32 {
+    2.3
+}
+fn default_shape() -> f32 {
+    1.35
+}
+
+impl Default for TyreSpec {
+    fn default() -> Self {
+        Self {
+            max_grip: default_grip(),
+            cornering_stiffness_per_rad: default_cornering_stiffness(),
+            pressure_bar: default_pressure(),
+            model: TyreModel::Linear,
+            shape_factor: default_shape(),
+        }
+    }
+}
+
+/// The engine (paper §4.1–4.2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EngineSpec {
+    /// Full-throttle torque curve as `[rpm, N·m]` points, rpm strictly increasing, linear in between.
+    pub torque_curve: Vec<[f32; 2]>,
+    /// Idle speed (rpm). The engine never runs slower while it runs.
+    #[serde(default = "default_idle")]
+    pub idle_rpm: f32,
+    /// Rev limiter (rpm): fuel is cut at this speed. Default: the last torque-curve point.
+    #[serde(default)]
+    pub redline_rpm: Option<f32>,
+    /// Fuel comes back this far below the redline (rpm).
+    #[serde(default = "default_hysteresis")]
+    pub limiter_hysteresis_rpm: f32,
+    /// Engine speed a slipping clutch holds at full throttle while the car launches (rpm).
+    /// Default: the speed of peak torque. At part throttle it scales down toward idle.
+    #[serde(default)]
+    pub launch_rpm: Option<f32>,
+    /// Friction torque of the engine at the redline with the throttle closed (N·m), growing
+    /// linearly with speed: engine braking. 0 turns it off (as in the paper).
+    #[serde(default)]
+    pub engine_brake_torque_nm: f32,
+}
+
+fn default_idle() -> f32 {
+    800.0
+}
+fn default_hysteresis() -> f32 {
+    150.0
+}
+
+impl Default for EngineSpec {
+    fn default() -> Self {
+        Self {
+            torque_curve: vec![
+                [1000.0, 170.0],
+                [2000.0, 210.0],
+                [3500.0, 240.0],
+                [5000.0, 230.0],
+                [6500.0, 190.0],
+            ],
+            idle_rpm: default_idle(),
+            redline_rpm: Some(6500.0),
+            limiter_hysteresis_rpm: default_hysteresis(),
+            launch_rpm: None,
+            engine_brake_torque_nm: 30.0,
+        }
+    }
+}
+
+/// Gearbox and final drive (paper §4.1, eq. 4.1.3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransmissionSpec {
+    /// Forward gear ratios g_k, first gear first, each below the previous.
+    pub gear_ratios: Vec<f32>,
+    /// Reverse gear ratio, as a positive number. Default: the first gear's ratio.
+    #[serde(default)]
+    pub reverse_ratio: Option<f32>,
+    /// Final drive (differential) ratio G_0.
+    pub final_drive: f32,
+    /// Drivetrain loss η (0..1): the share of engine torque lost before the wheels. Default by
+    /// layout: FWD 0.10, RWD 0.12, AWD 0.17 (manual gearboxes; add ~0.03 for a torque converter).
+    #[serde(default)]
+    pub drivetrain_loss: Option<f32>,
+    /// Shift automatically in `Drive`. Manual gearboxes still shift automatically in `Drive`;
+    /// select `Manual(n)` in the driver input to hold a gear.
+    #[serde(default = "default_true")]
+    pub automatic: bool,
+    /// Full-throttle upshift speed (rpm). Default: the redline less the limiter hysteresis, so the
+    /// shift comes just before the limiter cuts (the paper's per-gear top speed, eq. 4.1.2).
+    #[serde(default)]
+    pub upshift_rpm: Option<f32>,
+    /// Full-throttle downshift speed (rpm). Default: 90 % of where the smallest ratio step lands
+    /// after a full-throttle upshift, so the box never hunts.
+    #[serde(default)]
+    pub downshift_rpm: Option<f32>,
+    /// Both shift speeds scale down to this fraction of their full-throttle value as the throttle
+    /// closes, like an automatic's shift map (0..1; 1 = always shift at full-throttle points).
+    #[serde(default = "default_part_throttle")]
+    pub part_throttle_shift_scale: f32,
+    /// Time with the clutch open during a shift (s). Manual by a player 0.5, automatic 0.3, DCT 0.1.
+    #[serde(default = "default_shift_time")]
+    pub shift_time_s: f32,
+}
+
+fn default_true() -> bool {
+    true
+}
+fn default_part_throttle() -> f32 {
+    0.5
+}
+fn default_shift_time() -> f32 {
+    0.3
+}
+
+impl Default for TransmissionSpec {
+    fn default() -> Self {
+        Self {
+            gear_ratios: vec![3.6, 2.1, 1.4, 1.0, 0.8],
+            reverse_ratio: Some(3.4),
+            final_drive: 3.9,
+            drivetrain_loss: None,
+            automatic: true,
+            upshift_rpm: None,
+            downshift_rpm: None,
+            part_throttle_shift_scale: default_part_throttle(),
+            shift_time_s: default_shift_time(),
+        }
+    }
+}
+
+/// Which wheels the engine drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Layout {
+    /// Rear-wheel drive (the paper's Fig. 2.1.1).
+    #[default]
+    #[serde(rename = "RWD", alias = "rwd")]
+    Rwd,
+    /// Front-wheel drive.
+    #[serde(rename = "FWD", alias = "fwd")]
+    Fwd,
+    /// Four-wheel drive with a fixed front/rear torque split.
+    #[serde(rename = "AWD", alias = "awd")]
+    Awd,
+}
+
+/// Drivetrain layout. Each driven axle splits its torque equally left/right (open differential, eq. 2.1.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DrivetrainSpec {
+    /// `"RWD"`, `"FWD"` or `"AWD"`.
+    #[serde(default)]
+    pub layout: Layout,
+    /// AWD only: share of the torque sent to the front axle (0..1).
+    #[serde(default = "default_front_share")]
+    pub front_torque_share: f32,
+}
+
+fn default_front_share() -> f32 {
+    0.4
+}
+
+impl Default for DrivetrainSpec {
+    fn default() -> Self {
+        Self {
+            layout: Layout::Rwd,
+            front_torque_share: default_front_share(),
+        }
+    }
+}
+
+/// Brakes (paper §2.2, eq. 2.1.5, as torques).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BrakeSpec {
+    /// Total brake torque of all four wheels at full pedal (N·m). Make it ~1.5× what the tyres can
+    /// take (μ·m·g·r) so a full stop is grip-limited.
+    #[serde(default = "default_brake_torque")]
+    pub max_torque_nm: f32,
+    /// Share of the brake torque on the front axle (0..1). Road cars 0.6–0.75.
+    #[serde(default = "default_bias")]
+    pub front_bias: f32,
+    /// Total handbrake torque on the rear wheels (N·m).
+    #[serde(default = "default_handbrake")]
+    pub handbrake_torque_nm: f32,
+}
+
+fn default_brake_torque() -> f32 {
+    6400.0
+}
+fn default_bias() -> f32 {
+    0.7
+}
+fn default_handbrake() -> f32 {
+    2500.0
+}
+
+impl Default for BrakeSpec {
+    fn default() -> Self {
+        Self {
+            max_torque_nm: default_brake_torque(),
+            front_bias: default_bias(),
+            handbrake_torque_nm: default_handbrake(),
+        }
+    }
+}
+
+/// Aerodynamic drag (paper §2.4): either C_d, frontal area and air density (eq. 2.1.8) or the
+/// lumped constant C_drag (eq. 2.1.9), not both.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct AeroSpec {
+    /// Drag coefficient C_d. Default 0.30 (modern car).
+    #[serde(default)]
+    pub drag_coefficient: Option<f32>,
+    /// Frontal area A (m²). Default 0.85 × width × height.
+    #[serde(default)]
+    pub frontal_area_m2: Option<f32>,
+    /// Air density ρ (kg/m³). Default 1.225 (sea level, 15 °C).
+    #[serde(default)]
+    pub air_density_kg_m3: Option<f32>,
+    /// Lumped drag constant C_drag of eq. 2.1.9 (kg/m): F = −C_drag·v·|v|.
+    #[serde(default)]
+    pub drag_constant_kg_per_m: Option<f32>,
+}
+
+/// Numerical settings. The defaults hold from 1/30 s to 1/1000 s; change them only to trade accuracy for speed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// Longest internal substep (s). A host step longer than this is split into equal substeps.
+    #[serde(default = "default_substep")]
+    pub max_substep_s: f32,
+    /// Below this contact speed (m/s) a tyre holds like static friction (up to μ·load).
+    #[serde(default = "default_static_speed")]
+    pub static_friction_speed_m_s: f32,
+    /// Above this contact speed (m/s) the slip-angle model alone sets the lateral force; in between
+    /// the two are blended. Also the smallest speed the slip angle divides by.
+    #[serde(default = "default_slip_speed")]
+    pub slip_speed_m_s: f32,
+    /// Most tyre-solver iterations per substep.
+    #[serde(default = "default_iterations")]
+    pub solver_iterations: u32,
+}
+
+fn default_substep() -> f32 {
+    1.0 / 60.0
+}
+fn default_static_speed() -> f32 {
+    0.5
+}
+fn default_slip_speed() -> f32 {
+    2.0
+}
+fn default_iterations() -> u32 {
+    8
+}
+
+impl Default for SimulationSpec {
+    fn default() -> Self {
+        Self {
+            max_substep_s: default_substep(),
+            static_friction_speed_m_s: default_static_speed(),
+            slip_speed_m_s: default_slip_speed(),
+            solver_iterations: default_iterations(),
+        }
+    }
+}
+
+/// Published real-world figures of the car (all optional). `gripline validate` runs the scenario
+/// behind each one and compares.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PublishedFigures {
+    /// 0–100 km/h from standstill (s).
+    #[serde(default)]
+    pub zero_to_100_kmh_s: Option<f32>,
+    /// 0–60 mph with a 1-ft rollout, as US magazines time it (s).
+    #[serde(default)]
+    pub zero_to_60_mph_s: Option<f32>,
+    /// Quarter mile (402.3 m) with a 1-ft rollout (s).
+    #[serde(default)]
+    pub quarter_mile_s: Option<f32>,
+    /// Top speed (km/h).
+    #[serde(default)]
+    pub top_speed_kmh: Option<f32>,
+    /// Braking distance from 100 km/h to standstill (m).
+    #[serde(default)]
+    pub braking_100_0_m: Option<f32>,
+    /// Steady-state lateral acceleration on a 200 ft (30.5 m radius) skidpad (g).
+    #[serde(default)]
+    pub skidpad_g: Option<f32>,
+}

@@ -1,0 +1,143 @@
+//! Slip angles and lateral tyre force (paper §3.1–3.2).
+
+use crate::spec::TyreModel;
+
+/// Slip angle of a wheel (rad) from its contact-patch velocity in the wheel's own frame, positive
+/// when the wheel points left of where it travels (so the force it makes pushes left).
+///
+/// This is paper eq. 3.1.1 written per wheel: for a wheel steered by δ on a body moving with
+/// (V_fwd, V_left) and yaw rate ω, `v_forward` and `v_left` here are the wheel-frame components
+/// of V + ω × r, and the result equals δ·sgn(V) − atan(V_left,wheel / |V_fwd,wheel|) for small
+/// angles. Low-speed fix (ERRATA 2): the divisor never drops below `min_speed`, so the angle
+/// stays finite at rest, when creeping and when yawing on the spot.
+pub fn slip_angle(v_forward: f32, v_left: f32, min_speed: f32) -> f32 {
+    -(v_left / v_forward.abs().max(min_speed)).atan()
+}
+
+/// The four slip angles (FL, FR, RL, RR) of a car in planar motion (rad), paper eq. 3.1.1 in
+/// gripline's frame with a track per axle (ERRATA 3).
+///
+/// `v_forward`, `v_left`: body velocity at the centre of gravity (m/s); `yaw_rate`: positive
+/// left (rad/s); `steer`: road-wheel angles, positive left (rad); b, c: centre of gravity to
+/// front/rear axle (m); `tracks`: front and rear track (m).
+///
+/// ```
+/// // Straight at 20 m/s with 0.05 rad of left steer and no yaw: the fronts see +0.05, rears 0.
+/// let a = gripline::tyre::slip_angles(20.0, 0.0, 0.0, [0.05, 0.05, 0.0, 0.0], 1.2, 1.4, [1.5, 1.5], 0.5);
+/// assert!((a[0] - 0.05).abs() < 1e-3 && a[2].abs() < 1e-6);
+/// ```
+#[allow(clippy::too_many_arguments)]
+pub fn slip_angles(
+    v_forward: f32,
+    v_left: f32,
+    yaw_rate: f32,
+    steer: [f32; 4],
+    b: f32,
+    c: f32,
+    tracks: [f32; 2],
+    min_speed: f32,
+) -> [f32; 4] {
+    // Contact-point velocity v + ω × r with r = (x = ±t/2, z = −b or +c) and ω about +Y:
+    // forward part V_fwd + ω·x (in a left turn the left wheel, x < 0, moves slower: the paper's
+    // |V_z| − t·ω/2), left part V_left − ω·z (the front, z = −b, moves left: V_left + b·ω).
+    let mut out = [0.0; 4];
+    let pos = [
+        (-tracks[0] * 0.5, -b),
+        (tracks[0] * 0.5, -b),
+        (-tracks[1] * 0.5, c),
+        (tracks[1] * 0.5, c),
+    ];
+    for i in 0..4 {
+        let (x, z) = pos[i];
+        let vf = v_forward + yaw_rate * x;
+        let vl = v_left - yaw_rate * z;
+        let (s, co) = steer[i].sin_cos();
+        // Rotate into the wheel frame (heading turned left by δ).
+        let wf = vf * co + vl * s;
+        let wl = -vf * s + vl * co;
+        out[i] = slip_angle(wf, wl, min_speed);
+    }
+    out
+}
+
+/// Lateral friction coefficient from slip angle, paper eq. 3.1.2 clamped at max grip:
+/// clamp(α·C_cs, −μ, μ).
+pub fn lateral_mu_linear(alpha: f32, cornering_stiffness: f32, max_grip: f32) -> f32 {
+    (alpha * cornering_stiffness).clamp(-max_grip, max_grip)
+}
+
+/// Lateral friction coefficient of the Magic-Formula shape μ·sin(C·atan(B·α)) (B·C·μ = C_cs, so
+/// its initial slope equals the linear model's).
+pub fn lateral_mu_magic(alpha: f32, b: f32, c: f32, max_grip: f32) -> f32 {
+    max_grip * (c * (b * alpha).atan()).sin()
+}
+
+/// Lateral force of a wheel (N, positive left), paper eq. 3.1.3: μ_wheel·W_wheel.
+pub fn lateral_force(mu_wheel: f32, load: f32) -> f32 {
+    mu_wheel * load
+}
+
+/// μ_wheel for a tyre model.
+pub(crate) fn lateral_mu(model: TyreModel, alpha: f32, cs: f32, mu: f32, mf_b: f32, mf_c: f32) -> f32 {
+    match model {
+        TyreModel::Linear => lateral_mu_linear(alpha, cs, mu),
+        TyreModel::MagicFormula => lateral_mu_magic(alpha, mf_b, mf_c, mu),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slip_angles_by_hand() {
+        // 20 m/s forward, 1 m/s to the left, yaw 0.2 rad/s left, no steer; b = 1.2, c = 1.4, t = 1.5/1.6.
+        // FL: vf = 20 − 0.2·0.75 = 19.85, vl = 1 + 0.2·1.2 = 1.24 → α = −atan(1.24/19.85) = −0.062388
+        // RR: vf = 20 + 0.2·0.8 = 20.16, vl = 1 − 0.2·1.4 = 0.72 → α = −atan(0.72/20.16) = −0.035699
+        let a = slip_angles(20.0, 1.0, 0.2, [0.0; 4], 1.2, 1.4, [1.5, 1.6], 0.5);
+        assert!((a[0] + 0.062388).abs() < 1e-5, "{}", a[0]);
+        assert!((a[3] + 0.035699).abs() < 1e-5, "{}", a[3]);
+        // Left and right differ because of the track (ERRATA 3 uses t_r for the rear).
+        assert!(a[2] != a[3]);
+    }
+
+    #[test]
+    fn paper_form_agrees_for_small_angles() {
+        // Paper eq. 3.1.1 (gripline signs): α_11 = δ·sgn(V) − atan((V_left + b·ω)/(|V| − t_f·ω/2)).
+        let (v, vl, w, d, b, t) = (25.0f32, 0.5f32, 0.1f32, 0.03f32, 1.3f32, 1.5f32);
+        let paper = d - ((vl + b * w) / (v - t * w / 2.0)).atan();
+        let ours = slip_angles(v, -vl, w, [d, d, 0.0, 0.0], b, 1.2, [t, t], 0.5)[0];
+        // Our v_left argument is the body's left velocity; the paper's V_x is to the right, hence −vl.
+        let paper_ours = d - ((-vl + b * w) / (v - t * w / 2.0)).atan();
+        assert!((ours - paper_ours).abs() < 2e-3, "{ours} vs {paper_ours} ({paper})");
+    }
+
+    #[test]
+    fn slip_angle_is_finite_at_rest_and_spinning_on_the_spot() {
+        let a = slip_angles(0.0, 0.0, 0.0, [0.6; 4], 1.2, 1.4, [1.5, 1.5], 0.5);
+        assert!(a.iter().all(|x| x.is_finite()));
+        let spin = slip_angles(0.0, 0.0, 3.0, [0.0; 4], 1.2, 1.4, [1.5, 1.5], 0.5);
+        assert!(spin.iter().all(|x| x.is_finite() && x.abs() <= std::f32::consts::FRAC_PI_2));
+        assert!(slip_angle(0.0, 0.0, 0.5) == 0.0);
+    }
+
+    #[test]
+    fn lateral_force_below_and_above_the_clamp() {
+        // C_cs = 15/rad, μ = 1.0, W = 4000 N. α = 0.03: 0.45·4000 = 1800 N. α = 0.2: clamped, 4000 N.
+        assert!((lateral_force(lateral_mu_linear(0.03, 15.0, 1.0), 4000.0) - 1800.0).abs() < 1e-2);
+        assert_eq!(lateral_force(lateral_mu_linear(0.2, 15.0, 1.0), 4000.0), 4000.0);
+        assert_eq!(lateral_force(lateral_mu_linear(-0.2, 15.0, 1.0), 4000.0), -4000.0);
+    }
+
+    #[test]
+    fn magic_formula_has_the_same_slope_and_peak() {
+        let (cs, mu, c) = (15.0, 1.0, 1.35);
+        let b = cs / (mu * c);
+        let small = 1e-3;
+        assert!((lateral_mu_magic(small, b, c, mu) / small - cs).abs() < 0.01);
+        let peak = (0..2000).map(|i| lateral_mu_magic(i as f32 * 1e-3, b, c, mu)).fold(0.0, f32::max);
+        assert!((peak - mu).abs() < 1e-3);
+        // Falls off past the peak: at 90° of slip, sin(C·π/2) = 0.853 of peak.
+        assert!((lateral_mu_magic(1.0e6, b, c, mu) - (c * std::f32::consts::FRAC_PI_2).sin()).abs() < 1e-3);
+    }
+}

@@ -1,0 +1,884 @@
+//! Validation: a [`CarSpec`] becomes a [`ValidCarSpec`] in SI units with every derived value
+//! computed once, or a [`SpecError`] naming the field.
+
+use glam::Vec3;
+
+use crate::error::SpecError;
+use crate::frame::{Axle, Corner};
+use crate::spec::{CarSpec, Layout, SuspensionSpec, TyreModel, TyreSpec};
+use crate::weight::static_wheel_loads;
+
+/// Standard gravity (m/s²), used for the static loads the spring preload and ride frequency are derived from.
+pub const STANDARD_GRAVITY: f32 = 9.81;
+
+/// Bytes a car file may have at most; a larger file is not a car file.
+pub const MAX_CAR_FILE_BYTES: usize = 1 << 20;
+
+/// Engine speed conversion: rad/s per rpm.
+pub const RAD_S_PER_RPM: f32 = std::f32::consts::PI / 30.0;
+
+/// A car spec that passed validation, in SI units, with its derived values.
+///
+/// Built only by [`CarSpec::validate`]; to change a car, change its `CarSpec` and validate again
+/// (cheap: no per-step cost).
+///
+/// ```
+/// let car = gripline::CarSpec::default().validate().unwrap();
+/// // Static loads sum to the weight (paper eq. 4.1.7).
+/// let sum: f32 = car.static_wheel_loads().iter().sum();
+/// assert!((sum - car.mass() * 9.81).abs() < 1.0);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidCarSpec {
+    pub(crate) spec: CarSpec,
+    pub(crate) mass: f32,
+    /// Principal moments in the body frame: x = pitch, y = yaw, z = roll (kg·m²).
+    pub(crate) inertia: Vec3,
+    pub(crate) b: f32,
+    pub(crate) c: f32,
+    pub(crate) cg_height: f32,
+    pub(crate) max_long_transfer: f32,
+    pub(crate) airborne_drop: f32,
+    pub(crate) axles: [AxleModel; 2],
+    pub(crate) hardpoints: [Vec3; 4],
+    pub(crate) engine: EngineModel,
+    pub(crate) gearbox: GearboxModel,
+    pub(crate) drive_share: [f32; 4],
+    pub(crate) brake_torque: [f32; 4],
+    pub(crate) handbrake_torque: [f32; 4],
+    /// ½·ρ·C_d·A or C_drag (kg/m): drag = −k·v·|v|.
+    pub(crate) drag_k: f32,
+    pub(crate) sim: SimModel,
+}
+
+/// Derived per-axle values.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct AxleModel {
+    pub track: f32,
+    pub radius: f32,
+    pub max_steer: f32,
+    pub ackermann: f32,
+    pub static_load: f32,
+    pub spring: f32,
+    pub bump_damping: f32,
+    pub rebound_damping: f32,
+    pub rest_length: f32,
+    pub bump_travel: f32,
+    pub droop_travel: f32,
+    pub bump_stop: f32,
+    pub max_lat_transfer: f32,
+    pub tyre: TyreModelParams,
+}
+
+/// Derived tyre values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct TyreModelParams {
+    pub mu: f32,
+    pub cornering_stiffness: f32,
+    pub pressure_pa: f32,
+    pub model: TyreModel,
+    /// Magic Formula B and C (unused by the linear model).
+    pub mf_b: f32,
+    pub mf_c: f32,
+}
+
+/// Derived engine values; speeds in rad/s.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct EngineModel {
+    pub curve: Vec<(f32, f32)>,
+    pub idle: f32,
+    pub redline: f32,
+    pub hysteresis: f32,
+    pub launch: f32,
+    pub brake_torque: f32,
+}
+
+/// Derived gearbox values; speeds in rad/s.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct GearboxModel {
+    pub ratios: Vec<f32>,
+    pub reverse: f32,
+    pub final_drive: f32,
+    pub loss: f32,
+    pub automatic: bool,
+    pub upshift: f32,
+    pub downshift: f32,
+    pub part_throttle_scale: f32,
+    pub shift_time: f32,
+}
+
+/// Derived numerical settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SimModel {
+    pub max_substep: f32,
+    pub static_speed: f32,
+    pub slip_speed: f32,
+    pub iterations: u32,
+}
+
+fn num(v: f32) -> String {
+    format!("{v}")
+}
+
+fn finite(path: &str, v: f32) -> Result<f32, SpecError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(SpecError::new(path, format!("{} is not a finite number", num(v))))
+    }
+}
+
+fn positive(path: &str, v: f32) -> Result<f32, SpecError> {
+    finite(path, v)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(SpecError::new(path, format!("{} must be positive", num(v))))
+    }
+}
+
+fn non_negative(path: &str, v: f32) -> Result<f32, SpecError> {
+    finite(path, v)?;
+    if v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(SpecError::new(path, format!("{} must not be negative", num(v))))
+    }
+}
+
+fn in_range(path: &str, v: f32, lo: f32, hi: f32) -> Result<f32, SpecError> {
+    finite(path, v)?;
+    if (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(SpecError::new(
+            path,
+            format!("{} is outside {}..={}", num(v), num(lo), num(hi)),
+        ))
+    }
+}
+
+impl CarSpec {
+    /// Checks every field and derives the SI model, or names the first bad field.
+    ///
+    /// ```
+    /// let mut spec = gripline::CarSpec::default();
+    /// spec.chassis.mass_kg = -5.0;
+    /// let err = spec.validate().unwrap_err();
+    /// assert_eq!(err.to_string(), "chassis.mass_kg: -5 must be positive");
+    /// ```
+    pub fn validate(&self) -> Result<ValidCarSpec, SpecError> {
+        let s = self;
+        if s.name.trim().is_empty() {
+            return Err(SpecError::new("name", "must not be empty"));
+        }
+        let ch = &s.chassis;
+        let mass = positive("chassis.mass_kg", ch.mass_kg)?;
+        let length = positive("chassis.length_m", ch.length_m)?;
+        let width = positive("chassis.width_m", ch.width_m)?;
+        let height = positive("chassis.height_m", ch.height_m)?;
+        let (b, c) = axle_positions(s)?;
+        let cg_height = positive("chassis.cg_height_m", ch.cg_height_m)?;
+        if cg_height >= height.max(0.0) + 1.0 {
+            return Err(SpecError::new(
+                "chassis.cg_height_m",
+                format!("{} is far above the body height {}", num(cg_height), num(height)),
+            ));
+        }
+        // Paper eq. 3.1.7: the box inertia, overridable per axis.
+        let box_i = crate::dynamics::box_inertia(mass, length, width, height);
+        let inertia = Vec3::new(
+            opt_positive("chassis.pitch_inertia_kg_m2", ch.pitch_inertia_kg_m2)?.unwrap_or(box_i.x),
+            opt_positive("chassis.yaw_inertia_kg_m2", ch.yaw_inertia_kg_m2)?.unwrap_or(box_i.y),
+            opt_positive("chassis.roll_inertia_kg_m2", ch.roll_inertia_kg_m2)?.unwrap_or(box_i.z),
+        );
+        let airborne_drop = non_negative("chassis.airborne_cg_drop_m", ch.airborne_cg_drop_m)?;
+
+        let loads = static_wheel_loads(mass * STANDARD_GRAVITY, b, c);
+        let front_axle_load = 2.0 * loads[0];
+        let rear_axle_load = 2.0 * loads[1];
+        let max_long_transfer = opt_non_negative(
+            "chassis.max_longitudinal_transfer_n",
+            ch.max_longitudinal_transfer_n,
+        )?
+        .unwrap_or(front_axle_load.min(rear_axle_load));
+
+        let front = axle_model(s, Axle::Front, loads[0])?;
+        let rear = axle_model(s, Axle::Rear, loads[1])?;
+        let axles = [front, rear];
+        let mut hardpoints = [Vec3::ZERO; 4];
+        for corner in Corner::ALL {
+            let a = &axles[corner.axle().index()];
+            // The hard point sits so that at rest (suspension at rest_length) the centre of gravity is
+            // cg_height above the ground: y = radius + rest_length − h.
+            let y = a.radius + a.rest_length - cg_height;
+            let z = match corner.axle() {
+                Axle::Front => -b,
+                Axle::Rear => c,
+            };
+            hardpoints[corner.index()] = Vec3::new(corner.side() * a.track * 0.5, y, z);
+        }
+
+        let engine = engine_model(s)?;
+        let layout = s.drivetrain.layout;
+        let gearbox = gearbox_model(s, &engine, layout)?;
+        let share = in_range(
+            "drivetrain.front_torque_share",
+            s.drivetrain.front_torque_share,
+            0.0,
+            1.0,
+        )?;
+        let (f, r) = match layout {
+            Layout::Rwd => (0.0, 1.0),
+            Layout::Fwd => (1.0, 0.0),
+            Layout::Awd => (share, 1.0 - share),
+        };
+        let drive_share = [f * 0.5, f * 0.5, r * 0.5, r * 0.5];
+
+        let br = &s.brakes;
+        let max_brake = non_negative("brakes.max_torque_nm", br.max_torque_nm)?;
+        let bias = in_range("brakes.front_bias", br.front_bias, 0.0, 1.0)?;
+        let hand = non_negative("brakes.handbrake_torque_nm", br.handbrake_torque_nm)?;
+        let brake_torque = [
+            max_brake * bias * 0.5,
+            max_brake * bias * 0.5,
+            max_brake * (1.0 - bias) * 0.5,
+            max_brake * (1.0 - bias) * 0.5,
+        ];
+        let handbrake_torque = [0.0, 0.0, hand * 0.5, hand * 0.5];
+
+        let drag_k = drag_constant(s, width, height)?;
+        let sim = sim_model(s)?;
+
+        Ok(ValidCarSpec {
+            spec: s.clone(),
+            mass,
+            inertia,
+            b,
+            c,
+            cg_height,
+            max_long_transfer,
+            airborne_drop,
+            axles,
+            hardpoints,
+            engine,
+            gearbox,
+            drive_share,
+            brake_torque,
+            handbrake_torque,
+            drag_k,
+            sim,
+        })
+    }
+}
+
+fn opt_positive(path: &str, v: Option<f32>) -> Result<Option<f32>, SpecError> {
+    v.map(|v| positive(path, v)).transpose()
+}
+
+fn opt_non_negative(path: &str, v: Option<f32>) -> Result<Option<f32>, SpecError> {
+    v.map(|v| non_negative(path, v)).transpose()
+}
+
+fn axle_positions(s: &CarSpec) -> Result<(f32, f32), SpecError> {
+    let ch = &s.chassis;
+    let wb = opt_positive("chassis.wheelbase_m", ch.wheelbase_m)?;
+    let b = opt_positive("chassis.cg_to_front_axle_m", ch.cg_to_front_axle_m)?;
+    let c = opt_positive("chassis.cg_to_rear_axle_m", ch.cg_to_rear_axle_m)?;
+    let f = ch
+        .front_weight_fraction
+        .map(|f| {
+            finite("chassis.front_weight_fraction", f)?;
+            if f > 0.0 && f < 1.0 {
+                Ok(f)
+            } else {
+                Err(SpecError::new(
+                    "chassis.front_weight_fraction",
+                    format!("{} must be between 0 and 1", num(f)),
+                ))
+            }
+        })
+        .transpose()?;
+    if f.is_some() && (b.is_some() || c.is_some()) {
+        return Err(SpecError::new(
+            "chassis.front_weight_fraction",
+            "is given together with cg_to_front_axle_m or cg_to_rear_axle_m; give one or the other",
+        ));
+    }
+    match (wb, b, c, f) {
+        (wb, Some(b), Some(c), None) => {
+            if let Some(wb) = wb {
+                if (b + c - wb).abs() > 0.005 {
+                    return Err(SpecError::new(
+                        "chassis.wheelbase_m",
+                        format!(
+                            "{} does not equal cg_to_front_axle_m + cg_to_rear_axle_m = {}",
+                            num(wb),
+                            num(b + c)
+                        ),
+                    ));
+                }
+            }
+            Ok((b, c))
+        }
+        (Some(wb), Some(b), None, None) => {
+            if b >= wb {
+                return Err(SpecError::new(
+                    "chassis.cg_to_front_axle_m",
+                    format!("{} is not shorter than the wheelbase {}", num(b), num(wb)),
+                ));
+            }
+            Ok((b, wb - b))
+        }
+        (Some(wb), None, Some(c), None) => {
+            if c >= wb {
+                return Err(SpecError::new(
+                    "chassis.cg_to_rear_axle_m",
+                    format!("{} is not shorter than the wheelbase {}", num(c), num(wb)),
+                ));
+            }
+            Ok((wb - c, c))
+        }
+        // W_f = c/L·W, so the front weight fraction is c/L.
+        (Some(wb), None, None, Some(f)) => Ok(((1.0 - f) * wb, f * wb)),
+        _ => Err(SpecError::new(
+            "chassis",
+            "needs cg_to_front_axle_m and cg_to_rear_axle_m, or wheelbase_m with one of them or with front_weight_fraction",
+        )),
+    }
+}
+
+fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, SpecError> {
+    let name = axle.name();
+    let a = match axle {
+        Axle::Front => &s.axles.front,
+        Axle::Rear => &s.axles.rear,
+    };
+    let p = |f: &str| format!("axles.{name}.{f}");
+    let track = positive(&p("track_m"), a.track_m)?;
+    let radius = positive(&p("wheel_radius_m"), a.wheel_radius_m)?;
+    let default_steer = if axle == Axle::Front { 35.0 } else { 0.0 };
+    let max_steer_deg = a.max_steer_deg.unwrap_or(default_steer);
+    let max_steer = in_range(&p("max_steer_deg"), max_steer_deg, 0.0, 60.0)?.to_radians();
+    let ackermann = in_range(&p("ackermann"), a.ackermann, 0.0, 1.0)?;
+
+    let sus: &SuspensionSpec = match axle {
+        Axle::Front => &s.suspension.front,
+        Axle::Rear => &s.suspension.rear,
+    };
+    let q = |f: &str| format!("suspension.{name}.{f}");
+    let rest_length = positive(&q("rest_length_m"), sus.rest_length_m)?;
+    let bump_travel = positive(&q("bump_travel_m"), sus.bump_travel_m)?;
+    let droop_travel = positive(&q("droop_travel_m"), sus.droop_travel_m)?;
+    if bump_travel >= rest_length {
+        return Err(SpecError::new(
+            q("bump_travel_m"),
+            format!(
+                "{} leaves no suspension length: it must be below rest_length_m {}",
+                num(bump_travel),
+                num(rest_length)
+            ),
+        ));
+    }
+    let corner_mass = wheel_load / STANDARD_GRAVITY;
+    let spring = match (sus.spring_n_per_m, sus.ride_frequency_hz) {
+        (Some(_), Some(_)) => {
+            return Err(SpecError::new(
+                q("ride_frequency_hz"),
+                "is given together with spring_n_per_m; give one or the other",
+            ))
+        }
+        (Some(k), None) => positive(&q("spring_n_per_m"), k)?,
+        (None, Some(hz)) => {
+            let hz = in_range(&q("ride_frequency_hz"), hz, 0.2, 10.0)?;
+            corner_mass * (std::f32::consts::TAU * hz).powi(2)
+        }
+        (None, None) => {
+            return Err(SpecError::new(
+                q("spring_n_per_m"),
+                "is missing: give spring_n_per_m or ride_frequency_hz",
+            ))
+        }
+    };
+    let critical = 2.0 * (spring * corner_mass).sqrt();
+    let (bump_damping, rebound_damping) = match (
+        sus.bump_damping_n_s_per_m,
+        sus.rebound_damping_n_s_per_m,
+        sus.damping_ratio,
+    ) {
+        (None, None, Some(z)) => {
+            let z = in_range(&q("damping_ratio"), z, 0.0, 2.0)?;
+            (z * critical * 2.0 / 3.0, z * critical * 4.0 / 3.0)
+        }
+        (Some(bd), Some(rd), None) => (
+            non_negative(&q("bump_damping_n_s_per_m"), bd)?,
+            non_negative(&q("rebound_damping_n_s_per_m"), rd)?,
+        ),
+        (None, None, None) => {
+            return Err(SpecError::new(
+                q("damping_ratio"),
+                "is missing: give damping_ratio, or bump_damping_n_s_per_m and rebound_damping_n_s_per_m",
+            ))
+        }
+        (_, _, Some(_)) => {
+            return Err(SpecError::new(
+                q("damping_ratio"),
+                "is given together with a damping rate; give the ratio or both rates",
+            ))
+        }
+        (Some(_), None, None) => {
+            return Err(SpecError::new(
+                q("rebound_damping_n_s_per_m"),
+                "is missing: bump_damping_n_s_per_m needs its rebound partner",
+            ))
+        }
+        (None, Some(_), None) => {
+            return Err(SpecError::new(
+                q("bump_damping_n_s_per_m"),
+                "is missing: rebound_damping_n_s_per_m needs its bump partner",
+            ))
+        }
+    };
+    let max_lat_transfer =
+        opt_non_negative(&q("max_lateral_transfer_n"), sus.max_lateral_transfer_n)?
+            .unwrap_or(wheel_load);
+    let bump_stop =
+        opt_non_negative(&q("bump_stop_n_per_m"), sus.bump_stop_n_per_m)?.unwrap_or(10.0 * spring);
+
+    let tyre: &TyreSpec = match axle {
+        Axle::Front => &s.tyres.front,
+        Axle::Rear => &s.tyres.rear,
+    };
+    let t = |f: &str| format!("tyres.{name}.{f}");
+    let mu = in_range(&t("max_grip"), tyre.max_grip, 0.01, 5.0)?;
+    let cs = in_range(
+        &t("cornering_stiffness_per_rad"),
+        tyre.cornering_stiffness_per_rad,
+        0.1,
+        100.0,
+    )?;
+    let pressure = in_range(&t("pressure_bar"), tyre.pressure_bar, 0.3, 20.0)?;
+    let mf_c = in_range(&t("shape_factor"), tyre.shape_factor, 1.0, 1.9)?;
+    // Initial slope of μ·sin(C·atan(Bα)) is μ·B·C; match it to the cornering stiffness.
+    let mf_b = cs / (mu * mf_c);
+    Ok(AxleModel {
+        track,
+        radius,
+        max_steer,
+        ackermann,
+        static_load: wheel_load,
+        spring,
+        bump_damping,
+        rebound_damping,
+        rest_length,
+        bump_travel,
+        droop_travel,
+        bump_stop,
+        max_lat_transfer,
+        tyre: TyreModelParams {
+            mu,
+            cornering_stiffness: cs,
+            pressure_pa: pressure * 1.0e5,
+            model: tyre.model,
+            mf_b,
+            mf_c,
+        },
+    })
+}
+
+fn engine_model(s: &CarSpec) -> Result<EngineModel, SpecError> {
+    let e = &s.engine;
+    if e.torque_curve.len() < 2 {
+        return Err(SpecError::new(
+            "engine.torque_curve",
+            format!("has {} point(s); it needs at least 2", e.torque_curve.len()),
+        ));
+    }
+    let mut curve = Vec::with_capacity(e.torque_curve.len());
+    let mut prev = f32::NEG_INFINITY;
+    for (i, [rpm, nm]) in e.torque_curve.iter().copied().enumerate() {
+        let path = format!("engine.torque_curve[{i}]");
+        if !rpm.is_finite() || rpm < 0.0 {
+            return Err(SpecError::new(
+                path,
+                format!("rpm {} must be a non-negative number", num(rpm)),
+            ));
+        }
+        if !nm.is_finite() || nm < 0.0 {
+            return Err(SpecError::new(
+                path,
+                format!("torque {} N·m must be a non-negative number", num(nm)),
+            ));
+        }
+        if rpm <= prev {
+            return Err(SpecError::new(
+                path,
+                format!("rpm {} is not above the previous point {}", num(rpm), num(prev)),
+            ));
+        }
+        prev = rpm;
+        curve.push((rpm * RAD_S_PER_RPM, nm));
+    }
+    let first_rpm = e.torque_curve[0][0];
+    let last_rpm = prev;
+    let idle_rpm = positive("engine.idle_rpm", e.idle_rpm)?;
+    let redline_rpm = e.redline_rpm.unwrap_or(last_rpm);
+    positive("engine.redline_rpm", redline_rpm)?;
+    if redline_rpm <= idle_rpm {
+        return Err(SpecError::new(
+            "engine.redline_rpm",
+            format!("{} is not above idle_rpm {}", num(redline_rpm), num(idle_rpm)),
+        ));
+    }
+    if redline_rpm > last_rpm + 1.0 {
+        return Err(SpecError::new(
+            "engine.redline_rpm",
+            format!(
+                "{} is beyond the torque curve's last point at {} rpm",
+                num(redline_rpm),
+                num(last_rpm)
+            ),
+        ));
+    }
+    if idle_rpm < first_rpm * 0.5 {
+        return Err(SpecError::new(
+            "engine.idle_rpm",
+            format!(
+                "{} is far below the torque curve's first point at {} rpm",
+                num(idle_rpm),
+                num(first_rpm)
+            ),
+        ));
+    }
+    let hyst = non_negative("engine.limiter_hysteresis_rpm", e.limiter_hysteresis_rpm)?;
+    if hyst >= redline_rpm - idle_rpm {
+        return Err(SpecError::new(
+            "engine.limiter_hysteresis_rpm",
+            format!("{} is not below redline − idle", num(hyst)),
+        ));
+    }
+    let peak_rpm = e
+        .torque_curve
+        .iter()
+        .fold((0.0f32, f32::NEG_INFINITY), |best, p| {
+            if p[1] > best.1 {
+                (p[0], p[1])
+            } else {
+                best
+            }
+        })
+        .0;
+    let launch_rpm = match e.launch_rpm {
+        Some(l) => {
+            let l = finite("engine.launch_rpm", l)?;
+            if l < idle_rpm || l > redline_rpm {
+                return Err(SpecError::new(
+                    "engine.launch_rpm",
+                    format!(
+                        "{} is outside idle_rpm..=redline_rpm ({}..={})",
+                        num(l),
+                        num(idle_rpm),
+                        num(redline_rpm)
+                    ),
+                ));
+            }
+            l
+        }
+        None => peak_rpm.clamp(idle_rpm, redline_rpm - hyst),
+    };
+    let brake = non_negative("engine.engine_brake_torque_nm", e.engine_brake_torque_nm)?;
+    Ok(EngineModel {
+        curve,
+        idle: idle_rpm * RAD_S_PER_RPM,
+        redline: redline_rpm * RAD_S_PER_RPM,
+        hysteresis: hyst * RAD_S_PER_RPM,
+        launch: launch_rpm * RAD_S_PER_RPM,
+        brake_torque: brake,
+    })
+}
+
+fn gearbox_model(s: &CarSpec, engine: &EngineModel, layout: Layout) -> Result<GearboxModel, SpecError> {
+    let t = &s.transmission;
+    if t.gear_ratios.is_empty() {
+        return Err(SpecError::new(
+            "transmission.gear_ratios",
+            "is empty: it needs at least one forward gear",
+        ));
+    }
+    if t.gear_ratios.len() > 32 {
+        return Err(SpecError::new(
+            "transmission.gear_ratios",
+            format!("has {} gears; at most 32 are supported", t.gear_ratios.len()),
+        ));
+    }
+    let mut prev = f32::INFINITY;
+    for (i, &g) in t.gear_ratios.iter().enumerate() {
+        let path = format!("transmission.gear_ratios[{i}]");
+        positive(&path, g)?;
+        if g >= prev {
+            return Err(SpecError::new(
+                path,
+                format!("{} is not below the previous gear's {}", num(g), num(prev)),
+            ));
+        }
+        prev = g;
+    }
+    let reverse = positive(
+        "transmission.reverse_ratio",
+        t.reverse_ratio.unwrap_or(t.gear_ratios[0]),
+    )?;
+    let final_drive = positive("transmission.final_drive", t.final_drive)?;
+    let default_loss = match layout {
+        Layout::Fwd => 0.10,
+        Layout::Rwd => 0.12,
+        Layout::Awd => 0.17,
+    };
+    let loss = t.drivetrain_loss.unwrap_or(default_loss);
+    finite("transmission.drivetrain_loss", loss)?;
+    if !(0.0..1.0).contains(&loss) {
+        return Err(SpecError::new(
+            "transmission.drivetrain_loss",
+            format!("{} must be at least 0 and below 1", num(loss)),
+        ));
+    }
+    let rpm = |v: f32| v / RAD_S_PER_RPM;
+    let up_rpm = t
+        .upshift_rpm
+        .unwrap_or(rpm(engine.redline) - rpm(engine.hysteresis));
+    finite("transmission.upshift_rpm", up_rpm)?;
+    if up_rpm > rpm(engine.redline) + 0.5 || up_rpm <= rpm(engine.idle) {
+        return Err(SpecError::new(
+            "transmission.upshift_rpm",
+            format!(
+                "{} is outside idle..=redline ({}..={})",
+                num(up_rpm),
+                num(rpm(engine.idle)),
+                num(rpm(engine.redline))
+            ),
+        ));
+    }
+    let min_step = t
+        .gear_ratios
+        .windows(2)
+        .map(|w| w[1] / w[0])
+        .fold(1.0f32, f32::min);
+    let down_rpm = t
+        .downshift_rpm
+        .unwrap_or((0.9 * up_rpm * min_step).max(rpm(engine.idle)));
+    finite("transmission.downshift_rpm", down_rpm)?;
+    if down_rpm >= up_rpm || down_rpm < 0.0 {
+        return Err(SpecError::new(
+            "transmission.downshift_rpm",
+            format!("{} must be below upshift_rpm {}", num(down_rpm), num(up_rpm)),
+        ));
+    }
+    let scale = in_range(
+        "transmission.part_throttle_shift_scale",
+        t.part_throttle_shift_scale,
+        0.1,
+        1.0,
+    )?;
+    let shift_time = in_range("transmission.shift_time_s", t.shift_time_s, 0.0, 5.0)?;
+    Ok(GearboxModel {
+        ratios: t.gear_ratios.clone(),
+        reverse,
+        final_drive,
+        loss,
+        automatic: t.automatic,
+        upshift: up_rpm * RAD_S_PER_RPM,
+        downshift: down_rpm * RAD_S_PER_RPM,
+        part_throttle_scale: scale,
+        shift_time,
+    })
+}
+
+fn drag_constant(s: &CarSpec, width: f32, height: f32) -> Result<f32, SpecError> {
+    let a = &s.aero;
+    if let Some(k) = a.drag_constant_kg_per_m {
+        if a.drag_coefficient.is_some() || a.frontal_area_m2.is_some() || a.air_density_kg_m3.is_some() {
+            return Err(SpecError::new(
+                "aero.drag_constant_kg_per_m",
+                "is given together with drag_coefficient, frontal_area_m2 or air_density_kg_m3; use one form",
+            ));
+        }
+        return non_negative("aero.drag_constant_kg_per_m", k);
+    }
+    let cd = non_negative("aero.drag_coefficient", a.drag_coefficient.unwrap_or(0.30))?;
+    let area = positive("aero.frontal_area_m2", a.frontal_area_m2.unwrap_or(0.85 * width * height))?;
+    let rho = non_negative("aero.air_density_kg_m3", a.air_density_kg_m3.unwrap_or(1.225))?;
+    Ok(crate::forces::drag_constant(cd, area, rho))
+}
+
+fn sim_model(s: &CarSpec) -> Result<SimModel, SpecError> {
+    let m = &s.simulation;
+    let max_substep = in_range("simulation.max_substep_s", m.max_substep_s, 1.0e-4, 0.1)?;
+    let static_speed = in_range(
+        "simulation.static_friction_speed_m_s",
+        m.static_friction_speed_m_s,
+        0.01,
+        5.0,
+    )?;
+    let slip_speed = in_range("simulation.slip_speed_m_s", m.slip_speed_m_s, 0.05, 20.0)?;
+    if slip_speed <= static_speed {
+        return Err(SpecError::new(
+            "simulation.slip_speed_m_s",
+            format!(
+                "{} is not above static_friction_speed_m_s {}",
+                num(slip_speed),
+                num(static_speed)
+            ),
+        ));
+    }
+    if m.solver_iterations == 0 || m.solver_iterations > 64 {
+        return Err(SpecError::new(
+            "simulation.solver_iterations",
+            format!("{} is outside 1..=64", m.solver_iterations),
+        ));
+    }
+    Ok(SimModel {
+        max_substep,
+        static_speed,
+        slip_speed,
+        iterations: m.solver_iterations,
+    })
+}
+
+impl ValidCarSpec {
+    /// The spec this was validated from.
+    pub fn spec(&self) -> &CarSpec {
+        &self.spec
+    }
+    /// The car's name.
+    pub fn name(&self) -> &str {
+        &self.spec.name
+    }
+    /// Mass (kg).
+    pub fn mass(&self) -> f32 {
+        self.mass
+    }
+    /// Principal moments of inertia in the body frame (kg·m²): x = pitch, y = yaw, z = roll.
+    pub fn inertia(&self) -> Vec3 {
+        self.inertia
+    }
+    /// b: centre of gravity to front axle (m).
+    pub fn cg_to_front_axle(&self) -> f32 {
+        self.b
+    }
+    /// c: centre of gravity to rear axle (m).
+    pub fn cg_to_rear_axle(&self) -> f32 {
+        self.c
+    }
+    /// Wheelbase b + c (m).
+    pub fn wheelbase(&self) -> f32 {
+        self.b + self.c
+    }
+    /// Height of the centre of gravity above the ground at rest (m).
+    pub fn cg_height(&self) -> f32 {
+        self.cg_height
+    }
+    /// Track width of an axle (m).
+    pub fn track(&self, axle: Axle) -> f32 {
+        self.axles[axle.index()].track
+    }
+    /// Wheel radius at a corner (m).
+    pub fn wheel_radius(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].radius
+    }
+    /// Suspension hard point of a corner in the body frame, relative to the centre of gravity (m).
+    /// The wheel's ray starts here and points along the body's −Y.
+    pub fn hardpoint(&self, corner: Corner) -> Vec3 {
+        self.hardpoints[corner.index()]
+    }
+    /// Suspension length at rest (hard point to wheel centre) at a corner (m).
+    pub fn rest_length(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].rest_length
+    }
+    /// Longest suspension length, at full droop (m).
+    pub fn max_length(&self, corner: Corner) -> f32 {
+        let a = &self.axles[corner.axle().index()];
+        a.rest_length + a.droop_travel
+    }
+    /// Shortest suspension length, at the bump stop (m).
+    pub fn min_length(&self, corner: Corner) -> f32 {
+        let a = &self.axles[corner.axle().index()];
+        a.rest_length - a.bump_travel
+    }
+    /// How far a wheel's ray reaches below its hard point: full droop + wheel radius (m).
+    pub fn ray_length(&self, corner: Corner) -> f32 {
+        self.max_length(corner) + self.wheel_radius(corner)
+    }
+    /// Static load of one wheel on flat ground under standard gravity (N), paper eq. 4.1.7.
+    pub fn static_wheel_loads(&self) -> [f32; 4] {
+        let f = self.axles[0].static_load;
+        let r = self.axles[1].static_load;
+        [f, f, r, r]
+    }
+    /// Wheel rate of a corner's spring (N/m).
+    pub fn spring_rate(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].spring
+    }
+    /// Peak tyre friction μ at a corner, before the surface factor.
+    pub fn max_grip(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].tyre.mu
+    }
+    /// Forward gear ratios.
+    pub fn gear_ratios(&self) -> &[f32] {
+        &self.gearbox.ratios
+    }
+    /// Final drive ratio.
+    pub fn final_drive(&self) -> f32 {
+        self.gearbox.final_drive
+    }
+    /// Drivetrain loss η.
+    pub fn drivetrain_loss(&self) -> f32 {
+        self.gearbox.loss
+    }
+    /// Rev limiter speed (rad/s).
+    pub fn redline(&self) -> f32 {
+        self.engine.redline
+    }
+    /// Idle speed (rad/s).
+    pub fn idle(&self) -> f32 {
+        self.engine.idle
+    }
+    /// Full-throttle upshift speed (rad/s).
+    pub fn upshift_speed(&self) -> f32 {
+        self.gearbox.upshift
+    }
+    /// Full-throttle engine torque at an engine speed (N·m), from the torque curve.
+    pub fn engine_torque(&self, engine_speed_rad_s: f32) -> f32 {
+        crate::engine::torque_at(&self.engine.curve, engine_speed_rad_s)
+    }
+    /// Torque-curve points as (rad/s, N·m).
+    pub fn torque_curve(&self) -> &[(f32, f32)] {
+        &self.engine.curve
+    }
+    /// Drag constant k of F = −k·v·|v| (kg/m): ½·ρ·C_d·A, or the lumped C_drag.
+    pub fn drag_constant(&self) -> f32 {
+        self.drag_k
+    }
+    /// Share of the drive torque each wheel receives.
+    pub fn drive_share(&self) -> [f32; 4] {
+        self.drive_share
+    }
+    /// Brake torque of each wheel at full pedal (N·m).
+    pub fn brake_torque(&self) -> [f32; 4] {
+        self.brake_torque
+    }
+    /// Handbrake torque of each wheel (N·m).
+    pub fn handbrake_torque(&self) -> [f32; 4] {
+        self.handbrake_torque
+    }
+    /// Tyre pressure at a corner (Pa).
+    pub fn tyre_pressure(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].tyre.pressure_pa
+    }
+    /// Longest internal substep (s).
+    pub fn max_substep(&self) -> f32 {
+        self.sim.max_substep
+    }
+    /// Published figures from the car file, if any.
+    pub fn published(&self) -> Option<&crate::spec::PublishedFigures> {
+        self.spec.published.as_ref()
+    }
+}
