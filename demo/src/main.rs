@@ -1,1 +1,5 @@
-fn main() { bevy::prelude::App::new().add_plugins(bevy::DefaultPlugins).run(); }
+fn main() {
+    bevy::prelude::App::new()
+        .add_plugins(bevy::DefaultPlugins)
+        .run();
+}

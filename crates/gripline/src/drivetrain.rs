@@ -138,7 +138,8 @@ impl DrivetrainState {
                 }
                 Selector::Drive => match self.gear {
                     Gear::Forward(k) if g.automatic => {
-                        let scale = g.part_throttle_scale + (1.0 - g.part_throttle_scale) * throttle;
+                        let scale =
+                            g.part_throttle_scale + (1.0 - g.part_throttle_scale) * throttle;
                         let up = g.upshift * scale;
                         let down = g.downshift * scale;
                         let now = wheel_engine(Gear::Forward(k));

@@ -117,7 +117,10 @@ mod tests {
         assert_eq!(a, Vec3::new(0.0, 0.0, -2.0));
         let v = integrate_velocity(Vec3::new(0.0, 0.0, -10.0), a, 0.5);
         assert_eq!(v, Vec3::new(0.0, 0.0, -11.0));
-        assert_eq!(integrate_position(Vec3::ZERO, v, 2.0), Vec3::new(0.0, 0.0, -22.0));
+        assert_eq!(
+            integrate_position(Vec3::ZERO, v, 2.0),
+            Vec3::new(0.0, 0.0, -22.0)
+        );
         let alpha = angular_acceleration(Vec3::new(10.0, 20.0, 30.0), Vec3::new(1.0, 2.0, 3.0));
         assert_eq!(alpha, Vec3::splat(10.0));
     }

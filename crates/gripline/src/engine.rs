@@ -22,13 +22,23 @@ pub fn from_rpm(rpm: f32) -> f32 {
 /// let w = engine_speed_from_road(30.0, 1.0, 3.44, 0.3186);
 /// assert!((rpm(w) - 3091.7).abs() < 0.5);
 /// ```
-pub fn engine_speed_from_road(v_forward: f32, gear_ratio: f32, final_drive: f32, wheel_radius: f32) -> f32 {
+pub fn engine_speed_from_road(
+    v_forward: f32,
+    gear_ratio: f32,
+    final_drive: f32,
+    wheel_radius: f32,
+) -> f32 {
     v_forward * gear_ratio * final_drive / wheel_radius
 }
 
 /// Top speed of a gear at a given engine speed (m/s), paper eq. 4.1.2 in rad/s:
 /// V_max = Ω_e,max·r/(g_k·G_0).
-pub fn gear_top_speed(max_engine_speed: f32, gear_ratio: f32, final_drive: f32, wheel_radius: f32) -> f32 {
+pub fn gear_top_speed(
+    max_engine_speed: f32,
+    gear_ratio: f32,
+    final_drive: f32,
+    wheel_radius: f32,
+) -> f32 {
     max_engine_speed * wheel_radius / (gear_ratio * final_drive)
 }
 
@@ -38,8 +48,7 @@ pub fn torque_at(curve: &[(f32, f32)], speed: f32) -> f32 {
     let (Some(first), Some(last)) = (curve.first(), curve.last()) else {
         return 0.0;
     };
-    if !(speed > first.0) {
-        // Also catches NaN.
+    if speed.is_nan() || speed <= first.0 {
         return first.1;
     }
     if speed >= last.0 {
@@ -58,7 +67,13 @@ pub fn torque_at(curve: &[(f32, f32)], speed: f32) -> f32 {
 
 /// Wheel torque delivered by the drivetrain (N·m, all driven wheels together), paper eq. 4.1.3:
 /// T_wheel = T_e·g_k·G_0·(1 − η)·TP.
-pub fn wheel_torque(engine_torque: f32, gear_ratio: f32, final_drive: f32, loss: f32, throttle: f32) -> f32 {
+pub fn wheel_torque(
+    engine_torque: f32,
+    gear_ratio: f32,
+    final_drive: f32,
+    loss: f32,
+    throttle: f32,
+) -> f32 {
     engine_torque * gear_ratio * final_drive * (1.0 - loss) * throttle
 }
 
@@ -68,14 +83,25 @@ mod tests {
 
     /// The Palmer / seed-paper Boxster S curve: 220 N·m to 1000 rpm, 310 at 4600, 226.8 at 7200.
     fn palmer() -> Vec<(f32, f32)> {
-        vec![(from_rpm(1000.0), 220.0), (from_rpm(4600.0), 310.0), (from_rpm(7200.0), 226.8)]
+        vec![
+            (from_rpm(1000.0), 220.0),
+            (from_rpm(4600.0), 310.0),
+            (from_rpm(7200.0), 226.8),
+        ]
     }
 
     #[test]
     fn torque_curve_matches_palmer_table() {
         // cars.md §1.3(a): 0.025·rpm + 195 below 4600, −0.032·rpm + 457.2 above.
         let c = palmer();
-        for (r, nm) in [(2000.0, 245.0), (3000.0, 270.0), (4600.0, 310.0), (5500.0, 281.2), (6200.0, 258.8), (7200.0, 226.8)] {
+        for (r, nm) in [
+            (2000.0, 245.0),
+            (3000.0, 270.0),
+            (4600.0, 310.0),
+            (5500.0, 281.2),
+            (6200.0, 258.8),
+            (7200.0, 226.8),
+        ] {
             let t = torque_at(&c, from_rpm(r));
             assert!((t - nm).abs() < 0.05, "{r} rpm: {t} vs {nm}");
         }

@@ -13,7 +13,12 @@ use crate::valid::{ValidCarSpec, STANDARD_GRAVITY};
 /// `max_distance`, as (point, normal, distance, surface friction).
 pub trait Ground {
     /// Cast one wheel's ray.
-    fn cast(&self, origin: Vec3, direction: Vec3, max_distance: f32) -> Option<(Vec3, Vec3, f32, f32)>;
+    fn cast(
+        &self,
+        origin: Vec3,
+        direction: Vec3,
+        max_distance: f32,
+    ) -> Option<(Vec3, Vec3, f32, f32)>;
     /// Unit normal of the ground below a point (for placing a car).
     fn normal_at(&self, point: Vec3) -> Vec3;
     /// Height of the ground below a point, along world Y.
@@ -32,7 +37,12 @@ pub struct Plane {
 }
 
 impl Ground for Plane {
-    fn cast(&self, origin: Vec3, direction: Vec3, max_distance: f32) -> Option<(Vec3, Vec3, f32, f32)> {
+    fn cast(
+        &self,
+        origin: Vec3,
+        direction: Vec3,
+        max_distance: f32,
+    ) -> Option<(Vec3, Vec3, f32, f32)> {
         let denom = self.normal.dot(direction);
         if denom >= -1e-6 {
             return None;
@@ -171,13 +181,13 @@ impl<G: Ground> Sandbox<G> {
         let mut contacts = [None; 4];
         for corner in Corner::ALL {
             let origin = self.chassis.position_world + rot * spec.hardpoint(corner);
-            contacts[corner.index()] = self
-                .ground
-                .cast(origin, down, spec.ray_length(corner))
-                .map(|(p, n, d, f)| WheelContact {
-                    friction: f,
-                    ..WheelContact::new(p, n, d)
-                });
+            contacts[corner.index()] =
+                self.ground
+                    .cast(origin, down, spec.ray_length(corner))
+                    .map(|(p, n, d, f)| WheelContact {
+                        friction: f,
+                        ..WheelContact::new(p, n, d)
+                    });
         }
         Sensed {
             chassis: self.chassis,

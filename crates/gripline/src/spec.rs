@@ -25,7 +25,7 @@ pub struct CarSpec {
     /// Mass, size and centre of gravity.
     pub chassis: ChassisSpec,
     /// Track width, wheel size and steering per axle.
-    pub axles: AxlePair<AxleSpec>,
+    pub axles: Axles,
     /// Springs and dampers per axle.
     #[serde(default)]
     pub suspension: AxlePair<SuspensionSpec>,
@@ -58,7 +58,7 @@ impl Default for CarSpec {
         Self {
             name: "Generic 1400 kg sedan".to_string(),
             chassis: ChassisSpec::default(),
-            axles: AxlePair {
+            axles: Axles {
                 front: AxleSpec::default_front(),
                 rear: AxleSpec::default_rear(),
             },
@@ -75,32 +75,27 @@ impl Default for CarSpec {
     }
 }
 
-/// A front and a rear value of the same kind (`[axles.front]`, `[axles.rear]`, ...).
+/// The two axles' geometry (`[axles.front]`, `[axles.rear]`), both required.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct AxlePair<T> {
+pub struct Axles {
     /// The front axle.
+    pub front: AxleSpec,
+    /// The rear axle.
+    pub rear: AxleSpec,
+}
+
+/// A front and a rear value of the same kind (`[suspension.front]`, `[tyres.rear]`, ...); either
+/// may be left out and takes its default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct AxlePair<T: Default> {
+    /// The front axle.
+    #[serde(default)]
     pub front: T,
     /// The rear axle.
+    #[serde(default)]
     pub rear: T,
-}
-
-impl Default for AxlePair<SuspensionSpec> {
-    fn default() -> Self {
-        Self {
-            front: SuspensionSpec::default_front(),
-            rear: SuspensionSpec::default_rear(),
-        }
-    }
-}
-
-impl Default for AxlePair<TyreSpec> {
-    fn default() -> Self {
-        Self {
-            front: TyreSpec::default(),
-            rear: TyreSpec::default(),
-        }
-    }
 }
 
 /// Mass, body size and the centre of gravity.
@@ -235,7 +230,8 @@ pub struct SuspensionSpec {
     /// The ray reaches rest + droop + wheel radius below the hard point.
     #[serde(default = "default_droop_travel")]
     pub droop_travel_m: f32,
-    /// Wheel rate (N/m). Raise it if the car bottoms out over crests.
+    /// Wheel rate (N/m). Raise it if the car bottoms out over crests. Without it or
+    /// `ride_frequency_hz`: 1.2 Hz front, 1.35 Hz rear.
     #[serde(default)]
     pub spring_n_per_m: Option<f32>,
     /// Ride frequency of this axle (Hz), instead of `spring_n_per_m`. Comfort 1.0–1.4, sports 1.3–2.0.
@@ -249,6 +245,7 @@ pub struct SuspensionSpec {
     pub rebound_damping_n_s_per_m: Option<f32>,
     /// Fraction of critical damping, instead of the two rates (bump gets 2/3 of it, rebound 4/3).
     /// Road car 0.2–0.4, track 0.5–0.75. Raise it if the car keeps bouncing after a bump.
+    /// Default 0.3 when no damping is given.
     #[serde(default)]
     pub damping_ratio: Option<f32>,
     /// Clamp on this axle's lateral weight transfer ΔW_lat of eq. 4.1.9 (N). Default: one wheel's
@@ -270,34 +267,22 @@ fn default_droop_travel() -> f32 {
     0.09
 }
 
-impl SuspensionSpec {
-    fn with_frequency(hz: f32) -> Self {
+impl Default for SuspensionSpec {
+    /// Rest length 0.30 m, 70 mm bump, 90 mm droop; spring and damper left to the axle defaults
+    /// (1.2 Hz front, 1.35 Hz rear, damping ratio 0.3; parameters.md, generic road car).
+    fn default() -> Self {
         Self {
             rest_length_m: default_rest_length(),
             bump_travel_m: default_bump_travel(),
             droop_travel_m: default_droop_travel(),
             spring_n_per_m: None,
-            ride_frequency_hz: Some(hz),
+            ride_frequency_hz: None,
             bump_damping_n_s_per_m: None,
             rebound_damping_n_s_per_m: None,
-            damping_ratio: Some(0.3),
+            damping_ratio: None,
             max_lateral_transfer_n: None,
             bump_stop_n_per_m: None,
         }
-    }
-    /// Default front suspension: 1.2 Hz, damping ratio 0.3 (parameters.md, generic road car).
-    pub fn default_front() -> Self {
-        Self::with_frequency(1.2)
-    }
-    /// Default rear suspension: 1.35 Hz (rear ≈ 12 % above front), damping ratio 0.3.
-    pub fn default_rear() -> Self {
-        Self::with_frequency(1.35)
-    }
-}
-
-impl Default for SuspensionSpec {
-    fn default() -> Self {
-        Self::default_front()
     }
 }
 

@@ -6,8 +6,8 @@
 //! The host senses (chassis pose and velocities, one optional [`WheelContact`] per wheel). The
 //! step splits `dt` into substeps of at most `simulation.max_substep_s` and in each:
 //!
-//! 1. **Suspension** (paper §4.3): spring + damper + bump stop along the body's up axis at each
-//!    hard point. Its push is the wheel's load W.
+//! 1. **Suspension** (paper §4.3): spring + damper + bump stop, measured along the body's up axis
+//!    and pushing along the ground normal at each hard point. Its push is the wheel's load W.
 //! 2. **Drivetrain** (§4.1–4.2): engine speed from the driven wheels, launch, limiter, gearbox,
 //!    torque curve, wheel torque (eq. 4.1.3) split by the layout.
 //! 3. **Tyres** (§2.1–2.3, §3.1–3.2, §5.4): per wheel a longitudinal row (drive force T/r, plus
@@ -354,7 +354,9 @@ fn axle_steer(spec: &ValidCarSpec, axle: Axle, steer_input: f32) -> [f32; 2] {
     let l = spec.b + spec.c;
     let radius = l / d.abs().tan();
     let half = a.track * 0.5;
-    let inner = (l / (radius - half).max(1e-3)).atan().min(a.max_steer * 1.5);
+    let inner = (l / (radius - half).max(1e-3))
+        .atan()
+        .min(a.max_steer * 1.5);
     let outer = (l / (radius + half)).atan();
     let (inner, outer) = (
         d.abs() + a.ackermann * (inner - d.abs()),
@@ -437,7 +439,11 @@ pub fn step(
                 && c.distance_m.is_finite()
                 && finite3(c.ground_velocity_world)
                 && c.friction.is_finite();
-            let n = if ok { c.normal_world.normalize_or_zero() } else { Vec3::ZERO };
+            let n = if ok {
+                c.normal_world.normalize_or_zero()
+            } else {
+                Vec3::ZERO
+            };
             let up_dot_n = n.dot(up);
             if n == Vec3::ZERO || up_dot_n < 0.05 {
                 out.telemetry.faults.contact |= !ok || n == Vec3::ZERO;
@@ -452,10 +458,14 @@ pub fn step(
                     f.normal = n;
                     f.fwd = fwd;
                     f.left = n.cross(fwd);
-                    f.r_app = r_c - up * r_c.dot(up);
+                    // Tyre forces act at the centre of gravity's height above the ground
+                    // plane; measured along the normal, pitch and roll do not move this point
+                    // along the ground, so a rocking body does not drag its tyres.
+                    f.r_app = r_c - n * r_c.dot(n);
                     f.ground_v = c.ground_velocity_world;
                     f.friction = c.friction.clamp(0.0, 10.0);
-                    f.base_length = (c.distance_m.max(0.0)) - spec.axles[corner.axle().index()].radius;
+                    f.base_length =
+                        (c.distance_m.max(0.0)) - spec.axles[corner.axle().index()].radius;
                     f.up_dot_n = up_dot_n;
                 }
             }
@@ -508,12 +518,22 @@ pub fn step(
             if length < min_len {
                 spring += a.bump_stop * (min_len - length);
             }
-            let c = if rate > 0.0 { a.rebound_damping } else { a.bump_damping };
-            let force = crate::suspension::suspension_force(spring, crate::suspension::damper_force(c, rate)).max(0.0);
+            let c = if rate > 0.0 {
+                a.rebound_damping
+            } else {
+                a.bump_damping
+            };
+            let force = crate::suspension::suspension_force(
+                spring,
+                crate::suspension::damper_force(c, rate),
+            )
+            .max(0.0);
             load[i] = force;
             grounded[i] = force > 0.0;
             grounded_count += grounded[i] as u8;
-            let fv = up * force;
+            // The ground pushes along its normal: a pitched or rolled body then gets no
+            // horizontal push from its own springs (which would make a free-rolling car creep).
+            let fv = fr.normal * force;
             susp_force += fv;
             susp_torque += fr.r_hp.cross(fv);
             imp_hp[i] += fv * h;
@@ -544,11 +564,20 @@ pub fn step(
                 share_sum += spec.drive_share[i];
             }
         }
-        let driven_spin = if share_sum > 0.0 { spin_sum / share_sum } else { 0.0 };
+        let driven_spin = if share_sum > 0.0 {
+            spin_sum / share_sum
+        } else {
+            0.0
+        };
         let v_forward = v.dot(fwd_body);
-        let drive = state
-            .drivetrain
-            .update(spec, input.selector, input.throttle, driven_spin, v_forward, h);
+        let drive = state.drivetrain.update(
+            spec,
+            input.selector,
+            input.throttle,
+            driven_spin,
+            v_forward,
+            h,
+        );
         engine_torque = drive.engine_torque;
 
         // 3. Tyres.
@@ -577,18 +606,29 @@ pub fn step(
             let w_load = load[i];
             let fmax = tyre.mu * fr.friction * w_load;
             limit[i] = fmax * h;
-            let slip = lateral_mu(tyre.model, alpha, tyre.cornering_stiffness, tyre.mu * fr.friction, tyre.mf_b, tyre.mf_c).abs() * w_load;
+            let slip = lateral_mu(
+                tyre.model,
+                alpha,
+                tyre.cornering_stiffness,
+                tyre.mu * fr.friction,
+                tyre.mf_b,
+                tyre.mf_c,
+            )
+            .abs()
+                * w_load;
             let speed = (v_long * v_long + v_lat * v_lat).sqrt();
             let blend = smoothstep(spec.sim.static_speed, spec.sim.slip_speed, speed);
             lat_bound[i] = (fmax + (slip.min(fmax) - fmax) * blend) * h;
-            let brake_t = spec.brake_torque[i] * input.brake + spec.handbrake_torque[i] * input.handbrake;
+            let brake_t =
+                spec.brake_torque[i] * input.brake + spec.handbrake_torque[i] * input.handbrake;
             let rr = rolling_resistance_coefficient(tyre.pressure_pa, v_long.abs()) * w_load;
             let mut res = brake_t / r + rr;
             if drive.park_lock && spec.drive_share[i] > 0.0 {
                 res = fmax;
             }
             resist[i] = res.min(fmax) * h;
-            drive_imp[i] = (drive.wheel_torque * spec.drive_share[i] / r * h).clamp(-limit[i], limit[i]);
+            drive_imp[i] =
+                (drive.wheel_torque * spec.drive_share[i] / r * h).clamp(-limit[i], limit[i]);
             long_rows[i] = Row::new(fr.fwd, fr.r_app, inv_m, &inv_i);
             lat_rows[i] = Row::new(fr.left, fr.r_app, inv_m, &inv_i);
             long_rows[i].apply(drive_imp[i], inv_m, &mut vp, &mut wp);
@@ -658,11 +698,29 @@ pub fn step(
             let a_right = tyre_force.dot(right_body) * inv_m;
             let wl = spec.b + spec.c;
             let dl = longitudinal_transfer(spec.cg_height, wl, m, a_fwd, spec.max_long_transfer);
-            let scale = if g_mag > 0.0 { g_mag / crate::valid::STANDARD_GRAVITY } else { 0.0 };
+            let scale = if g_mag > 0.0 {
+                g_mag / crate::valid::STANDARD_GRAVITY
+            } else {
+                0.0
+            };
             let front_axle = (2.0 * spec.axles[0].static_load * scale - dl).max(0.0);
             let rear_axle = (2.0 * spec.axles[1].static_load * scale + dl).max(0.0);
-            let df = lateral_transfer(a_right, g_mag, front_axle, spec.cg_height, spec.axles[0].track, spec.axles[0].max_lat_transfer);
-            let dr = lateral_transfer(a_right, g_mag, rear_axle, spec.cg_height, spec.axles[1].track, spec.axles[1].max_lat_transfer);
+            let df = lateral_transfer(
+                a_right,
+                g_mag,
+                front_axle,
+                spec.cg_height,
+                spec.axles[0].track,
+                spec.axles[0].max_lat_transfer,
+            );
+            let dr = lateral_transfer(
+                a_right,
+                g_mag,
+                rear_axle,
+                spec.cg_height,
+                spec.axles[1].track,
+                spec.axles[1].max_lat_transfer,
+            );
             // Extra load per wheel; the body is pushed down where the load grows.
             let extra = [-dl * 0.5 + df, -dl * 0.5 - df, dl * 0.5 + dr, dl * 0.5 - dr];
             let mut tau = Vec3::ZERO;
@@ -724,7 +782,12 @@ pub fn step(
         };
         out.forces[4 + i] = ForceAtPoint {
             force_world: imp_tyre[i] * inv_dt,
-            point_world: cog + if frames[i].grounded { frames[i].r_app } else { frames[i].r_hp },
+            point_world: cog
+                + if frames[i].grounded {
+                    frames[i].r_app
+                } else {
+                    frames[i].r_hp
+                },
         };
     }
     out.forces[8] = ForceAtPoint {

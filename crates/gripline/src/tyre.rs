@@ -78,7 +78,14 @@ pub fn lateral_force(mu_wheel: f32, load: f32) -> f32 {
 }
 
 /// μ_wheel for a tyre model.
-pub(crate) fn lateral_mu(model: TyreModel, alpha: f32, cs: f32, mu: f32, mf_b: f32, mf_c: f32) -> f32 {
+pub(crate) fn lateral_mu(
+    model: TyreModel,
+    alpha: f32,
+    cs: f32,
+    mu: f32,
+    mf_b: f32,
+    mf_c: f32,
+) -> f32 {
     match model {
         TyreModel::Linear => lateral_mu_linear(alpha, cs, mu),
         TyreModel::MagicFormula => lateral_mu_magic(alpha, mf_b, mf_c, mu),
@@ -109,7 +116,10 @@ mod tests {
         let ours = slip_angles(v, -vl, w, [d, d, 0.0, 0.0], b, 1.2, [t, t], 0.5)[0];
         // Our v_left argument is the body's left velocity; the paper's V_x is to the right, hence −vl.
         let paper_ours = d - ((-vl + b * w) / (v - t * w / 2.0)).atan();
-        assert!((ours - paper_ours).abs() < 2e-3, "{ours} vs {paper_ours} ({paper})");
+        assert!(
+            (ours - paper_ours).abs() < 2e-3,
+            "{ours} vs {paper_ours} ({paper})"
+        );
     }
 
     #[test]
@@ -117,7 +127,9 @@ mod tests {
         let a = slip_angles(0.0, 0.0, 0.0, [0.6; 4], 1.2, 1.4, [1.5, 1.5], 0.5);
         assert!(a.iter().all(|x| x.is_finite()));
         let spin = slip_angles(0.0, 0.0, 3.0, [0.0; 4], 1.2, 1.4, [1.5, 1.5], 0.5);
-        assert!(spin.iter().all(|x| x.is_finite() && x.abs() <= std::f32::consts::FRAC_PI_2));
+        assert!(spin
+            .iter()
+            .all(|x| x.is_finite() && x.abs() <= std::f32::consts::FRAC_PI_2));
         assert!(slip_angle(0.0, 0.0, 0.5) == 0.0);
     }
 
@@ -125,8 +137,14 @@ mod tests {
     fn lateral_force_below_and_above_the_clamp() {
         // C_cs = 15/rad, μ = 1.0, W = 4000 N. α = 0.03: 0.45·4000 = 1800 N. α = 0.2: clamped, 4000 N.
         assert!((lateral_force(lateral_mu_linear(0.03, 15.0, 1.0), 4000.0) - 1800.0).abs() < 1e-2);
-        assert_eq!(lateral_force(lateral_mu_linear(0.2, 15.0, 1.0), 4000.0), 4000.0);
-        assert_eq!(lateral_force(lateral_mu_linear(-0.2, 15.0, 1.0), 4000.0), -4000.0);
+        assert_eq!(
+            lateral_force(lateral_mu_linear(0.2, 15.0, 1.0), 4000.0),
+            4000.0
+        );
+        assert_eq!(
+            lateral_force(lateral_mu_linear(-0.2, 15.0, 1.0), 4000.0),
+            -4000.0
+        );
     }
 
     #[test]
@@ -135,9 +153,14 @@ mod tests {
         let b = cs / (mu * c);
         let small = 1e-3;
         assert!((lateral_mu_magic(small, b, c, mu) / small - cs).abs() < 0.01);
-        let peak = (0..2000).map(|i| lateral_mu_magic(i as f32 * 1e-3, b, c, mu)).fold(0.0, f32::max);
+        let peak = (0..2000)
+            .map(|i| lateral_mu_magic(i as f32 * 1e-3, b, c, mu))
+            .fold(0.0, f32::max);
         assert!((peak - mu).abs() < 1e-3);
         // Falls off past the peak: at 90° of slip, sin(C·π/2) = 0.853 of peak.
-        assert!((lateral_mu_magic(1.0e6, b, c, mu) - (c * std::f32::consts::FRAC_PI_2).sin()).abs() < 1e-3);
+        assert!(
+            (lateral_mu_magic(1.0e6, b, c, mu) - (c * std::f32::consts::FRAC_PI_2).sin()).abs()
+                < 1e-3
+        );
     }
 }

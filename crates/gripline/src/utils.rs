@@ -72,6 +72,9 @@ mod tests {
         let p = project_on_plane(Vec3::new(1.0, 5.0, 2.0), Vec3::new(0.0, 3.0, 0.0));
         assert_eq!(p, Vec3::new(1.0, 0.0, 2.0));
         assert_eq!(project_on_plane(Vec3::ONE, Vec3::ZERO), Vec3::ZERO);
-        assert_eq!(project_on_plane(Vec3::ONE, Vec3::splat(f32::NAN)), Vec3::ZERO);
+        assert_eq!(
+            project_on_plane(Vec3::ONE, Vec3::splat(f32::NAN)),
+            Vec3::ZERO
+        );
     }
 }

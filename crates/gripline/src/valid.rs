@@ -6,6 +6,7 @@ use glam::Vec3;
 use crate::error::SpecError;
 use crate::frame::{Axle, Corner};
 use crate::spec::{CarSpec, Layout, SuspensionSpec, TyreModel, TyreSpec};
+
 use crate::weight::static_wheel_loads;
 
 /// Standard gravity (m/s²), used for the static loads the spring preload and ride frequency are derived from.
@@ -124,7 +125,10 @@ fn finite(path: &str, v: f32) -> Result<f32, SpecError> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(SpecError::new(path, format!("{} is not a finite number", num(v))))
+        Err(SpecError::new(
+            path,
+            format!("{} is not a finite number", num(v)),
+        ))
     }
 }
 
@@ -142,7 +146,10 @@ fn non_negative(path: &str, v: f32) -> Result<f32, SpecError> {
     if v >= 0.0 {
         Ok(v)
     } else {
-        Err(SpecError::new(path, format!("{} must not be negative", num(v))))
+        Err(SpecError::new(
+            path,
+            format!("{} must not be negative", num(v)),
+        ))
     }
 }
 
@@ -182,7 +189,11 @@ impl CarSpec {
         if cg_height >= height.max(0.0) + 1.0 {
             return Err(SpecError::new(
                 "chassis.cg_height_m",
-                format!("{} is far above the body height {}", num(cg_height), num(height)),
+                format!(
+                    "{} is far above the body height {}",
+                    num(cg_height),
+                    num(height)
+                ),
             ));
         }
         // Paper eq. 3.1.7: the box inertia, overridable per axis.
@@ -394,10 +405,9 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
             corner_mass * (std::f32::consts::TAU * hz).powi(2)
         }
         (None, None) => {
-            return Err(SpecError::new(
-                q("spring_n_per_m"),
-                "is missing: give spring_n_per_m or ride_frequency_hz",
-            ))
+            // parameters.md: generic road car, rear ≈ 12 % above front.
+            let hz = if axle == Axle::Front { 1.2 } else { 1.35 };
+            corner_mass * (std::f32::consts::TAU * hz).powi(2)
         }
     };
     let critical = 2.0 * (spring * corner_mass).sqrt();
@@ -414,12 +424,7 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
             non_negative(&q("bump_damping_n_s_per_m"), bd)?,
             non_negative(&q("rebound_damping_n_s_per_m"), rd)?,
         ),
-        (None, None, None) => {
-            return Err(SpecError::new(
-                q("damping_ratio"),
-                "is missing: give damping_ratio, or bump_damping_n_s_per_m and rebound_damping_n_s_per_m",
-            ))
-        }
+        (None, None, None) => (0.3 * critical * 2.0 / 3.0, 0.3 * critical * 4.0 / 3.0),
         (_, _, Some(_)) => {
             return Err(SpecError::new(
                 q("damping_ratio"),
@@ -513,7 +518,11 @@ fn engine_model(s: &CarSpec) -> Result<EngineModel, SpecError> {
         if rpm <= prev {
             return Err(SpecError::new(
                 path,
-                format!("rpm {} is not above the previous point {}", num(rpm), num(prev)),
+                format!(
+                    "rpm {} is not above the previous point {}",
+                    num(rpm),
+                    num(prev)
+                ),
             ));
         }
         prev = rpm;
@@ -527,7 +536,11 @@ fn engine_model(s: &CarSpec) -> Result<EngineModel, SpecError> {
     if redline_rpm <= idle_rpm {
         return Err(SpecError::new(
             "engine.redline_rpm",
-            format!("{} is not above idle_rpm {}", num(redline_rpm), num(idle_rpm)),
+            format!(
+                "{} is not above idle_rpm {}",
+                num(redline_rpm),
+                num(idle_rpm)
+            ),
         ));
     }
     if redline_rpm > last_rpm + 1.0 {
@@ -597,7 +610,11 @@ fn engine_model(s: &CarSpec) -> Result<EngineModel, SpecError> {
     })
 }
 
-fn gearbox_model(s: &CarSpec, engine: &EngineModel, layout: Layout) -> Result<GearboxModel, SpecError> {
+fn gearbox_model(
+    s: &CarSpec,
+    engine: &EngineModel,
+    layout: Layout,
+) -> Result<GearboxModel, SpecError> {
     let t = &s.transmission;
     if t.gear_ratios.is_empty() {
         return Err(SpecError::new(
@@ -608,7 +625,10 @@ fn gearbox_model(s: &CarSpec, engine: &EngineModel, layout: Layout) -> Result<Ge
     if t.gear_ratios.len() > 32 {
         return Err(SpecError::new(
             "transmission.gear_ratios",
-            format!("has {} gears; at most 32 are supported", t.gear_ratios.len()),
+            format!(
+                "has {} gears; at most 32 are supported",
+                t.gear_ratios.len()
+            ),
         ));
     }
     let mut prev = f32::INFINITY;
@@ -669,7 +689,11 @@ fn gearbox_model(s: &CarSpec, engine: &EngineModel, layout: Layout) -> Result<Ge
     if down_rpm >= up_rpm || down_rpm < 0.0 {
         return Err(SpecError::new(
             "transmission.downshift_rpm",
-            format!("{} must be below upshift_rpm {}", num(down_rpm), num(up_rpm)),
+            format!(
+                "{} must be below upshift_rpm {}",
+                num(down_rpm),
+                num(up_rpm)
+            ),
         ));
     }
     let scale = in_range(
@@ -695,7 +719,10 @@ fn gearbox_model(s: &CarSpec, engine: &EngineModel, layout: Layout) -> Result<Ge
 fn drag_constant(s: &CarSpec, width: f32, height: f32) -> Result<f32, SpecError> {
     let a = &s.aero;
     if let Some(k) = a.drag_constant_kg_per_m {
-        if a.drag_coefficient.is_some() || a.frontal_area_m2.is_some() || a.air_density_kg_m3.is_some() {
+        if a.drag_coefficient.is_some()
+            || a.frontal_area_m2.is_some()
+            || a.air_density_kg_m3.is_some()
+        {
             return Err(SpecError::new(
                 "aero.drag_constant_kg_per_m",
                 "is given together with drag_coefficient, frontal_area_m2 or air_density_kg_m3; use one form",
@@ -704,8 +731,14 @@ fn drag_constant(s: &CarSpec, width: f32, height: f32) -> Result<f32, SpecError>
         return non_negative("aero.drag_constant_kg_per_m", k);
     }
     let cd = non_negative("aero.drag_coefficient", a.drag_coefficient.unwrap_or(0.30))?;
-    let area = positive("aero.frontal_area_m2", a.frontal_area_m2.unwrap_or(0.85 * width * height))?;
-    let rho = non_negative("aero.air_density_kg_m3", a.air_density_kg_m3.unwrap_or(1.225))?;
+    let area = positive(
+        "aero.frontal_area_m2",
+        a.frontal_area_m2.unwrap_or(0.85 * width * height),
+    )?;
+    let rho = non_negative(
+        "aero.air_density_kg_m3",
+        a.air_density_kg_m3.unwrap_or(1.225),
+    )?;
     Ok(crate::forces::drag_constant(cd, area, rho))
 }
 

@@ -28,7 +28,14 @@ pub fn longitudinal_transfer(h: f32, wheelbase: f32, mass: f32, a_forward: f32, 
 /// load W_1+W_2 after longitudinal transfer, `track` this axle's own track (ERRATA 3). A positive
 /// result moves load from the right wheel to the left one: in a right-hand turn the acceleration
 /// points right and the left (outer) wheels are loaded.
-pub fn lateral_transfer(a_right: f32, gravity: f32, axle_load: f32, h: f32, track: f32, max: f32) -> f32 {
+pub fn lateral_transfer(
+    a_right: f32,
+    gravity: f32,
+    axle_load: f32,
+    h: f32,
+    track: f32,
+    max: f32,
+) -> f32 {
     if gravity <= 0.0 || !gravity.is_finite() {
         return 0.0;
     }
@@ -81,13 +88,29 @@ mod tests {
         // h = 0.46, L = 2.416, M = 1393, a = 4 m/s²: 0.46/2.416·1393·4 = 1060.9 N to the rear.
         let d = longitudinal_transfer(0.46, 2.416, 1393.0, 4.0, 1.0e9);
         assert!((d - 1060.9).abs() < 0.5, "{d}");
-        assert_eq!(longitudinal_transfer(0.46, 2.416, 1393.0, 4.0, 500.0), 500.0);
-        assert_eq!(longitudinal_transfer(0.46, 2.416, 1393.0, -40.0, 500.0), -500.0);
+        assert_eq!(
+            longitudinal_transfer(0.46, 2.416, 1393.0, 4.0, 500.0),
+            500.0
+        );
+        assert_eq!(
+            longitudinal_transfer(0.46, 2.416, 1393.0, -40.0, 500.0),
+            -500.0
+        );
     }
 
     #[test]
     fn accelerating_loads_the_rear() {
-        let w = wheel_loads(1000.0, 9.81, 1.25, 1.25, 0.5, [1.5, 1.5], 5.0, 0.0, [f32::MAX; 3]);
+        let w = wheel_loads(
+            1000.0,
+            9.81,
+            1.25,
+            1.25,
+            0.5,
+            [1.5, 1.5],
+            5.0,
+            0.0,
+            [f32::MAX; 3],
+        );
         assert!(w[2] > w[0] && w[3] > w[1]);
         assert!((w.iter().sum::<f32>() - 9810.0).abs() < 0.1);
     }
@@ -97,8 +120,21 @@ mod tests {
         // Right turn, a = 0.8 g, axle load 6000 N, h = 0.5, t = 1.5: 0.8·6000·0.5/1.5 = 1600 N to the left.
         let d = lateral_transfer(0.8 * 9.81, 9.81, 6000.0, 0.5, 1.5, 1.0e9);
         assert!((d - 1600.0).abs() < 0.1, "{d}");
-        let w = wheel_loads(1000.0, 9.81, 1.25, 1.25, 0.5, [1.5, 1.6], 0.0, 3.0, [f32::MAX; 3]);
-        assert!(w[0] > w[1] && w[2] > w[3], "left (outer) wheels gain in a right turn");
+        let w = wheel_loads(
+            1000.0,
+            9.81,
+            1.25,
+            1.25,
+            0.5,
+            [1.5, 1.6],
+            0.0,
+            3.0,
+            [f32::MAX; 3],
+        );
+        assert!(
+            w[0] > w[1] && w[2] > w[3],
+            "left (outer) wheels gain in a right turn"
+        );
         // Per-axle track: the rear (wider) transfers less: 3/9.81·4905·0.5/1.6 vs /1.5.
         assert!(((w[2] - w[3]) / 2.0 - 3.0 / 9.81 * 4905.0 * 0.5 / 1.6).abs() < 0.1);
         assert_eq!(lateral_transfer(9.0, 9.81, 6000.0, 0.5, 1.5, 300.0), 300.0);

@@ -1,0 +1,586 @@
+//! The car model against physics computed by hand, run on analytic ground without a physics engine.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use glam::Vec3;
+use gripline::engine::{engine_speed_from_road, rpm};
+use gripline::forces::rolling_resistance_coefficient;
+use gripline::sandbox::{FlatGround, InclinedPlane, Sandbox};
+use gripline::spec::Layout;
+use gripline::{load_car_file, CarSpec, Corner, DriverInput, Gear, Selector, ValidCarSpec};
+
+fn car(name: &str) -> ValidCarSpec {
+    load_car_file(format!(
+        "{}/../../cars/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+}
+
+fn full_throttle() -> DriverInput {
+    DriverInput {
+        throttle: 1.0,
+        ..Default::default()
+    }
+}
+
+fn settle<G: gripline::sandbox::Ground>(sim: &mut Sandbox<G>, seconds: f32, dt: f32) {
+    let n = (seconds / dt) as usize;
+    for _ in 0..n {
+        sim.step(&DriverInput::default(), dt);
+    }
+}
+
+#[test]
+fn at_rest_the_springs_carry_the_weight_and_the_car_stays_put() {
+    for name in ["boxster-s-2004", "mustang-gt-2015"] {
+        let spec = car(name);
+        let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+        let start = sim.chassis().position_world;
+        settle(&mut sim, 10.0, 1.0 / 60.0);
+        let up: f32 = sim.output().forces[..4]
+            .iter()
+            .map(|f| f.force_world.y)
+            .sum();
+        let weight = spec.mass() * 9.81;
+        assert!(
+            (up - weight).abs() < 0.01 * weight,
+            "{name}: springs {up} N vs m·g {weight} N"
+        );
+        let drift = (sim.chassis().position_world - start).length();
+        assert!(drift < 1e-3, "{name}: drifted {drift} m");
+        assert!(sim.chassis().linear_velocity_world.length() < 1e-3);
+        // The centre of gravity rests at the spec's height: CoG height is above the ground, not the world.
+        assert!((sim.chassis().position_world.y - spec.cg_height()).abs() < 2e-3);
+    }
+}
+
+/// Drive force minus resistance at speed v in a gear, from the car's own curve (for the top-speed solve).
+fn net_force(spec: &ValidCarSpec, gear: usize, v: f32) -> f32 {
+    let ratio = spec.gear_ratios()[gear] * spec.final_drive();
+    let r = spec.wheel_radius(Corner::RearLeft);
+    let w = engine_speed_from_road(v, ratio, 1.0, r);
+    let drive = spec.engine_torque(w) * ratio * (1.0 - spec.drivetrain_loss()) / r;
+    let loads = spec.static_wheel_loads();
+    let rr: f32 = Corner::ALL
+        .iter()
+        .map(|&c| loads[c.index()] * rolling_resistance_coefficient(spec.tyre_pressure(c), v))
+        .sum();
+    drive - rr - spec.drag_constant() * v * v
+}
+
+#[test]
+fn full_throttle_boxster_shifts_up_one_by_one_and_reaches_the_drag_limit() {
+    let spec = car("boxster-s-2004");
+    let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+    settle(&mut sim, 2.0, 1.0 / 120.0);
+    let dt = 1.0 / 120.0;
+    let mut gear = 0;
+    let mut prev_speed = 0.0f32;
+    let mut prev_engine = 0.0;
+    let mut shift_start_speed = None;
+    for _ in 0..(150.0 / dt) as usize {
+        sim.step(&full_throttle(), dt);
+        let t = sim.telemetry();
+        let g = t.gear.number();
+        if g != gear {
+            assert_eq!(g, gear + 1, "gears go up one at a time");
+            if gear >= 1 {
+                // The shift began at the set rpm: the engine was at the upshift speed.
+                assert!(
+                    (prev_engine - spec.upshift_speed()).abs() < 0.02 * spec.upshift_speed(),
+                    "shift {gear}->{g} at {} rpm, set {} rpm",
+                    rpm(prev_engine),
+                    rpm(spec.upshift_speed())
+                );
+            }
+            gear = g;
+        }
+        if t.shifting {
+            // Clutch open: only drag and rolling resistance act, so the car may lose at most
+            // (k·v² + 0.02·m·g)/m·dt per step.
+            let v = prev_speed;
+            let crr = rolling_resistance_coefficient(2.0e5, v).max(rolling_resistance_coefficient(
+                spec.tyre_pressure(Corner::FrontLeft),
+                v,
+            ));
+            let max_loss =
+                (spec.drag_constant() * v * v + crr * spec.mass() * 9.81) / spec.mass() * dt;
+            assert!(t.speed_m_s >= prev_speed - max_loss * 1.05);
+            shift_start_speed.get_or_insert(prev_speed);
+        } else {
+            assert!(
+                t.speed_m_s >= prev_speed - 1e-4,
+                "speed fell in gear {g}: {prev_speed} -> {}",
+                t.speed_m_s
+            );
+            shift_start_speed = None;
+            prev_engine = t.engine_speed_rad_s;
+        }
+        prev_speed = t.speed_m_s;
+    }
+    assert_eq!(gear, spec.gear_ratios().len() as i32, "ends in top gear");
+    // Solve drive force = rolling resistance + drag in top gear by bisection.
+    let top = spec.gear_ratios().len() - 1;
+    let (mut lo, mut hi) = (30.0f32, 120.0f32);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if net_force(&spec, top, mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let v_eq = 0.5 * (lo + hi);
+    let v = sim.telemetry().speed_m_s;
+    assert!(
+        (v - v_eq).abs() < 0.02 * v_eq,
+        "top speed {} km/h vs equilibrium {} km/h",
+        v * 3.6,
+        v_eq * 3.6
+    );
+}
+
+#[test]
+fn engine_speed_in_gear_follows_eq_4_1_1() {
+    let spec = car("boxster-s-2004");
+    let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+    for _ in 0..(3.0 * 120.0) as usize {
+        sim.step(&full_throttle(), 1.0 / 120.0);
+    }
+    while sim.telemetry().shifting || sim.telemetry().clutch_slipping {
+        sim.step(&full_throttle(), 1.0 / 120.0);
+    }
+    let t = *sim.telemetry();
+    let Gear::Forward(k) = t.gear else {
+        panic!("not in a forward gear")
+    };
+    let v = sim.forward_speed();
+    let expect = engine_speed_from_road(
+        v,
+        spec.gear_ratios()[k as usize - 1],
+        spec.final_drive(),
+        spec.wheel_radius(Corner::RearLeft),
+    );
+    assert!(
+        (t.engine_speed_rad_s - expect).abs() < 0.01 * expect,
+        "{} vs {}",
+        rpm(t.engine_speed_rad_s),
+        rpm(expect)
+    );
+}
+
+#[test]
+fn at_standstill_the_engine_idles_or_holds_launch_speed() {
+    let spec = car("boxster-s-2004");
+    let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+    let hold = DriverInput {
+        brake: 1.0,
+        ..Default::default()
+    };
+    sim.step(&hold, 1.0 / 60.0);
+    assert!((sim.telemetry().engine_speed_rad_s - spec.idle()).abs() < 1.0);
+    // Full throttle against the brake: the clutch slips at the launch speed (peak torque, 4600 rpm).
+    let both = DriverInput {
+        throttle: 1.0,
+        brake: 1.0,
+        ..Default::default()
+    };
+    for _ in 0..30 {
+        sim.step(&both, 1.0 / 60.0);
+    }
+    let t = sim.telemetry();
+    assert!(t.clutch_slipping);
+    assert!((rpm(t.engine_speed_rad_s) - 4600.0).abs() < 1.0);
+    assert!(
+        sim.forward_speed().abs() < 1e-3,
+        "the brakes hold the launch torque"
+    );
+}
+
+fn braking_distance(spec: &ValidCarSpec, dt: f32) -> (f32, f32) {
+    let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+    settle(&mut sim, 1.0, dt);
+    let v0 = 100.0 / 3.6;
+    let fwd = sim.chassis().rotation * Vec3::NEG_Z;
+    sim.chassis_mut().linear_velocity_world = fwd * v0;
+    let start = sim.chassis().position_world;
+    let brake = DriverInput {
+        brake: 1.0,
+        ..Default::default()
+    };
+    let mut min_speed = f32::MAX;
+    let mut stopped_at = None;
+    for i in 0..(15.0 / dt) as usize {
+        sim.step(&brake, dt);
+        let v = sim.forward_speed();
+        min_speed = min_speed.min(v);
+        if stopped_at.is_none() && v.abs() < 1e-3 {
+            stopped_at = Some(i);
+        }
+    }
+    assert!(stopped_at.is_some());
+    ((sim.chassis().position_world - start).dot(fwd), min_speed)
+}
+
+#[test]
+fn braking_from_100_stops_near_v2_over_2_mu_g_and_never_reverses() {
+    for name in ["boxster-s-2004", "mustang-gt-2015"] {
+        let spec = car(name);
+        let mu = spec.max_grip(Corner::FrontLeft);
+        let v0 = 100.0f32 / 3.6;
+        let ideal = v0 * v0 / (2.0 * mu * 9.81);
+        for dt in [1.0 / 30.0, 1.0 / 60.0, 1.0 / 240.0] {
+            let (d, min_speed) = braking_distance(&spec, dt);
+            assert!(
+                (d - ideal).abs() < 0.05 * ideal,
+                "{name} dt {dt}: {d} m vs {ideal} m"
+            );
+            assert!(min_speed > -1e-3, "{name} reversed: {min_speed} m/s");
+        }
+    }
+}
+
+#[test]
+fn a_left_steer_yaws_left() {
+    let spec = car("mustang-gt-2015");
+    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let fwd = sim.chassis().rotation * Vec3::NEG_Z;
+    sim.chassis_mut().linear_velocity_world = fwd * 15.0;
+    let left = DriverInput {
+        steer: 0.3,
+        ..Default::default()
+    };
+    for _ in 0..120 {
+        sim.step(&left, 1.0 / 60.0);
+    }
+    assert!(
+        sim.chassis().angular_velocity_world.y > 0.1,
+        "yaw rate {}",
+        sim.chassis().angular_velocity_world.y
+    );
+    let heading = sim.chassis().rotation * Vec3::NEG_Z;
+    assert!(heading.x < -0.3, "the car faces left of −Z: {heading:?}");
+    assert!(sim.chassis().position_world.x < -1.0);
+    assert!(sim.telemetry().wheels[0].steer_rad > 0.0);
+}
+
+#[test]
+fn steady_cornering_never_exceeds_mu_g() {
+    let spec = car("mustang-gt-2015");
+    let mu = spec.max_grip(Corner::FrontLeft);
+    for steer in [0.1, 0.3, 1.0] {
+        let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+        let fwd = sim.chassis().rotation * Vec3::NEG_Z;
+        sim.chassis_mut().linear_velocity_world = fwd * 20.0;
+        let input = DriverInput {
+            steer,
+            throttle: 0.25,
+            selector: Selector::Manual(2),
+            ..Default::default()
+        };
+        let mut peak = 0.0f32;
+        for i in 0..(12.0 * 120.0) as usize {
+            sim.step(&input, 1.0 / 120.0);
+            if i > 6 * 120 {
+                // Centripetal acceleration of the path: |v × ω| projected on the ground plane.
+                let c = sim.chassis();
+                let a = c.linear_velocity_world.cross(c.angular_velocity_world);
+                peak = peak.max(Vec3::new(a.x, 0.0, a.z).length());
+            }
+        }
+        assert!(
+            peak <= mu * 9.81 * 1.01,
+            "steer {steer}: {peak} m/s² > μ·g = {}",
+            mu * 9.81
+        );
+        assert!(peak > 0.5, "it corners");
+    }
+}
+
+#[test]
+fn a_hard_right_then_left_at_50_does_not_spin_the_car() {
+    let spec = CarSpec::default().validate().unwrap();
+    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let fwd = sim.chassis().rotation * Vec3::NEG_Z;
+    sim.chassis_mut().linear_velocity_world = fwd * (50.0 / 3.6);
+    let dt = 1.0 / 60.0;
+    let mut max_slip = 0.0f32;
+    for (steer, secs) in [(-1.0, 1.0), (1.0, 1.0), (0.0, 3.0)] {
+        let input = DriverInput {
+            steer,
+            ..Default::default()
+        };
+        for _ in 0..(secs / dt) as usize {
+            sim.step(&input, dt);
+            let c = sim.chassis();
+            let local = c.rotation.inverse() * c.linear_velocity_world;
+            if local.z.abs() > 1.0 {
+                max_slip = max_slip.max((local.x / -local.z).atan().abs());
+            }
+        }
+    }
+    assert!(
+        max_slip.to_degrees() < 15.0,
+        "body slip reached {}°",
+        max_slip.to_degrees()
+    );
+    assert!(
+        sim.chassis().angular_velocity_world.y.abs() < 0.05,
+        "still yawing"
+    );
+    assert!(sim.forward_speed() > 5.0, "still driving forward");
+}
+
+#[test]
+fn everything_at_once_at_standstill_stays_finite() {
+    let spec = car("boxster-s-2004");
+    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let all = DriverInput {
+        throttle: 1.0,
+        brake: 1.0,
+        steer: 1.0,
+        handbrake: 1.0,
+        selector: Selector::Drive,
+    };
+    for dt in [1.0 / 30.0, 1.0 / 1000.0] {
+        for _ in 0..200 {
+            let out = sim.step(&all, dt);
+            assert!(
+                out.linear_velocity_world.is_finite() && out.angular_velocity_world.is_finite()
+            );
+            for w in out.telemetry.wheels {
+                assert!(
+                    w.slip_angle_rad.is_finite()
+                        && w.load_n.is_finite()
+                        && w.lateral_force_n.is_finite()
+                );
+            }
+            assert!(out.forces.iter().all(|f| f.force_world.is_finite()));
+        }
+    }
+    assert!(sim.chassis().position_world.is_finite());
+}
+
+#[test]
+fn turning_on_the_spot_keeps_slip_angles_finite() {
+    let spec = car("boxster-s-2004");
+    let mut sim = Sandbox::new(spec, FlatGround::default());
+    sim.chassis_mut().angular_velocity_world = Vec3::new(0.0, 2.0, 0.0);
+    let input = DriverInput {
+        steer: 1.0,
+        ..Default::default()
+    };
+    for _ in 0..120 {
+        let out = sim.step(&input, 1.0 / 60.0);
+        assert!(out
+            .telemetry
+            .wheels
+            .iter()
+            .all(|w| w.slip_angle_rad.is_finite()));
+    }
+    // The tyres stop the spin: static friction at low speed, not a singular slip angle.
+    assert!(sim.chassis().angular_velocity_world.y.abs() < 0.05);
+}
+
+#[test]
+fn parked_on_a_30_percent_grade_with_the_handbrake_does_not_creep() {
+    for name in ["boxster-s-2004", "mustang-gt-2015"] {
+        for (yaw, facing) in [(0.0, "uphill"), (std::f32::consts::PI, "downhill")] {
+            let ground = InclinedPlane::new(0.3, Vec3::NEG_Z);
+            let mut sim = Sandbox::new(car(name), ground);
+            sim.place(Vec3::ZERO, yaw);
+            let park = DriverInput {
+                handbrake: 1.0,
+                ..Default::default()
+            };
+            let dt = 1.0 / 60.0;
+            for _ in 0..60 {
+                sim.step(&park, dt);
+            }
+            let start = sim.chassis().position_world;
+            for _ in 0..(60.0 / dt) as usize {
+                sim.step(&park, dt);
+            }
+            let creep = (sim.chassis().position_world - start).length();
+            assert!(
+                creep < 0.01,
+                "{name} facing {facing}: crept {creep} m in 60 s"
+            );
+        }
+    }
+}
+
+#[test]
+fn braking_moves_load_to_the_front_as_eq_4_1_8_says() {
+    let spec = car("mustang-gt-2015");
+    let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+    settle(&mut sim, 1.0, 1.0 / 120.0);
+    let fwd = sim.chassis().rotation * Vec3::NEG_Z;
+    sim.chassis_mut().linear_velocity_world = fwd * 30.0;
+    let brake = DriverInput {
+        brake: 0.5,
+        ..Default::default()
+    };
+    for _ in 0..120 {
+        sim.step(&brake, 1.0 / 120.0);
+    }
+    let t = *sim.telemetry();
+    let a_fwd = -t.acceleration_body.z;
+    assert!(a_fwd < -3.0, "decelerating: {a_fwd}");
+    // eq. 4.1.8: ΔW = h/L·M·a; front wheels each gain ΔW/2 over their static load.
+    let dw = spec.cg_height() / spec.wheelbase() * spec.mass() * a_fwd;
+    assert!((t.longitudinal_transfer_n - dw).abs() < 0.02 * dw.abs());
+    let static_f = spec.static_wheel_loads()[0];
+    let front = 0.5 * (t.wheels[0].load_n + t.wheels[1].load_n);
+    assert!(
+        (front - (static_f - dw / 2.0)).abs() < 0.05 * static_f,
+        "front {front} vs {}",
+        static_f - dw / 2.0
+    );
+    // The nose dives: the front springs compress more than the rear.
+    assert!(t.wheels[0].compression_m > t.wheels[2].compression_m);
+}
+
+#[test]
+fn the_yaw_torque_of_the_tyre_forces_is_eq_3_1_5() {
+    use gripline::{ChassisState, Sensed, WheelContact};
+    // A level car at 20 m/s sliding 1 m/s to the right, yawing 0.1 rad/s left, steering left, on
+    // flat ground with every suspension at rest: one step by hand-built contacts.
+    let spec = car("mustang-gt-2015");
+    let chassis = ChassisState {
+        position_world: Vec3::new(0.0, spec.cg_height(), 0.0),
+        linear_velocity_world: Vec3::new(1.0, 0.0, -20.0),
+        angular_velocity_world: Vec3::new(0.0, 0.1, 0.0),
+        ..Default::default()
+    };
+    let mut contacts = [None; 4];
+    for c in Corner::ALL {
+        let hp = chassis.position_world + spec.hardpoint(c);
+        let d = spec.rest_length(c) + spec.wheel_radius(c);
+        contacts[c.index()] = Some(WheelContact::new(hp - Vec3::Y * d, Vec3::Y, d));
+    }
+    let sensed = Sensed {
+        chassis,
+        contacts,
+        gravity_world: Vec3::new(0.0, -9.81, 0.0),
+    };
+    let mut state = gripline::CarState::default();
+    let input = DriverInput {
+        steer: 0.15,
+        ..Default::default()
+    };
+    let out = gripline::step(&spec, &mut state, &input, &sensed, 1.0 / 120.0);
+    let cog = chassis.position_world;
+    // Yaw part of Σ r × F over the four tyre forces (paper §5.3) ...
+    let yaw: f32 = out.forces[4..8]
+        .iter()
+        .map(|f| (f.point_world - cog).cross(f.force_world).y)
+        .sum();
+    // ... against eq. 3.1.5 from the lateral forces and steer angles.
+    let t = out.telemetry;
+    let planar = gripline::dynamics::PlanarTyreForces {
+        lateral: t.wheels.map(|w| w.lateral_force_n),
+        steer: t.wheels.map(|w| w.steer_rad),
+    };
+    let eq = gripline::dynamics::yaw_torque(
+        &planar,
+        spec.cg_to_front_axle(),
+        spec.cg_to_rear_axle(),
+        spec.track(gripline::Axle::Front),
+    );
+    // Eq. 3.1.5 leaves out the couple of the longitudinal (rolling-resistance) forces: ≤ 2·60 N × 0.8 m.
+    assert!((yaw - eq).abs() < 100.0, "r×F {yaw} vs eq. 3.1.5 {eq}");
+    assert!(eq.abs() > 1000.0, "a real yaw torque: {eq}");
+    // The lateral forces follow eq. 3.1.2–3.1.3 from the telemetry slip angles (below the clamp).
+    for w in t.wheels {
+        let expect = gripline::tyre::lateral_force(
+            gripline::tyre::lateral_mu_linear(w.slip_angle_rad, 15.0, 1.1),
+            w.load_n,
+        );
+        assert!(
+            (w.lateral_force_n - expect).abs() < 0.01 * expect.abs() + 1.0,
+            "{} vs {}",
+            w.lateral_force_n,
+            expect
+        );
+    }
+}
+
+#[test]
+fn every_layout_drives_its_own_wheels() {
+    for layout in [Layout::Rwd, Layout::Fwd, Layout::Awd] {
+        let mut spec = CarSpec::default();
+        spec.drivetrain.layout = layout;
+        let spec = spec.validate().unwrap();
+        let mut sim = Sandbox::new(spec, FlatGround::default());
+        for _ in 0..60 {
+            sim.step(&full_throttle(), 1.0 / 60.0);
+        }
+        let t = sim.telemetry();
+        let front = t.wheels[0].longitudinal_force_n;
+        let rear = t.wheels[2].longitudinal_force_n;
+        match layout {
+            Layout::Rwd => assert!(rear > 1000.0 && front < 100.0, "{front} {rear}"),
+            Layout::Fwd => assert!(front > 1000.0 && rear < 100.0, "{front} {rear}"),
+            Layout::Awd => assert!(front > 500.0 && rear > 500.0, "{front} {rear}"),
+        }
+        assert!(sim.forward_speed() > 3.0);
+    }
+}
+
+#[test]
+fn reverse_drives_backwards() {
+    let spec = car("mustang-gt-2015");
+    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let input = DriverInput {
+        throttle: 0.5,
+        selector: Selector::Reverse,
+        ..Default::default()
+    };
+    for _ in 0..120 {
+        sim.step(&input, 1.0 / 60.0);
+    }
+    assert_eq!(sim.telemetry().gear, Gear::Reverse);
+    assert!(sim.forward_speed() < -2.0, "{}", sim.forward_speed());
+}
+
+#[test]
+fn the_rev_limiter_cuts_torque_but_does_not_clamp_speed() {
+    let spec = car("boxster-s-2004");
+    // Downhill in first: gravity pushes the engine past the redline; the limiter cuts torque.
+    let ground = InclinedPlane::new(0.3, Vec3::Z);
+    let mut sim = Sandbox::new(spec.clone(), ground);
+    let input = DriverInput {
+        throttle: 1.0,
+        selector: Selector::Manual(1),
+        ..Default::default()
+    };
+    let mut over = false;
+    for _ in 0..(20.0 * 60.0) as usize {
+        sim.step(&input, 1.0 / 60.0);
+        let t = sim.telemetry();
+        if t.engine_speed_rad_s > spec.redline() * 1.01 {
+            over = true;
+            assert!(t.limiter);
+            assert!(t.engine_torque_nm <= 0.0);
+        }
+    }
+    assert!(over, "gravity took the engine past the redline");
+}
+
+#[test]
+fn airborne_the_lowered_centre_of_mass_rights_the_car() {
+    let mut spec = CarSpec::default();
+    spec.chassis.airborne_cg_drop_m = 0.5;
+    let spec = spec.validate().unwrap();
+    let mut sim = Sandbox::new(spec, FlatGround::default());
+    sim.chassis_mut().position_world.y = 50.0;
+    sim.chassis_mut().rotation = glam::Quat::from_rotation_z(0.5);
+    for _ in 0..30 {
+        sim.step(&DriverInput::default(), 1.0 / 60.0);
+    }
+    // Rolled right-side-up (positive roll about +Z), the righting torque rolls it back: ω_z < 0.
+    assert!(sim.chassis().angular_velocity_world.z < -0.1);
+    assert_eq!(sim.telemetry().grounded_wheels, 0);
+}
