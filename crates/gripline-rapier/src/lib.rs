@@ -1,1 +1,30 @@
-//! gripline-rapier
+//! # gripline-rapier — gripline cars in a Rapier world
+//!
+//! The world adapter of gripline's step contract: each step a [`RapierCar`] casts one ray (or a
+//! sphere or cylinder) per wheel against the world's colliders — never its own chassis or
+//! sensors — builds the [`gripline::WheelContact`]s, runs the core step, and applies the result
+//! to the chassis body as impulses at points, with the reactions pushed onto dynamic ground
+//! bodies. Rapier then integrates and resolves every collision: walls, ramps, other cars, props.
+//!
+//! ```
+//! use gripline_rapier::{World, rapier3d::prelude::*};
+//!
+//! let mut world = World::new();
+//! world.add_ground_cuboid(200.0, 200.0, 1.0);
+//! let spec = gripline::CarSpec::default().validate().unwrap();
+//! let car = world.spawn_car(spec, glam::Vec3::ZERO, 0.0, Default::default());
+//! world.settle(1.0, 1.0 / 60.0);
+//! world.set_input(car, gripline::DriverInput { throttle: 1.0, ..Default::default() });
+//! for _ in 0..120 {
+//!     world.step(1.0 / 60.0);
+//! }
+//! assert!(world.car(car).telemetry().speed_m_s > 5.0);
+//! ```
+#![warn(missing_docs)]
+
+mod car;
+mod world;
+
+pub use car::{CarOptions, RapierCar, SurfaceFriction, WheelCast};
+pub use rapier3d;
+pub use world::{CarId, World};

@@ -18,9 +18,10 @@ pub fn from_rpm(rpm: f32) -> f32 {
 ///
 /// ```
 /// use gripline::engine::{engine_speed_from_road, rpm};
-/// // 30 m/s in a 1.0 gear with a 3.44 final drive on 0.3186 m wheels: 3091.7 rpm.
+/// // 30 m/s in a 1.0 gear with a 3.44 final drive on 0.3186 m wheels:
+/// // 30·60·1.0·3.44/(2π·0.3186) = 3093.2 rpm.
 /// let w = engine_speed_from_road(30.0, 1.0, 3.44, 0.3186);
-/// assert!((rpm(w) - 3091.7).abs() < 0.5);
+/// assert!((rpm(w) - 3093.2).abs() < 0.5);
 /// ```
 pub fn engine_speed_from_road(
     v_forward: f32,

@@ -86,7 +86,7 @@ pub use input::{DriverInput, Selector};
 pub use load::{load_car_file, load_car_str};
 pub use spec::CarSpec;
 pub use step::{
-    step, Car, CarState, ChassisState, Faults, ForceAtPoint, Sensed, StepOutput, Telemetry,
+    step, Anchor, Car, CarState, ChassisState, Faults, ForceAtPoint, Sensed, StepOutput, Telemetry,
     WheelContact, WheelState, WheelTelemetry,
 };
 pub use valid::{ValidCarSpec, MAX_CAR_FILE_BYTES, RAD_S_PER_RPM, STANDARD_GRAVITY};

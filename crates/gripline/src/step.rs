@@ -118,6 +118,17 @@ pub struct WheelState {
     pub rotation: f32,
 }
 
+/// Where a standing car holds on to the ground: its pose when every grounded tyre came to rest.
+/// The tyres pull the car back toward it, so a parked car cannot creep whatever the host's
+/// integrator does. One rigid anchor (not one per tyre) so the tyres never fight each other.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Anchor {
+    /// Centre of gravity when anchored (m).
+    pub position_world: Vec3,
+    /// Orientation when anchored.
+    pub rotation: Quat,
+}
+
 /// The car's runtime state. Holds no spec values.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CarState {
@@ -125,6 +136,8 @@ pub struct CarState {
     pub drivetrain: DrivetrainState,
     /// Wheels in [`Corner`] order.
     pub wheels: [WheelState; 4],
+    /// The static-friction anchor, while the car stands still.
+    pub anchor: Option<Anchor>,
 }
 
 /// Non-finite or out-of-contract values the step met and neutralised.
@@ -210,6 +223,13 @@ pub struct Telemetry {
     /// Faults met this step.
     pub faults: Faults,
 }
+
+/// Time constant of the static-friction anchor (s).
+const ANCHOR_TIME: f32 = 0.1;
+/// A tyre slower than this (m/s) on still ground takes an anchor.
+const ANCHOR_SPEED: f32 = 1.0e-3;
+/// A tyre that has slid this far from its anchor lets go of it (m).
+const ANCHOR_RELEASE: f32 = 0.05;
 
 /// Forces at points: suspension + weight-transfer couple at the four hard points, the four tyre
 /// forces, and drag at the centre of gravity.
@@ -453,14 +473,16 @@ pub fn step(
                 let heading = fwd_body * co - right_body * s;
                 let fwd = (heading - n * heading.dot(n)).normalize_or_zero();
                 if fwd != Vec3::ZERO {
-                    let r_c = c.point_world - cog;
+                    // The wheel's body-frame (x, z) at the centre of gravity's height, in the
+                    // ground plane: pitching and rolling do not move it along the ground.
+                    let hp = spec.hardpoints[i];
+                    let r_c = rot * Vec3::new(hp.x, 0.0, hp.z);
                     f.grounded = true;
                     f.normal = n;
                     f.fwd = fwd;
                     f.left = n.cross(fwd);
-                    // Tyre forces act at the centre of gravity's height above the ground
-                    // plane; measured along the normal, pitch and roll do not move this point
-                    // along the ground, so a rocking body does not drag its tyres.
+                    // Tyre forces act there, so a rocking body neither drags its tyres nor
+                    // moves its static anchors.
                     f.r_app = r_c - n * r_c.dot(n);
                     f.ground_v = c.ground_velocity_world;
                     f.friction = c.friction.clamp(0.0, 10.0);
@@ -488,6 +510,9 @@ pub fn step(
     let mut dl_tel = 0.0;
     let mut dlat_tel = [0.0; 2];
     let mut engine_torque = 0.0;
+    let mut cog_offset = Vec3::ZERO;
+    // Static-friction anchors pull a standing tyre back to where it stopped with this time constant.
+    let anchor_rate = 1.0 - (-h / ANCHOR_TIME).exp();
 
     for _ in 0..n_sub {
         // 1. Suspension (eqs. 4.1.4–4.1.6).
@@ -589,6 +614,9 @@ pub fn step(
         let mut drive_imp = [0.0f32; 4];
         let mut acc_long = [0.0f32; 4];
         let mut acc_lat = [0.0f32; 4];
+        let mut target_long = [0.0f32; 4];
+        let mut target_lat = [0.0f32; 4];
+        let mut speeds = [f32::MAX; 4];
         for corner in Corner::ALL {
             let i = corner.index();
             if !grounded[i] {
@@ -627,11 +655,53 @@ pub fn step(
                 res = fmax;
             }
             resist[i] = res.min(fmax) * h;
+            speeds[i] = speed;
             drive_imp[i] =
                 (drive.wheel_torque * spec.drive_share[i] / r * h).clamp(-limit[i], limit[i]);
             long_rows[i] = Row::new(fr.fwd, fr.r_app, inv_m, &inv_i);
             lat_rows[i] = Row::new(fr.left, fr.r_app, inv_m, &inv_i);
             long_rows[i].apply(drive_imp[i], inv_m, &mut vp, &mut wp);
+        }
+        // Static anchor (§5.4 at the position level): once every grounded tyre stands still on
+        // still ground, the rows aim to bring the car back to that pose.
+        let any = grounded.iter().any(|&g| g);
+        let mut all_still = any;
+        let mut any_fast = false;
+        for i in 0..4 {
+            if grounded[i] {
+                all_still &= speeds[i] < ANCHOR_SPEED && frames[i].ground_v.length_squared() < 1e-6;
+                any_fast |= speeds[i] > spec.sim.static_speed;
+            }
+        }
+        let cog_now = cog + cog_offset;
+        if !any || any_fast {
+            state.anchor = None;
+        } else if let Some(a) = state.anchor {
+            let mut release = false;
+            for i in 0..4 {
+                if !grounded[i] {
+                    continue;
+                }
+                let fr = &frames[i];
+                let hp = spec.hardpoints[i];
+                let local = Vec3::new(hp.x, 0.0, hp.z);
+                let then = a.position_world + a.rotation * local;
+                let now = cog_now + rot * local;
+                let e = now - then;
+                release |= e.length() > ANCHOR_RELEASE;
+                target_long[i] = -anchor_rate * fr.fwd.dot(e) / h;
+                target_lat[i] = -anchor_rate * fr.left.dot(e) / h;
+            }
+            if release {
+                state.anchor = None;
+                target_long = [0.0; 4];
+                target_lat = [0.0; 4];
+            }
+        } else if all_still {
+            state.anchor = Some(Anchor {
+                position_world: cog_now,
+                rotation: rot,
+            });
         }
         for _ in 0..spec.sim.iterations {
             let mut change = 0.0f32;
@@ -641,14 +711,14 @@ pub fn step(
                 }
                 let g = frames[i].ground_v;
                 let lr = &long_rows[i];
-                let vel = lr.velocity(vp, wp, g);
+                let vel = lr.velocity(vp, wp, g) - target_long[i];
                 let new = (acc_long[i] - vel * lr.inv_k).clamp(-resist[i], resist[i]);
                 let d = new - acc_long[i];
                 acc_long[i] = new;
                 lr.apply(d, inv_m, &mut vp, &mut wp);
                 change = change.max((d * lr.k).abs());
                 let tr = &lat_rows[i];
-                let vel = tr.velocity(vp, wp, g);
+                let vel = tr.velocity(vp, wp, g) - target_lat[i];
                 let new = (acc_lat[i] - vel * tr.inv_k).clamp(-lat_bound[i], lat_bound[i]);
                 let d2 = new - acc_lat[i];
                 acc_lat[i] = new;
@@ -758,6 +828,7 @@ pub fn step(
             wheel_tel[i].spin_rad_s = ws.spin;
             wheel_tel[i].rotation_rad = ws.rotation;
         }
+        cog_offset += vp * h;
         v = vp;
         w = wp;
     }

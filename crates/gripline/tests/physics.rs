@@ -198,6 +198,7 @@ fn at_standstill_the_engine_idles_or_holds_launch_speed() {
     );
 }
 
+/// Braking distance, and how far the car travelled backwards after its furthest point (m).
 fn braking_distance(spec: &ValidCarSpec, dt: f32) -> (f32, f32) {
     let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
     settle(&mut sim, 1.0, dt);
@@ -209,18 +210,17 @@ fn braking_distance(spec: &ValidCarSpec, dt: f32) -> (f32, f32) {
         brake: 1.0,
         ..Default::default()
     };
-    let mut min_speed = f32::MAX;
-    let mut stopped_at = None;
-    for i in 0..(15.0 / dt) as usize {
+    let mut furthest = 0.0f32;
+    let mut back = 0.0f32;
+    for _ in 0..(15.0 / dt) as usize {
         sim.step(&brake, dt);
-        let v = sim.forward_speed();
-        min_speed = min_speed.min(v);
-        if stopped_at.is_none() && v.abs() < 1e-3 {
-            stopped_at = Some(i);
-        }
+        let d = (sim.chassis().position_world - start).dot(fwd);
+        furthest = furthest.max(d);
+        back = back.max(furthest - d);
     }
-    assert!(stopped_at.is_some());
-    ((sim.chassis().position_world - start).dot(fwd), min_speed)
+    let v = sim.chassis().linear_velocity_world.dot(fwd);
+    assert!(v.abs() < 1e-3, "at rest after the stop: {v} m/s");
+    ((sim.chassis().position_world - start).dot(fwd), back)
 }
 
 #[test]

@@ -1,0 +1,364 @@
+//! One car in a Rapier world.
+
+use std::collections::HashMap;
+
+use glam::{Quat, Vec3};
+use gripline::{
+    Car, ChassisState, Corner, DriverInput, Sensed, StepOutput, ValidCarSpec, WheelContact,
+};
+use rapier3d::parry::query::ShapeCastOptions;
+use rapier3d::prelude::*;
+
+/// How a wheel finds the ground.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WheelCast {
+    /// One ray from the hard point along the body's −Y (the paper's method).
+    #[default]
+    Ray,
+    /// A sphere of the wheel's radius swept down from the hard point: rides curbs and does not
+    /// drop into gaps narrower than the wheel (paper §6).
+    Sphere,
+    /// A cylinder of the wheel's radius and width, axle along the body's X: like `Sphere` but
+    /// with the tyre's real footprint width.
+    Cylinder,
+}
+
+/// Where a wheel's surface friction factor comes from.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum SurfaceFriction {
+    /// The hit collider's Rapier friction coefficient is the factor (set 1.0 on asphalt,
+    /// 0.55 on gravel, 0.35 on grass). Note that Rapier's default collider friction is 0.5.
+    Collider,
+    /// A table from collider to factor; colliders not in it give 1.0.
+    Table(HashMap<ColliderHandle, f32>),
+    /// Every surface is dry asphalt (1.0).
+    #[default]
+    Uniform,
+}
+
+/// How a car is built in the world.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CarOptions {
+    /// Wheel cast shape.
+    pub wheel_cast: WheelCast,
+    /// Surface friction source.
+    pub surface: SurfaceFriction,
+    /// Chassis collider friction (the body sliding on the ground or a wall).
+    pub body_friction: f32,
+    /// Ground clearance under the chassis collider at rest (m).
+    pub ground_clearance: f32,
+    /// Continuous collision detection on the chassis (so a fast car does not tunnel into walls).
+    pub ccd: bool,
+    /// Collision groups of the chassis collider; wheel casts use the same filter.
+    pub groups: InteractionGroups,
+    /// Tyre width for [`WheelCast::Cylinder`] (m).
+    pub tyre_width: f32,
+}
+
+impl Default for CarOptions {
+    fn default() -> Self {
+        Self {
+            wheel_cast: WheelCast::Ray,
+            surface: SurfaceFriction::Uniform,
+            body_friction: 0.5,
+            ground_clearance: 0.13,
+            ccd: true,
+            groups: InteractionGroups::all(),
+            tyre_width: 0.22,
+        }
+    }
+}
+
+/// What a wheel cast hit, kept for applying reactions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Hit {
+    collider: ColliderHandle,
+    contact: WheelContact,
+}
+
+/// A gripline car whose chassis is a Rapier rigid body.
+#[derive(Debug, Clone)]
+pub struct RapierCar {
+    car: Car,
+    body: RigidBodyHandle,
+    collider: ColliderHandle,
+    options: CarOptions,
+    hits: [Option<Hit>; 4],
+    input: DriverInput,
+    last: StepOutput,
+}
+
+/// The chassis collider's half extents and centre (body frame) for a spec.
+fn chassis_box(spec: &ValidCarSpec, clearance: f32) -> (Vec3, Vec3) {
+    let c = &spec.spec().chassis;
+    let h = spec.cg_height();
+    let bottom = clearance - h;
+    let top = (c.height_m - h).max(bottom + 0.1);
+    let half = Vec3::new(c.width_m * 0.5, (top - bottom) * 0.5, c.length_m * 0.5);
+    let centre_z = (spec.cg_to_rear_axle() - spec.cg_to_front_axle()) * 0.5;
+    (half, Vec3::new(0.0, (top + bottom) * 0.5, centre_z))
+}
+
+impl RapierCar {
+    /// Builds the chassis body (mass and inertia from the spec, centre of mass at the body
+    /// origin) and its box collider, with the car resting at ride height on ground at
+    /// `ground_point`, oriented by `rotation` (its up axis is the ground's normal there).
+    pub fn spawn(
+        spec: ValidCarSpec,
+        bodies: &mut RigidBodySet,
+        colliders: &mut ColliderSet,
+        ground_point: Vec3,
+        rotation: Quat,
+        options: CarOptions,
+    ) -> Self {
+        let rot = rotation.normalize();
+        let pos = ground_point + rot * Vec3::Y * spec.cg_height();
+        let body = RigidBodyBuilder::dynamic()
+            .pose(Pose::from_parts(pos, rot))
+            .additional_mass_properties(MassProperties::new(
+                Vec3::ZERO,
+                spec.mass(),
+                spec.inertia(),
+            ))
+            .ccd_enabled(options.ccd)
+            .can_sleep(false)
+            .build();
+        let body = bodies.insert(body);
+        let (half, centre) = chassis_box(&spec, options.ground_clearance);
+        let collider = ColliderBuilder::cuboid(half.x, half.y, half.z)
+            .translation(centre)
+            .density(0.0)
+            .friction(options.body_friction)
+            .collision_groups(options.groups)
+            .build();
+        let collider = colliders.insert_with_parent(collider, body, bodies);
+        Self {
+            car: Car::new(spec),
+            body,
+            collider,
+            options,
+            hits: [None; 4],
+            input: DriverInput::default(),
+            last: StepOutput::default(),
+        }
+    }
+
+    /// The chassis rigid body.
+    pub fn body(&self) -> RigidBodyHandle {
+        self.body
+    }
+    /// The chassis collider.
+    pub fn collider(&self) -> ColliderHandle {
+        self.collider
+    }
+    /// The core car (spec and state).
+    pub fn car(&self) -> &Car {
+        &self.car
+    }
+    /// The core car, mutably (e.g. to change the spec live).
+    pub fn car_mut(&mut self) -> &mut Car {
+        &mut self.car
+    }
+    /// The build options.
+    pub fn options(&self) -> &CarOptions {
+        &self.options
+    }
+    /// Changes the wheel cast shape.
+    pub fn set_wheel_cast(&mut self, cast: WheelCast) {
+        self.options.wheel_cast = cast;
+    }
+    /// Sets the driver input used by [`update`](Self::update).
+    pub fn set_input(&mut self, input: DriverInput) {
+        self.input = input;
+    }
+    /// The driver input.
+    pub fn input(&self) -> DriverInput {
+        self.input
+    }
+    /// The last step's output.
+    pub fn output(&self) -> &StepOutput {
+        &self.last
+    }
+    /// The last step's telemetry.
+    pub fn telemetry(&self) -> &gripline::Telemetry {
+        &self.last.telemetry
+    }
+
+    /// The chassis pose and velocities as the core sees them.
+    pub fn chassis(&self, bodies: &RigidBodySet) -> ChassisState {
+        match bodies.get(self.body) {
+            Some(rb) => ChassisState {
+                position_world: rb.translation(),
+                rotation: *rb.rotation(),
+                linear_velocity_world: rb.linvel(),
+                angular_velocity_world: rb.angvel(),
+            },
+            None => ChassisState::default(),
+        }
+    }
+
+    fn surface_factor(&self, handle: ColliderHandle, collider: Option<&Collider>) -> f32 {
+        match &self.options.surface {
+            SurfaceFriction::Uniform => 1.0,
+            SurfaceFriction::Collider => collider.map_or(1.0, |c| c.friction()),
+            SurfaceFriction::Table(t) => t.get(&handle).copied().unwrap_or(1.0),
+        }
+    }
+
+    /// Step 1, sense: casts the wheels and returns what the core needs.
+    pub fn sense(
+        &mut self,
+        bodies: &RigidBodySet,
+        colliders: &ColliderSet,
+        query: &QueryPipeline,
+        gravity: Vec3,
+    ) -> Sensed {
+        let chassis = self.chassis(bodies);
+        let spec = self.car.spec();
+        let rot = chassis.rotation;
+        let down = rot * Vec3::NEG_Y;
+        let filter = QueryFilter::default()
+            .exclude_rigid_body(self.body)
+            .exclude_sensors()
+            .groups(self.options.groups);
+        let q = (*query).with_filter(filter);
+        let mut contacts = [None; 4];
+        for corner in Corner::ALL {
+            let i = corner.index();
+            let origin = chassis.position_world + rot * spec.hardpoint(corner);
+            let radius = spec.wheel_radius(corner);
+            let hit = match self.options.wheel_cast {
+                WheelCast::Ray => {
+                    let ray = Ray::new(origin, down);
+                    q.cast_ray_and_get_normal(&ray, spec.ray_length(corner), true)
+                        .map(|(h, hit)| {
+                            (
+                                h,
+                                origin + down * hit.time_of_impact,
+                                hit.normal,
+                                hit.time_of_impact,
+                            )
+                        })
+                }
+                WheelCast::Sphere | WheelCast::Cylinder => {
+                    let ball = Ball::new(radius);
+                    let cyl = Cylinder::new(self.options.tyre_width * 0.5, radius);
+                    let (shape, shape_rot): (&dyn Shape, Quat) = match self.options.wheel_cast {
+                        WheelCast::Sphere => (&ball, rot),
+                        _ => (
+                            &cyl,
+                            rot * Quat::from_rotation_z(std::f32::consts::FRAC_PI_2),
+                        ),
+                    };
+                    let opts = ShapeCastOptions {
+                        max_time_of_impact: spec.max_length(corner),
+                        stop_at_penetration: true,
+                        compute_impact_geometry_on_penetration: true,
+                        ..Default::default()
+                    };
+                    q.cast_shape(&Pose::from_parts(origin, shape_rot), down, shape, opts)
+                        .map(|(h, hit)| {
+                            // The wheel centre travelled toi; report it as a ray distance (toi + radius).
+                            (h, hit.witness1, hit.normal1, hit.time_of_impact + radius)
+                        })
+                }
+            };
+            self.hits[i] = hit.map(|(h, point, normal, distance)| {
+                let co = colliders.get(h);
+                let ground_velocity = co
+                    .and_then(|c| c.parent())
+                    .and_then(|p| bodies.get(p))
+                    .map_or(Vec3::ZERO, |b| b.velocity_at_point(point));
+                let contact = WheelContact {
+                    point_world: point,
+                    normal_world: normal,
+                    distance_m: distance,
+                    ground_velocity_world: ground_velocity,
+                    friction: self.surface_factor(h, co),
+                };
+                Hit {
+                    collider: h,
+                    contact,
+                }
+            });
+            contacts[i] = self.hits[i].map(|h| h.contact);
+        }
+        Sensed {
+            chassis,
+            contacts,
+            gravity_world: gravity,
+        }
+    }
+
+    /// Step 2: the core step with the stored driver input.
+    pub fn step(&mut self, sensed: &Sensed, dt: f32) -> &StepOutput {
+        let input = self.input;
+        self.last = self.car.step(&input, sensed, dt);
+        &self.last
+    }
+
+    /// Step 3, apply: the step's forces onto the chassis as Rapier forces for the coming world
+    /// step (gravity stays Rapier's; the chassis' user forces are replaced each step), and their
+    /// reactions as impulses on dynamic bodies under the wheels.
+    pub fn apply(&self, bodies: &mut RigidBodySet, colliders: &ColliderSet, dt: f32) {
+        if !(dt > 0.0 && dt.is_finite()) {
+            return;
+        }
+        let out = &self.last;
+        if let Some(rb) = bodies.get_mut(self.body) {
+            // As forces, not impulses: Rapier then integrates them over its substeps exactly as
+            // it integrates gravity, so the velocity the core predicted is the one Rapier ends
+            // with and a car held at rest does not drift by Rapier's substep half-steps.
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+            for f in &out.forces {
+                if f.force_world != Vec3::ZERO {
+                    rb.add_force_at_point(f.force_world, f.point_world, true);
+                }
+            }
+            if out.torque_world != Vec3::ZERO {
+                rb.add_torque(out.torque_world, true);
+            }
+        }
+        for corner in Corner::ALL {
+            let i = corner.index();
+            let Some(hit) = self.hits[i] else { continue };
+            let Some(parent) = colliders.get(hit.collider).and_then(|c| c.parent()) else {
+                continue;
+            };
+            if let Some(ground) = bodies.get_mut(parent) {
+                if ground.is_dynamic() {
+                    // Suspension (at the hard point) and tyre force both react at the contact.
+                    let f = out.forces[i].force_world + out.forces[4 + i].force_world;
+                    ground.apply_impulse_at_point(-f * dt, hit.contact.point_world, true);
+                }
+            }
+        }
+    }
+
+    /// Sense, step and apply in one call, before the world's own step.
+    pub fn update(
+        &mut self,
+        bodies: &mut RigidBodySet,
+        colliders: &ColliderSet,
+        query: &QueryPipeline,
+        gravity: Vec3,
+        dt: f32,
+    ) -> &StepOutput {
+        let sensed = self.sense(bodies, colliders, query, gravity);
+        self.step(&sensed, dt);
+        self.apply(bodies, colliders, dt);
+        &self.last
+    }
+
+    /// Puts the car back on its wheels at rest at a ground point, heading `yaw`.
+    pub fn reset(&mut self, bodies: &mut RigidBodySet, ground_point: Vec3, yaw: f32) {
+        if let Some(rb) = bodies.get_mut(self.body) {
+            let pos = ground_point + Vec3::Y * self.car.spec().cg_height();
+            rb.set_position(Pose::from_parts(pos, Quat::from_rotation_y(yaw)), true);
+            rb.set_linvel(Vec3::ZERO, true);
+            rb.set_angvel(Vec3::ZERO, true);
+        }
+        self.car.reset();
+    }
+}

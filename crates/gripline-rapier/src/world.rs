@@ -1,0 +1,175 @@
+//! A self-contained Rapier world with cars: for tests, the CLI and headless tools.
+
+use glam::Vec3;
+use gripline::{DriverInput, ValidCarSpec};
+use rapier3d::prelude::*;
+
+use crate::car::{CarOptions, RapierCar};
+
+/// Index of a car in a [`World`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct CarId(pub usize);
+
+/// A Rapier [`PhysicsWorld`] with gripline cars in it.
+pub struct World {
+    /// The Rapier world: add any bodies and colliders to it.
+    pub physics: PhysicsWorld,
+    cars: Vec<RapierCar>,
+}
+
+impl Default for World {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl World {
+    /// An empty world with gravity (0, −9.81, 0).
+    pub fn new() -> Self {
+        let mut physics = PhysicsWorld::new();
+        physics.gravity = Vec3::new(0.0, -gripline::STANDARD_GRAVITY, 0.0);
+        Self {
+            physics,
+            cars: Vec::new(),
+        }
+    }
+
+    /// A fixed box of the given size whose top face is at y = 0.
+    pub fn add_ground_cuboid(
+        &mut self,
+        size_x: f32,
+        size_z: f32,
+        thickness: f32,
+    ) -> ColliderHandle {
+        let c = ColliderBuilder::cuboid(size_x * 0.5, thickness * 0.5, size_z * 0.5)
+            .translation(Vec3::new(0.0, -thickness * 0.5, 0.0))
+            .friction(1.0)
+            .build();
+        self.physics.insert_collider(c, None)
+    }
+
+    /// A fixed collider of any shape.
+    pub fn add_fixed(&mut self, collider: impl Into<Collider>) -> ColliderHandle {
+        self.physics.insert_collider(collider, None)
+    }
+
+    /// A dynamic box of half extents `half` and mass `mass` at `position`.
+    pub fn add_dynamic_box(&mut self, position: Vec3, half: Vec3, mass: f32) -> RigidBodyHandle {
+        let body = self
+            .physics
+            .insert_body(RigidBodyBuilder::dynamic().translation(position));
+        let volume = 8.0 * half.x * half.y * half.z;
+        let c = ColliderBuilder::cuboid(half.x, half.y, half.z)
+            .density(mass / volume)
+            .friction(0.6);
+        self.physics.insert_collider(c, Some(body));
+        body
+    }
+
+    /// Spawns a car resting on the ground at `ground_point`, heading `yaw` (rad, positive left of −Z).
+    pub fn spawn_car(
+        &mut self,
+        spec: ValidCarSpec,
+        ground_point: Vec3,
+        yaw: f32,
+        options: CarOptions,
+    ) -> CarId {
+        self.spawn_car_oriented(
+            spec,
+            ground_point,
+            glam::Quat::from_rotation_y(yaw),
+            options,
+        )
+    }
+
+    /// Spawns a car resting at `ground_point` with any orientation (its up axis along the
+    /// ground normal, e.g. on a slope).
+    pub fn spawn_car_oriented(
+        &mut self,
+        spec: ValidCarSpec,
+        ground_point: Vec3,
+        rotation: glam::Quat,
+        options: CarOptions,
+    ) -> CarId {
+        let w = &mut self.physics;
+        let car = RapierCar::spawn(
+            spec,
+            &mut w.bodies,
+            &mut w.colliders,
+            ground_point,
+            rotation,
+            options,
+        );
+        self.cars.push(car);
+        // Keep the query structures current so the first sense sees the ground.
+        self.refresh_queries();
+        CarId(self.cars.len() - 1)
+    }
+
+    fn refresh_queries(&mut self) {
+        let w = &mut self.physics;
+        let saved = w.integration_parameters.dt;
+        w.integration_parameters.dt = 0.0;
+        w.step();
+        w.integration_parameters.dt = saved;
+    }
+
+    /// A car.
+    pub fn car(&self, id: CarId) -> &RapierCar {
+        &self.cars[id.0]
+    }
+    /// A car, mutably.
+    pub fn car_mut(&mut self, id: CarId) -> &mut RapierCar {
+        &mut self.cars[id.0]
+    }
+    /// All cars.
+    pub fn cars(&self) -> &[RapierCar] {
+        &self.cars
+    }
+    /// Sets a car's driver input for the following steps.
+    pub fn set_input(&mut self, id: CarId, input: DriverInput) {
+        self.cars[id.0].set_input(input);
+    }
+    /// Chassis rigid body of a car.
+    pub fn body(&self, id: CarId) -> &RigidBody {
+        &self.physics.bodies[self.cars[id.0].body()]
+    }
+
+    /// One step: every car senses, steps and applies, then Rapier steps.
+    pub fn step(&mut self, dt: f32) {
+        if !(dt > 0.0 && dt.is_finite()) {
+            return;
+        }
+        let w = &mut self.physics;
+        w.integration_parameters.dt = dt;
+        let gravity = w.gravity;
+        for car in &mut self.cars {
+            let sensed = {
+                let q = w.broad_phase.as_query_pipeline(
+                    w.narrow_phase.query_dispatcher(),
+                    &w.bodies,
+                    &w.colliders,
+                    QueryFilter::default(),
+                );
+                car.sense(&w.bodies, &w.colliders, &q, gravity)
+            };
+            car.step(&sensed, dt);
+            car.apply(&mut w.bodies, &w.colliders, dt);
+        }
+        w.step();
+    }
+
+    /// Steps with neutral input for `seconds`, so the cars settle on their springs.
+    pub fn settle(&mut self, seconds: f32, dt: f32) {
+        let saved: Vec<DriverInput> = self.cars.iter().map(|c| c.input()).collect();
+        for c in &mut self.cars {
+            c.set_input(DriverInput::default());
+        }
+        for _ in 0..(seconds / dt).ceil() as usize {
+            self.step(dt);
+        }
+        for (c, i) in self.cars.iter_mut().zip(saved) {
+            c.set_input(i);
+        }
+    }
+}

@@ -1,0 +1,315 @@
+//! Cars in a headless Rapier world: settle, drive, steer, hit a wall, push a box, climb terrain, park.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use glam::{Quat, Vec3};
+use gripline::{load_car_file, DriverInput, ValidCarSpec};
+use gripline_rapier::rapier3d::prelude::*;
+use gripline_rapier::{CarId, CarOptions, WheelCast, World};
+
+const DT: f32 = 1.0 / 60.0;
+
+fn car(name: &str) -> ValidCarSpec {
+    load_car_file(format!(
+        "{}/../../cars/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+}
+
+fn flat_world(cast: WheelCast) -> (World, CarId) {
+    let mut w = World::new();
+    w.add_ground_cuboid(2000.0, 2000.0, 2.0);
+    let id = w.spawn_car(
+        car("mustang-gt-2015"),
+        Vec3::ZERO,
+        0.0,
+        CarOptions {
+            wheel_cast: cast,
+            ..Default::default()
+        },
+    );
+    w.settle(2.0, DT);
+    (w, id)
+}
+
+fn run(w: &mut World, id: CarId, input: DriverInput, seconds: f32) {
+    w.set_input(id, input);
+    for _ in 0..(seconds / DT) as usize {
+        w.step(DT);
+    }
+}
+
+fn pos(w: &World, id: CarId) -> Vec3 {
+    w.body(id).translation()
+}
+
+#[test]
+fn with_ray_wheels_the_car_settles_at_its_ride_height_and_rests() {
+    let (w, id) = flat_world(WheelCast::Ray);
+    let spec = w.car(id).car().spec().clone();
+    let y = pos(&w, id).y;
+    assert!(
+        (y - spec.cg_height()).abs() < 1e-3,
+        "CoG at {y} m, spec {} m",
+        spec.cg_height()
+    );
+    let v = w.body(id).linvel().length();
+    assert!(v < 1e-3, "still moving at {v} m/s");
+    assert_eq!(w.car(id).telemetry().grounded_wheels, 4);
+    let up: f32 = w.car(id).output().forces[..4]
+        .iter()
+        .map(|f| f.force_world.y)
+        .sum();
+    assert!(
+        (up - spec.mass() * 9.81).abs() < 0.01 * spec.mass() * 9.81,
+        "{up}"
+    );
+}
+
+/// Known defect (open in issue 3): shape-cast wheels jitter at rest by about ±2 cm of
+/// suspension length; this pins only that they carry the car near its ride height.
+#[test]
+fn shape_cast_wheels_carry_the_car_near_its_ride_height() {
+    for cast in [WheelCast::Sphere, WheelCast::Cylinder] {
+        let (w, id) = flat_world(cast);
+        let spec = w.car(id).car().spec().clone();
+        let y = pos(&w, id).y;
+        assert!(
+            (y - spec.cg_height()).abs() < 0.03,
+            "{cast:?}: CoG at {y} m, spec {} m",
+            spec.cg_height()
+        );
+        assert_eq!(w.car(id).telemetry().grounded_wheels, 4, "{cast:?}");
+    }
+}
+
+#[test]
+fn it_drives_straight_without_pulling() {
+    let (mut w, id) = flat_world(WheelCast::Ray);
+    run(
+        &mut w,
+        id,
+        DriverInput {
+            throttle: 0.6,
+            ..Default::default()
+        },
+        8.0,
+    );
+    let p = pos(&w, id);
+    assert!(p.z < -60.0, "drove forward: {p:?}");
+    assert!(
+        p.x.abs() < 0.05 * p.z.abs().max(1.0) && p.x.abs() < 0.5,
+        "pulled sideways: {p:?}"
+    );
+    let heading = *w.body(id).rotation() * Vec3::NEG_Z;
+    assert!(heading.x.abs() < 0.01);
+}
+
+#[test]
+fn a_left_steer_turns_left() {
+    let (mut w, id) = flat_world(WheelCast::Ray);
+    run(
+        &mut w,
+        id,
+        DriverInput {
+            throttle: 0.4,
+            ..Default::default()
+        },
+        2.0,
+    );
+    run(
+        &mut w,
+        id,
+        DriverInput {
+            throttle: 0.2,
+            steer: 0.5,
+            ..Default::default()
+        },
+        2.0,
+    );
+    assert!(w.body(id).angvel().y > 0.1);
+    assert!(pos(&w, id).x < -1.0, "{:?}", pos(&w, id));
+}
+
+#[test]
+fn a_wall_at_50_kmh_stops_the_car_without_tunnelling() {
+    let (mut w, id) = flat_world(WheelCast::Ray);
+    // A 1 m thick wall 30 m ahead (−Z).
+    w.add_fixed(ColliderBuilder::cuboid(20.0, 2.0, 0.5).translation(Vec3::new(0.0, 2.0, -30.0)));
+    let fwd = Vec3::NEG_Z * (50.0 / 3.6);
+    let body = w.car(id).body();
+    w.physics.bodies[body].set_linvel(fwd, true);
+    run(
+        &mut w,
+        id,
+        DriverInput {
+            throttle: 0.3,
+            ..Default::default()
+        },
+        4.0,
+    );
+    let front = pos(&w, id).z - 4.783 / 2.0;
+    assert!(
+        front > -29.6,
+        "the nose went through the wall face at −29.5: {front}"
+    );
+    assert!(w.body(id).linvel().length() < 3.0);
+}
+
+#[test]
+fn it_pushes_a_200_kg_box() {
+    let (mut w, id) = flat_world(WheelCast::Ray);
+    let b = w.add_dynamic_box(Vec3::new(0.0, 0.5, -8.0), Vec3::splat(0.5), 200.0);
+    let start = w.physics.bodies[b].translation();
+    run(
+        &mut w,
+        id,
+        DriverInput {
+            throttle: 0.5,
+            ..Default::default()
+        },
+        4.0,
+    );
+    let moved = w.physics.bodies[b].translation() - start;
+    assert!(moved.z < -3.0, "the box moved {moved:?}");
+}
+
+fn hill_world() -> World {
+    // A 200 × 400 m heightfield with a 4 m high, 60 m long bump across the road at z = −60.
+    let (nx, nz) = (41usize, 81usize);
+    let mut heights = vec![0.0f32; nx * nz];
+    for iz in 0..nz {
+        let z = -200.0 + 400.0 * iz as f32 / (nz - 1) as f32;
+        let h = if (z + 60.0).abs() < 30.0 {
+            2.0 * (1.0 + (std::f32::consts::PI * (z + 60.0) / 30.0).cos())
+        } else {
+            0.0
+        };
+        for ix in 0..nx {
+            heights[ix * nz + iz] = h; // column-major: rows are z, columns x
+        }
+    }
+    let field = rapier3d::parry::utils::Array2::new(nz, nx, heights);
+    let mut w = World::new();
+    w.add_fixed(ColliderBuilder::heightfield(field, Vec3::new(200.0, 1.0, 400.0)).friction(1.0));
+    w
+}
+
+#[test]
+fn it_drives_over_a_heightfield_hill() {
+    let mut w = hill_world();
+    let id = w.spawn_car(
+        car("mustang-gt-2015"),
+        Vec3::new(0.0, 0.0, 0.0),
+        0.0,
+        Default::default(),
+    );
+    w.settle(1.0, DT);
+    let mut max_y = 0.0f32;
+    w.set_input(
+        id,
+        DriverInput {
+            throttle: 0.5,
+            ..Default::default()
+        },
+    );
+    for _ in 0..(20.0 / DT) as usize {
+        w.step(DT);
+        max_y = max_y.max(pos(&w, id).y);
+        if pos(&w, id).z < -95.0 {
+            w.set_input(
+                id,
+                DriverInput {
+                    brake: 1.0,
+                    ..Default::default()
+                },
+            );
+        }
+    }
+    let p = pos(&w, id);
+    assert!(
+        p.z < -95.0 && p.z > -150.0,
+        "crossed the hill and stopped: {p:?}"
+    );
+    assert!(max_y > 3.5, "went over the top: {max_y}");
+    assert!(
+        p.y < 1.0 && p.y > 0.2,
+        "back on flat ground on its wheels: {p:?}"
+    );
+    let up = *w.body(id).rotation() * Vec3::Y;
+    assert!(up.y > 0.95);
+}
+
+#[test]
+fn it_climbs_a_trimesh_ramp() {
+    let mut w = World::new();
+    w.add_ground_cuboid(400.0, 400.0, 2.0);
+    // A 10 % ramp from z = −10 to −40 rising 3 m, then a flat top.
+    let v = vec![
+        Vec3::new(-5.0, 0.0, -10.0),
+        Vec3::new(5.0, 0.0, -10.0),
+        Vec3::new(-5.0, 3.0, -40.0),
+        Vec3::new(5.0, 3.0, -40.0),
+        Vec3::new(-5.0, 3.0, -80.0),
+        Vec3::new(5.0, 3.0, -80.0),
+    ];
+    let idx = vec![[0, 1, 2], [1, 3, 2], [2, 3, 4], [3, 5, 4]];
+    w.add_fixed(ColliderBuilder::trimesh(v, idx).unwrap().friction(1.0));
+    let id = w.spawn_car(car("boxster-s-2004"), Vec3::ZERO, 0.0, Default::default());
+    w.settle(1.0, DT);
+    run(
+        &mut w,
+        id,
+        DriverInput {
+            throttle: 0.4,
+            ..Default::default()
+        },
+        6.0,
+    );
+    run(
+        &mut w,
+        id,
+        DriverInput {
+            brake: 1.0,
+            ..Default::default()
+        },
+        3.0,
+    );
+    let p = pos(&w, id);
+    assert!(p.z < -45.0 && p.z > -80.0, "{p:?}");
+    assert!((p.y - (3.0 + 0.46)).abs() < 0.1, "on the ramp's top: {p:?}");
+}
+
+#[test]
+fn parked_on_a_30_percent_grade_it_creeps_under_1_cm_in_60_s() {
+    for cast in [WheelCast::Ray, WheelCast::Sphere] {
+        let mut w = World::new();
+        let theta = 0.3f32.atan();
+        let rot = Quat::from_rotation_x(theta); // rises toward −Z
+        w.add_fixed(
+            ColliderBuilder::cuboid(100.0, 1.0, 100.0)
+                .rotation(rot.to_scaled_axis())
+                .translation(rot * Vec3::new(0.0, -1.0, 0.0))
+                .friction(1.0),
+        );
+        let id = w.spawn_car_oriented(
+            car("mustang-gt-2015"),
+            Vec3::ZERO,
+            rot,
+            CarOptions {
+                wheel_cast: cast,
+                ..Default::default()
+            },
+        );
+        let park = DriverInput {
+            handbrake: 1.0,
+            ..Default::default()
+        };
+        run(&mut w, id, park, 2.0);
+        let start = pos(&w, id);
+        run(&mut w, id, park, 60.0);
+        let creep = (pos(&w, id) - start).length();
+        assert!(creep < 0.01, "{cast:?}: crept {creep} m");
+    }
+}

@@ -1,5 +1,0 @@
-fn main() {
-    bevy::prelude::App::new()
-        .add_plugins(bevy::DefaultPlugins)
-        .run();
-}
