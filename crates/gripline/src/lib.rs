@@ -26,7 +26,7 @@
 //!
 //! 1. **Sense** (the host): chassis pose and velocities in world space and one optional
 //!    [`WheelContact`] per wheel, in a [`Sensed`].
-//! 2. **Step** ([`step`], pure, no allocation): spec + state + [`DriverInput`] + contacts + dt →
+//! 2. **Step** ([`step()`], pure, no allocation): spec + state + [`DriverInput`] + contacts + dt →
 //!    [`StepOutput`]: forces at points, the new linear and angular velocity, [`Telemetry`].
 //! 3. **Apply** (the host): the forces (or impulses) onto the rigid body, reactions onto
 //!    dynamic ground.
