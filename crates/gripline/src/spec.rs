@@ -319,6 +319,20 @@ pub struct TyreSpec {
     /// Shape factor C of the `magic_formula` model (1.3–1.5 for lateral force). Ignored by `linear`.
     #[serde(default = "default_shape")]
     pub shape_factor: f32,
+    /// Load sensitivity: μ = max_grip·(W/nominal_load)^this. Real tyres −0.1 to −0.3 (μ falls
+    /// ≈13 % per doubling of load at −0.2); 0 makes grip proportional to load, as in the paper.
+    #[serde(default = "default_load_sensitivity")]
+    pub load_sensitivity: f32,
+    /// Load at which `max_grip` is measured (N).
+    #[serde(default = "default_nominal_load")]
+    pub nominal_load_n: f32,
+}
+
+fn default_load_sensitivity() -> f32 {
+    -0.2
+}
+fn default_nominal_load() -> f32 {
+    4000.0
 }
 
 fn default_grip() -> f32 {
@@ -342,6 +356,8 @@ impl Default for TyreSpec {
             pressure_bar: default_pressure(),
             model: TyreModel::Linear,
             shape_factor: default_shape(),
+            load_sensitivity: default_load_sensitivity(),
+            nominal_load_n: default_nominal_load(),
         }
     }
 }

@@ -632,17 +632,10 @@ pub fn step(
             let alpha = slip_angle(v_long, v_lat, spec.sim.slip_speed);
             wheel_tel[i].slip_angle_rad = alpha;
             let w_load = load[i];
-            let fmax = tyre.mu * fr.friction * w_load;
+            let mu = tyre.mu_at(w_load) * fr.friction;
+            let fmax = mu * w_load;
             limit[i] = fmax * h;
-            let slip = lateral_mu(
-                tyre.model,
-                alpha,
-                tyre.cornering_stiffness,
-                tyre.mu * fr.friction,
-                tyre.mf_b,
-                tyre.mf_c,
-            )
-            .abs()
+            let slip = lateral_mu(tyre.model, alpha, tyre.cornering_stiffness, mu, tyre.mf_c).abs()
                 * w_load;
             let speed = (v_long * v_long + v_lat * v_lat).sqrt();
             let blend = smoothstep(spec.sim.static_speed, spec.sim.slip_speed, speed);

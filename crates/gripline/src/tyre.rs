@@ -77,18 +77,16 @@ pub fn lateral_force(mu_wheel: f32, load: f32) -> f32 {
     mu_wheel * load
 }
 
-/// μ_wheel for a tyre model.
-pub(crate) fn lateral_mu(
-    model: TyreModel,
-    alpha: f32,
-    cs: f32,
-    mu: f32,
-    mf_b: f32,
-    mf_c: f32,
-) -> f32 {
+/// μ_wheel for a tyre model; the Magic Formula's B is set so its initial slope is `cs`.
+pub(crate) fn lateral_mu(model: TyreModel, alpha: f32, cs: f32, mu: f32, mf_c: f32) -> f32 {
     match model {
         TyreModel::Linear => lateral_mu_linear(alpha, cs, mu),
-        TyreModel::MagicFormula => lateral_mu_magic(alpha, mf_b, mf_c, mu),
+        TyreModel::MagicFormula => {
+            if mu <= 0.0 {
+                return 0.0;
+            }
+            lateral_mu_magic(alpha, cs / (mu * mf_c), mf_c, mu)
+        }
     }
 }
 
@@ -151,6 +149,10 @@ mod tests {
     fn magic_formula_has_the_same_slope_and_peak() {
         let (cs, mu, c) = (15.0, 1.0, 1.35);
         let b = cs / (mu * c);
+        assert_eq!(
+            lateral_mu(TyreModel::MagicFormula, 0.05, cs, mu, c),
+            lateral_mu_magic(0.05, b, c, mu)
+        );
         let small = 1e-3;
         assert!((lateral_mu_magic(small, b, c, mu) / small - cs).abs() < 0.01);
         let peak = (0..2000)

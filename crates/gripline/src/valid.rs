@@ -78,9 +78,24 @@ pub(crate) struct TyreModelParams {
     pub cornering_stiffness: f32,
     pub pressure_pa: f32,
     pub model: TyreModel,
-    /// Magic Formula B and C (unused by the linear model).
-    pub mf_b: f32,
+    /// Magic Formula shape factor C (unused by the linear model).
     pub mf_c: f32,
+    /// Load-sensitivity exponent and its reference load (N).
+    pub load_sensitivity: f32,
+    pub nominal_load: f32,
+}
+
+impl TyreModelParams {
+    /// Peak μ at a load W (N): μ·(W/W₀)^s, before the surface factor.
+    pub fn mu_at(&self, load: f32) -> f32 {
+        if self.load_sensitivity == 0.0 {
+            return self.mu;
+        }
+        self.mu
+            * (load.max(1.0) / self.nominal_load)
+                .powf(self.load_sensitivity)
+                .min(3.0)
+    }
 }
 
 /// Derived engine values; speeds in rad/s.
@@ -464,8 +479,8 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
     )?;
     let pressure = in_range(&t("pressure_bar"), tyre.pressure_bar, 0.3, 20.0)?;
     let mf_c = in_range(&t("shape_factor"), tyre.shape_factor, 1.0, 1.9)?;
-    // Initial slope of μ·sin(C·atan(Bα)) is μ·B·C; match it to the cornering stiffness.
-    let mf_b = cs / (mu * mf_c);
+    let load_sensitivity = in_range(&t("load_sensitivity"), tyre.load_sensitivity, -0.6, 0.0)?;
+    let nominal_load = positive(&t("nominal_load_n"), tyre.nominal_load_n)?;
     Ok(AxleModel {
         track,
         radius,
@@ -485,8 +500,9 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
             cornering_stiffness: cs,
             pressure_pa: pressure * 1.0e5,
             model: tyre.model,
-            mf_b,
             mf_c,
+            load_sensitivity,
+            nominal_load,
         },
     })
 }
@@ -850,9 +866,13 @@ impl ValidCarSpec {
     pub fn spring_rate(&self, corner: Corner) -> f32 {
         self.axles[corner.axle().index()].spring
     }
-    /// Peak tyre friction μ at a corner, before the surface factor.
+    /// Peak tyre friction μ at a corner at the tyre's nominal load, before the surface factor.
     pub fn max_grip(&self, corner: Corner) -> f32 {
         self.axles[corner.axle().index()].tyre.mu
+    }
+    /// Peak tyre friction μ at a corner under a load (N), with load sensitivity.
+    pub fn grip_at_load(&self, corner: Corner, load_n: f32) -> f32 {
+        self.axles[corner.axle().index()].tyre.mu_at(load_n)
     }
     /// Forward gear ratios.
     pub fn gear_ratios(&self) -> &[f32] {

@@ -493,9 +493,11 @@ fn the_yaw_torque_of_the_tyre_forces_is_eq_3_1_5() {
     assert!((yaw - eq).abs() < 100.0, "r×F {yaw} vs eq. 3.1.5 {eq}");
     assert!(eq.abs() > 1000.0, "a real yaw torque: {eq}");
     // The lateral forces follow eq. 3.1.2–3.1.3 from the telemetry slip angles (below the clamp).
-    for w in t.wheels {
+    for (c, w) in Corner::ALL.into_iter().zip(t.wheels) {
+        // The clamp is μ at this wheel's load (load sensitivity).
+        let mu = spec.grip_at_load(c, w.load_n);
         let expect = gripline::tyre::lateral_force(
-            gripline::tyre::lateral_mu_linear(w.slip_angle_rad, 15.0, 1.1),
+            gripline::tyre::lateral_mu_linear(w.slip_angle_rad, 15.0, mu),
             w.load_n,
         );
         assert!(
@@ -583,4 +585,17 @@ fn airborne_the_lowered_centre_of_mass_rights_the_car() {
     // Rolled right-side-up (positive roll about +Z), the righting torque rolls it back: ω_z < 0.
     assert!(sim.chassis().angular_velocity_world.z < -0.1);
     assert_eq!(sim.telemetry().grounded_wheels, 0);
+}
+
+#[test]
+fn grip_falls_with_load_as_the_load_sensitivity_says() {
+    // μ = μ0·(W/W0)^−0.2: at twice the nominal 4000 N, 2^−0.2 = 0.8706 of μ0; at the nominal load, μ0.
+    let spec = CarSpec::default().validate().unwrap();
+    let mu0 = spec.max_grip(Corner::FrontLeft);
+    assert!((spec.grip_at_load(Corner::FrontLeft, 8000.0) - mu0 * 0.870_55).abs() < 1e-4);
+    assert!((spec.grip_at_load(Corner::FrontLeft, 4000.0) - mu0).abs() < 1e-6);
+    let mut paper = CarSpec::default();
+    paper.tyres.front.load_sensitivity = 0.0;
+    let paper = paper.validate().unwrap();
+    assert_eq!(paper.grip_at_load(Corner::FrontLeft, 8000.0), mu0);
 }

@@ -1,0 +1,130 @@
+//! Derived figures of a car file, computed from the spec alone.
+
+use gripline::engine::{gear_top_speed, rpm};
+use gripline::forces::rolling_resistance_coefficient;
+use gripline::{Corner, ValidCarSpec};
+
+/// Figures a car file implies before any simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Derived {
+    /// Static load per front and per rear wheel (N), eq. 4.1.7.
+    pub wheel_loads: [f32; 2],
+    /// Share of weight on the front axle.
+    pub front_share: f32,
+    /// Peak engine power (W) and its speed (rpm).
+    pub peak_power: (f32, f32),
+    /// Peak torque (N·m) and its speed (rpm).
+    pub peak_torque: (f32, f32),
+    /// Top speed of each gear at the redline (km/h), eq. 4.1.2.
+    pub gear_top_speeds_kmh: Vec<f32>,
+    /// Where drive force equals rolling resistance + drag, best gear (km/h), and that gear.
+    pub drag_limited_kmh: (f32, usize),
+    /// Drag area C_d·A·ρ/2 (kg/m).
+    pub drag_constant: f32,
+}
+
+/// Drive force minus resistance at speed `v` in gear index `g` (N).
+pub fn net_force(spec: &ValidCarSpec, g: usize, v: f32) -> f32 {
+    let ratio = spec.gear_ratios()[g] * spec.final_drive();
+    let r = spec.wheel_radius(Corner::RearLeft);
+    let w = v * ratio / r;
+    if w > spec.redline() {
+        return -1.0;
+    }
+    let drive = spec.engine_torque(w) * ratio * (1.0 - spec.drivetrain_loss()) / r;
+    let loads = spec.static_wheel_loads();
+    let rr: f32 = Corner::ALL
+        .iter()
+        .map(|&c| loads[c.index()] * rolling_resistance_coefficient(spec.tyre_pressure(c), v))
+        .sum();
+    drive - rr - spec.drag_constant() * v * v
+}
+
+/// Computes the derived figures.
+pub fn derive(spec: &ValidCarSpec) -> Derived {
+    let loads = spec.static_wheel_loads();
+    let curve = spec.torque_curve();
+    let mut peak_power = (0.0f32, 0.0f32);
+    let mut peak_torque = (0.0f32, 0.0f32);
+    let (lo, hi) = (curve[0].0, spec.redline());
+    for i in 0..=400 {
+        let w = lo + (hi - lo) * i as f32 / 400.0;
+        let t = spec.engine_torque(w);
+        if t * w > peak_power.0 {
+            peak_power = (t * w, rpm(w));
+        }
+        if t > peak_torque.0 {
+            peak_torque = (t, rpm(w));
+        }
+    }
+    let r = spec.wheel_radius(Corner::RearLeft);
+    let gear_top_speeds_kmh = spec
+        .gear_ratios()
+        .iter()
+        .map(|&g| gear_top_speed(spec.redline(), g, spec.final_drive(), r) * 3.6)
+        .collect();
+    let mut best = (0.0f32, 0usize);
+    for g in 0..spec.gear_ratios().len() {
+        // Highest speed in this gear where the net force is still positive.
+        let vmax = gear_top_speed(spec.redline(), spec.gear_ratios()[g], spec.final_drive(), r);
+        let steps = 2000;
+        let mut top = 0.0f32;
+        for i in 1..=steps {
+            let v = vmax * i as f32 / steps as f32;
+            if net_force(spec, g, v) > 0.0 {
+                top = v;
+            }
+        }
+        if top > best.0 {
+            best = (top, g + 1);
+        }
+    }
+    Derived {
+        wheel_loads: [loads[0], loads[2]],
+        front_share: loads[0] / (loads[0] + loads[2]),
+        peak_power,
+        peak_torque,
+        gear_top_speeds_kmh,
+        drag_limited_kmh: (best.0 * 3.6, best.1),
+        drag_constant: spec.drag_constant(),
+    }
+}
+
+/// The `check` report as text.
+pub fn report(spec: &ValidCarSpec) -> String {
+    let d = derive(spec);
+    let mut s = String::new();
+    s.push_str(&format!("{}: valid\n", spec.name()));
+    s.push_str(&format!(
+        "  mass {:.0} kg, wheelbase {:.3} m (b {:.3}, c {:.3}), CoG height {:.2} m\n",
+        spec.mass(),
+        spec.wheelbase(),
+        spec.cg_to_front_axle(),
+        spec.cg_to_rear_axle(),
+        spec.cg_height()
+    ));
+    s.push_str(&format!(
+        "  static wheel loads: front {:.0} N, rear {:.0} N per wheel ({:.1} % front)\n",
+        d.wheel_loads[0],
+        d.wheel_loads[1],
+        d.front_share * 100.0
+    ));
+    s.push_str(&format!(
+        "  peak torque {:.0} N·m at {:.0} rpm, peak power {:.1} kW ({:.0} PS) at {:.0} rpm\n",
+        d.peak_torque.0,
+        d.peak_torque.1,
+        d.peak_power.0 / 1000.0,
+        d.peak_power.0 / 735.5,
+        d.peak_power.1
+    ));
+    s.push_str("  gear top speeds at the redline (eq. 4.1.2):");
+    for (i, v) in d.gear_top_speeds_kmh.iter().enumerate() {
+        s.push_str(&format!(" {}: {:.0}", i + 1, v));
+    }
+    s.push_str(" km/h\n");
+    s.push_str(&format!(
+        "  drag-limited top speed: {:.1} km/h in gear {} (C_drag {:.3} kg/m)\n",
+        d.drag_limited_kmh.0, d.drag_limited_kmh.1, d.drag_constant
+    ));
+    s
+}

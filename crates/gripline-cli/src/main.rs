@@ -1,0 +1,247 @@
+//! The `gripline` command.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use clap::{Parser, Subcommand};
+use gripline::{load_car_file, ValidCarSpec};
+use gripline_cli::scenarios::{run, Outcome, Scenario};
+use gripline_cli::{check, plot, validate};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::{json, Map, Value};
+
+/// Car physics for games: check a car file, test it on the standard road tests, validate it
+/// against the real car's published figures.
+#[derive(Parser)]
+#[command(name = "gripline", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Validate a car file and print what it implies (loads, power, gear and drag-limited top speeds).
+    Check {
+        /// The car file (TOML).
+        car: PathBuf,
+    },
+    /// Run scenarios in a headless Rapier world and print a results table.
+    Test {
+        /// The car file (TOML).
+        car: PathBuf,
+        /// accel, top-speed, braking, skidpad, step-steer, slope-hold, bumps, or all.
+        #[arg(long, default_value = "all")]
+        scenario: String,
+        /// Time step (s).
+        #[arg(long, default_value_t = 1.0 / 60.0)]
+        dt: f32,
+        /// Folder for each scenario's telemetry CSV and PNG plot.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print one JSON object instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run the scenarios behind the car file's [published] figures and compare.
+    Validate {
+        /// The car file (TOML).
+        car: PathBuf,
+        /// Time step (s).
+        #[arg(long, default_value_t = 1.0 / 60.0)]
+        dt: f32,
+        /// Print one JSON object instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// A progress bar that appears only once a run has taken more than a second, and only on a terminal.
+struct Progress {
+    bar: Option<ProgressBar>,
+    start: Instant,
+    enabled: bool,
+}
+
+impl Progress {
+    fn new() -> Self {
+        Self {
+            bar: None,
+            start: Instant::now(),
+            enabled: std::io::stderr().is_terminal(),
+        }
+    }
+    fn update(&mut self, label: &str, fraction: f32) {
+        if !self.enabled || self.start.elapsed() < Duration::from_secs(1) {
+            return;
+        }
+        let bar = self.bar.get_or_insert_with(|| {
+            let b = ProgressBar::new(1000);
+            if let Ok(style) = ProgressStyle::with_template("{msg:>12} [{bar:40}] {percent:>3}%") {
+                b.set_style(style.progress_chars("=> "));
+            }
+            b
+        });
+        bar.set_message(label.to_string());
+        bar.set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
+    }
+    fn done(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+    }
+}
+
+fn load(path: &PathBuf) -> Result<ValidCarSpec, String> {
+    load_car_file(path).map_err(|e| e.to_string())
+}
+
+fn check_dt(dt: f32) -> Result<f32, String> {
+    if dt.is_finite() && dt > 0.0 && dt <= 0.1 {
+        Ok(dt)
+    } else {
+        Err(format!("--dt: {dt} is not a time step in (0, 0.1] s"))
+    }
+}
+
+fn num(v: f64) -> Value {
+    if v.is_finite() {
+        json!((v * 1e6).round() / 1e6)
+    } else {
+        Value::Null
+    }
+}
+
+fn fmt(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.3}")
+    } else {
+        "-".to_string()
+    }
+}
+
+fn cmd_test(
+    car: PathBuf,
+    scenario: String,
+    dt: f32,
+    out: Option<PathBuf>,
+    as_json: bool,
+) -> Result<(), String> {
+    let spec = load(&car)?;
+    let dt = check_dt(dt)?;
+    let list: Vec<Scenario> = if scenario == "all" {
+        Scenario::ALL.to_vec()
+    } else {
+        vec![Scenario::from_name(&scenario).ok_or_else(|| {
+            format!(
+                "--scenario: unknown scenario `{scenario}`; expected one of all, {}",
+                Scenario::ALL.map(|s| s.name()).join(", ")
+            )
+        })?]
+    };
+    if let Some(dir) = &out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("{}: cannot create the folder: {e}", dir.display()))?;
+    }
+    let mut progress = Progress::new();
+    let mut outcomes: Vec<Outcome> = Vec::new();
+    for s in list {
+        let mut cb = |f: f32| progress.update(s.name(), f);
+        let o = run(s, &spec, dt, &mut cb);
+        if let Some(dir) = &out {
+            let csv = dir.join(format!("{}.csv", s.name()));
+            plot::write_csv(&o, &csv).map_err(|e| format!("{}: {e}", csv.display()))?;
+            let png = dir.join(format!("{}.png", s.name()));
+            plot::write_png(&o, spec.name(), &png)
+                .map_err(|e| format!("{}: {e}", png.display()))?;
+        }
+        outcomes.push(o);
+    }
+    progress.done();
+    if as_json {
+        let mut scenarios = Map::new();
+        for o in &outcomes {
+            let mut m = Map::new();
+            for (k, v) in &o.metrics {
+                m.insert((*k).to_string(), num(*v));
+            }
+            scenarios.insert(o.scenario.key(), Value::Object(m));
+        }
+        let v = json!({"car": spec.name(), "dt": dt, "scenarios": scenarios});
+        println!("{v}");
+    } else {
+        println!("{} (dt = {:.5} s)", spec.name(), dt);
+        println!("| scenario | metric | value |");
+        println!("|---|---|---|");
+        for o in &outcomes {
+            for (k, v) in &o.metrics {
+                println!("| {} | {} | {} |", o.scenario.name(), k, fmt(*v));
+            }
+        }
+        if let Some(dir) = &out {
+            println!("telemetry and plots in {}", dir.display());
+        }
+    }
+    Ok(())
+}
+
+fn cmd_validate(car: PathBuf, dt: f32, as_json: bool) -> Result<(), String> {
+    let spec = load(&car)?;
+    let dt = check_dt(dt)?;
+    if spec.published().is_none() {
+        return Err(format!(
+            "{}: has no [published] table to validate against",
+            car.display()
+        ));
+    }
+    let mut progress = Progress::new();
+    let rows = validate::validate(&spec, dt, &mut |name, f| progress.update(name, f));
+    progress.done();
+    if as_json {
+        let metrics: Vec<Value> = rows
+            .iter()
+            .map(|r| {
+                json!({"name": r.name, "simulated": num(r.simulated), "published": num(r.published), "error_pct": num(r.error_pct)})
+            })
+            .collect();
+        println!("{}", json!({"car": spec.name(), "metrics": metrics}));
+    } else {
+        println!("{}", spec.name());
+        println!("| figure | simulated | published | error |");
+        println!("|---|---|---|---|");
+        for r in &rows {
+            println!(
+                "| {} | {} | {} | {:+.1} % |",
+                r.name,
+                fmt(r.simulated),
+                fmt(r.published),
+                r.error_pct
+            );
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Check { car } => load(&car).map(|spec| print!("{}", check::report(&spec))),
+        Command::Test {
+            car,
+            scenario,
+            dt,
+            out,
+            json,
+        } => cmd_test(car, scenario, dt, out, json),
+        Command::Validate { car, dt, json } => cmd_validate(car, dt, json),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

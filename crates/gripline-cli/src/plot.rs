@@ -1,0 +1,156 @@
+//! CSV and PNG output of a scenario's telemetry.
+
+use std::io::Write;
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use crate::scenarios::{Outcome, Sample};
+
+/// Writes the telemetry as CSV, one row per sample.
+pub fn write_csv(outcome: &Outcome, path: &Path) -> std::io::Result<()> {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(
+        f,
+        "t_s,speed_kmh,rpm,gear,throttle,brake,steer,lat_g,long_g,yaw_rate_rad_s,pitch_deg,roll_deg,x_m,y_m,z_m,\
+         comp_fl_mm,comp_fr_mm,comp_rl_mm,comp_rr_mm,load_fl_n,load_fr_n,load_rl_n,load_rr_n,grounded"
+    )?;
+    for s in &outcome.samples {
+        write!(
+            f,
+            "{:.3},{:.3},{:.1},{},{:.3},{:.3},{:.3},{:.4},{:.4},{:.4},{:.3},{:.3},{:.3},{:.3},{:.3}",
+            s.t, s.speed_kmh, s.rpm, s.gear, s.throttle, s.brake, s.steer, s.lat_g, s.long_g, s.yaw_rate, s.pitch_deg,
+            s.roll_deg, s.x, s.y, s.z
+        )?;
+        for c in s.compression_mm {
+            write!(f, ",{c:.2}")?;
+        }
+        for l in s.load_n {
+            write!(f, ",{l:.1}")?;
+        }
+        writeln!(f, ",{}", s.grounded)?;
+    }
+    f.flush()
+}
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // The CLI ships its own font, so plots need no system fonts.
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            epaint_default_fonts::HACK_REGULAR,
+        );
+    });
+}
+
+fn range(samples: &[Sample], f: impl Fn(&Sample) -> f32) -> (f32, f32) {
+    let (lo, hi) = samples
+        .iter()
+        .map(&f)
+        .filter(|v| v.is_finite())
+        .fold((f32::MAX, f32::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    if lo > hi {
+        return (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.08).max(1e-3);
+    (lo - pad, hi + pad)
+}
+
+/// Draws speed, engine speed and gear; lateral and longitudinal g; suspension travel, over time.
+pub fn write_png(outcome: &Outcome, car: &str, path: &Path) -> Result<(), String> {
+    register_font();
+    let samples = &outcome.samples;
+    let root = BitMapBackend::new(path, (1000, 900)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let title = format!("{} - {}", car, outcome.scenario.name());
+    let root = root
+        .titled(&title, ("sans-serif", 22))
+        .map_err(|e| e.to_string())?;
+    let panels = root.split_evenly((3, 1));
+    let t_max = samples.last().map_or(1.0, |s| s.t.max(0.1));
+    let err = |e: plotters::drawing::DrawingAreaErrorKind<_>| e.to_string();
+
+    // 1. Speed (km/h), rpm/100 and gear×10.
+    let (lo, hi) = range(samples, |s| {
+        s.speed_kmh.max(s.rpm / 100.0).max(s.gear as f32 * 10.0)
+    });
+    let mut c = ChartBuilder::on(&panels[0])
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .caption(
+            "speed km/h (blue), rpm/100 (red), gear x10 (green)",
+            ("sans-serif", 15),
+        )
+        .build_cartesian_2d(0.0f32..t_max, lo.min(0.0)..hi)
+        .map_err(err)?;
+    c.configure_mesh().x_desc("t (s)").draw().map_err(err)?;
+    c.draw_series(LineSeries::new(
+        samples.iter().map(|s| (s.t, s.speed_kmh)),
+        BLUE.stroke_width(2),
+    ))
+    .map_err(err)?;
+    c.draw_series(LineSeries::new(
+        samples.iter().map(|s| (s.t, s.rpm / 100.0)),
+        RED.stroke_width(1),
+    ))
+    .map_err(err)?;
+    c.draw_series(LineSeries::new(
+        samples.iter().map(|s| (s.t, s.gear as f32 * 10.0)),
+        GREEN.stroke_width(2),
+    ))
+    .map_err(err)?;
+
+    // 2. Accelerations (g).
+    let (lo, hi) = range(samples, |s| s.lat_g.abs().max(s.long_g.abs()));
+    let m = hi.max(-lo).max(0.1);
+    let mut c = ChartBuilder::on(&panels[1])
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .caption(
+            "lateral g (magenta), longitudinal g (black)",
+            ("sans-serif", 15),
+        )
+        .build_cartesian_2d(0.0f32..t_max, -m..m)
+        .map_err(err)?;
+    c.configure_mesh().x_desc("t (s)").draw().map_err(err)?;
+    c.draw_series(LineSeries::new(
+        samples.iter().map(|s| (s.t, s.lat_g)),
+        MAGENTA.stroke_width(2),
+    ))
+    .map_err(err)?;
+    c.draw_series(LineSeries::new(
+        samples.iter().map(|s| (s.t, s.long_g)),
+        BLACK.stroke_width(1),
+    ))
+    .map_err(err)?;
+
+    // 3. Suspension compression (mm) per wheel.
+    let (lo, hi) = range(samples, |s| {
+        s.compression_mm.iter().fold(0.0f32, |a, &b| a.max(b.abs()))
+    });
+    let m = hi.max(-lo).max(1.0);
+    let mut c = ChartBuilder::on(&panels[2])
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .caption(
+            "suspension compression mm: FL, FR, RL, RR",
+            ("sans-serif", 15),
+        )
+        .build_cartesian_2d(0.0f32..t_max, -m..m)
+        .map_err(err)?;
+    c.configure_mesh().x_desc("t (s)").draw().map_err(err)?;
+    let colours = [BLUE, RED, GREEN, BLACK];
+    for (i, colour) in colours.iter().enumerate() {
+        c.draw_series(LineSeries::new(
+            samples.iter().map(|s| (s.t, s.compression_mm[i])),
+            colour.stroke_width(1),
+        ))
+        .map_err(err)?;
+    }
+    root.present().map_err(|e| e.to_string())
+}

@@ -1,0 +1,646 @@
+//! The standard road tests, each in its own headless Rapier world with a scripted driver.
+//! How each figure is measured is documented on its [`Scenario`] variant and in `docs/tuning.md`.
+
+use glam::{Quat, Vec3};
+use gripline::{engine::rpm, DriverInput, Selector, ValidCarSpec};
+use gripline_rapier::rapier3d::prelude::*;
+use gripline_rapier::{CarId, CarOptions, World};
+
+/// Standard gravity used to express accelerations in g.
+const G: f32 = gripline::STANDARD_GRAVITY;
+/// 100 km/h in m/s.
+const V100: f32 = 100.0 / 3.6;
+/// 60 mph in m/s.
+const V60MPH: f32 = 60.0 * 0.44704;
+/// One foot (m): the US magazines' rollout.
+const ROLLOUT: f32 = 0.3048;
+/// A quarter mile (m).
+const QUARTER_MILE: f32 = 402.336;
+/// The 200 ft skidpad's radius (m).
+pub const SKIDPAD_RADIUS: f32 = 30.5;
+
+/// One of the standard tests.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scenario {
+    /// Full throttle from standstill in Drive, straight. `zero_to_100_kmh_s` is timed from the
+    /// first step with throttle; `zero_to_60_mph_s` and `quarter_mile_s` start after the first
+    /// foot of travel (the US magazines' 1-ft rollout). Ends at the quarter mile.
+    Accel,
+    /// Full throttle on a 14 km straight until the speed gains less than 0.2 km/h in 10 s.
+    TopSpeed,
+    /// From 100 km/h on level ground, full brake pedal, no steering, until standstill.
+    Braking,
+    /// A 200 ft skidpad (30.5 m radius), turning left: a pure-pursuit driver holds the circle
+    /// while a speed controller raises the target lateral acceleration by 0.02 g/s, until the car
+    /// runs 1.5 m wide. `skidpad_g` is the best 2 s mean of v²/(R·g) with the car within 0.5 m of
+    /// the circle.
+    Skidpad,
+    /// At 80 km/h, a step of steering to 1.5° of road-wheel angle: steady yaw rate, time to 90 %
+    /// and overshoot of the yaw-rate response.
+    StepSteer,
+    /// Parked facing uphill on a 30 % grade with the handbrake, engine idling: creep over 60 s.
+    SlopeHold,
+    /// At 50 km/h over eight 8 cm bumps, then off a 0.8 m ramp: body motion, flight, recovery.
+    Bumps,
+}
+
+impl Scenario {
+    /// Every scenario, in report order.
+    pub const ALL: [Scenario; 7] = [
+        Scenario::Accel,
+        Scenario::TopSpeed,
+        Scenario::Braking,
+        Scenario::Skidpad,
+        Scenario::StepSteer,
+        Scenario::SlopeHold,
+        Scenario::Bumps,
+    ];
+    /// Command-line name (`top-speed`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Scenario::Accel => "accel",
+            Scenario::TopSpeed => "top-speed",
+            Scenario::Braking => "braking",
+            Scenario::Skidpad => "skidpad",
+            Scenario::StepSteer => "step-steer",
+            Scenario::SlopeHold => "slope-hold",
+            Scenario::Bumps => "bumps",
+        }
+    }
+    /// JSON key (`top_speed`).
+    pub fn key(self) -> String {
+        self.name().replace('-', "_")
+    }
+    /// Parses a command-line name.
+    pub fn from_name(name: &str) -> Option<Scenario> {
+        Self::ALL
+            .into_iter()
+            .find(|s| s.name() == name || s.key() == name)
+    }
+}
+
+/// One telemetry sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sample {
+    /// Time since the scenario started (s).
+    pub t: f32,
+    /// Forward speed (km/h).
+    pub speed_kmh: f32,
+    /// Engine speed (rpm).
+    pub rpm: f32,
+    /// Gear (−1 reverse, 0 neutral).
+    pub gear: i32,
+    /// Throttle 0..1.
+    pub throttle: f32,
+    /// Brake 0..1.
+    pub brake: f32,
+    /// Steering −1..1 (positive left).
+    pub steer: f32,
+    /// Lateral acceleration from the tyres (g, positive left).
+    pub lat_g: f32,
+    /// Longitudinal acceleration from tyres and drag (g, positive forward).
+    pub long_g: f32,
+    /// Yaw rate (rad/s, positive left).
+    pub yaw_rate: f32,
+    /// Pitch (°, nose up positive).
+    pub pitch_deg: f32,
+    /// Roll (°, positive when the right side is higher).
+    pub roll_deg: f32,
+    /// Position x (m).
+    pub x: f32,
+    /// Position y (m).
+    pub y: f32,
+    /// Position z (m).
+    pub z: f32,
+    /// Suspension compression from rest per wheel (mm).
+    pub compression_mm: [f32; 4],
+    /// Wheel loads (N).
+    pub load_n: [f32; 4],
+    /// Wheels on the ground.
+    pub grounded: u8,
+}
+
+/// What a scenario measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Named figures, in order.
+    pub metrics: Vec<(&'static str, f64)>,
+    /// The telemetry log.
+    pub samples: Vec<Sample>,
+}
+
+impl Outcome {
+    /// A metric by name.
+    pub fn metric(&self, name: &str) -> Option<f64> {
+        self.metrics
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| *v)
+    }
+}
+
+/// A scripted run: a world, one car, a clock and a log.
+struct Run<'a> {
+    world: World,
+    car: CarId,
+    dt: f32,
+    t: f32,
+    samples: Vec<Sample>,
+    last_sample: f32,
+    progress: &'a mut dyn FnMut(f32),
+    span: f32,
+}
+
+impl<'a> Run<'a> {
+    fn new(world: World, car: CarId, dt: f32, span: f32, progress: &'a mut dyn FnMut(f32)) -> Self {
+        Self {
+            world,
+            car,
+            dt,
+            t: 0.0,
+            samples: Vec::new(),
+            last_sample: f32::NEG_INFINITY,
+            progress,
+            span,
+        }
+    }
+
+    fn body(&self) -> &RigidBody {
+        self.world.body(self.car)
+    }
+    fn pos(&self) -> Vec3 {
+        self.body().translation()
+    }
+    fn rot(&self) -> Quat {
+        *self.body().rotation()
+    }
+    fn forward(&self) -> Vec3 {
+        self.rot() * Vec3::NEG_Z
+    }
+    fn speed(&self) -> f32 {
+        self.body().linvel().dot(self.forward())
+    }
+    fn spec(&self) -> &ValidCarSpec {
+        self.world.car(self.car).car().spec()
+    }
+
+    fn step(&mut self, input: DriverInput) {
+        self.world.set_input(self.car, input);
+        self.world.step(self.dt);
+        self.t += self.dt;
+        if self.t - self.last_sample >= 0.02 - 1e-6 {
+            self.last_sample = self.t;
+            let s = self.sample();
+            self.samples.push(s);
+            (self.progress)((self.t / self.span).min(1.0));
+        }
+    }
+
+    fn sample(&self) -> Sample {
+        let c = self.world.car(self.car);
+        let tel = c.telemetry();
+        let rot = self.rot();
+        let fwd = rot * Vec3::NEG_Z;
+        let right = rot * Vec3::X;
+        let p = self.pos();
+        Sample {
+            t: self.t,
+            speed_kmh: self.speed() * 3.6,
+            rpm: rpm(tel.engine_speed_rad_s),
+            gear: tel.gear.number(),
+            throttle: tel.input.throttle,
+            brake: tel.input.brake,
+            steer: tel.input.steer,
+            lat_g: -tel.acceleration_body.x / G,
+            long_g: -tel.acceleration_body.z / G,
+            yaw_rate: self.body().angvel().dot(rot * Vec3::Y),
+            pitch_deg: fwd.y.clamp(-1.0, 1.0).asin().to_degrees(),
+            roll_deg: right.y.clamp(-1.0, 1.0).asin().to_degrees(),
+            x: p.x,
+            y: p.y,
+            z: p.z,
+            compression_mm: tel.wheels.map(|w| w.compression_m * 1000.0),
+            load_n: tel.wheels.map(|w| w.load_n),
+            grounded: tel.grounded_wheels,
+        }
+    }
+
+    /// Throttle (and brake) to hold `target` m/s: proportional with a feed-forward bias.
+    fn speed_input(&self, target: f32) -> DriverInput {
+        let err = target - self.speed();
+        let throttle = (0.35 + 0.4 * err).clamp(0.0, 1.0);
+        let brake = (-0.2 * err - 0.1).clamp(0.0, 1.0);
+        DriverInput {
+            throttle: if brake > 0.0 { 0.0 } else { throttle },
+            brake,
+            ..Default::default()
+        }
+    }
+
+    fn finish(mut self, scenario: Scenario, metrics: Vec<(&'static str, f64)>) -> Outcome {
+        (self.progress)(1.0);
+        Outcome {
+            scenario,
+            metrics,
+            samples: std::mem::take(&mut self.samples),
+        }
+    }
+}
+
+fn ground_box(world: &mut World, centre: Vec3, size: Vec3) {
+    world.add_fixed(
+        ColliderBuilder::cuboid(size.x * 0.5, size.y * 0.5, size.z * 0.5)
+            .translation(centre - Vec3::Y * size.y * 0.5)
+            .friction(1.0),
+    );
+}
+
+fn straight_world(spec: &ValidCarSpec, length: f32) -> (World, CarId) {
+    let mut w = World::new();
+    ground_box(
+        &mut w,
+        Vec3::new(0.0, 0.0, 100.0 - length * 0.5),
+        Vec3::new(60.0, 2.0, length),
+    );
+    let id = w.spawn_car(spec.clone(), Vec3::ZERO, 0.0, CarOptions::default());
+    (w, id)
+}
+
+fn open_world(spec: &ValidCarSpec, size: f32) -> (World, CarId) {
+    let mut w = World::new();
+    ground_box(&mut w, Vec3::ZERO, Vec3::new(size, 2.0, size));
+    let id = w.spawn_car(spec.clone(), Vec3::ZERO, 0.0, CarOptions::default());
+    (w, id)
+}
+
+/// Runs a scenario at time step `dt`, calling `progress` with the fraction done.
+pub fn run(
+    scenario: Scenario,
+    spec: &ValidCarSpec,
+    dt: f32,
+    progress: &mut dyn FnMut(f32),
+) -> Outcome {
+    match scenario {
+        Scenario::Accel => accel(spec, dt, progress),
+        Scenario::TopSpeed => top_speed(spec, dt, progress),
+        Scenario::Braking => braking(spec, dt, progress),
+        Scenario::Skidpad => skidpad(spec, dt, progress),
+        Scenario::StepSteer => step_steer(spec, dt, progress),
+        Scenario::SlopeHold => slope_hold(spec, dt, progress),
+        Scenario::Bumps => bumps(spec, dt, progress),
+    }
+}
+
+fn nan_if_none(v: Option<f32>) -> f64 {
+    v.map_or(f64::NAN, f64::from)
+}
+
+fn accel(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
+    let (mut w, id) = straight_world(spec, 1500.0);
+    w.settle(1.0, dt);
+    let mut r = Run::new(w, id, dt, 25.0, progress);
+    let z0 = r.pos().z;
+    let full = DriverInput {
+        throttle: 1.0,
+        selector: Selector::Drive,
+        ..Default::default()
+    };
+    let (mut t100, mut t60, mut tq, mut trap, mut rollout) = (None, None, None, None, None);
+    while r.t < 60.0 && tq.is_none() {
+        r.step(full);
+        let d = z0 - r.pos().z;
+        let v = r.speed();
+        if rollout.is_none() && d >= ROLLOUT {
+            rollout = Some(r.t);
+        }
+        if t100.is_none() && v >= V100 {
+            t100 = Some(r.t);
+        }
+        if let Some(t0) = rollout {
+            if t60.is_none() && v >= V60MPH {
+                t60 = Some(r.t - t0);
+            }
+            if tq.is_none() && d >= QUARTER_MILE {
+                tq = Some(r.t - t0);
+                trap = Some(v * 3.6);
+            }
+        }
+    }
+    r.finish(
+        Scenario::Accel,
+        vec![
+            ("zero_to_100_kmh_s", nan_if_none(t100)),
+            ("zero_to_60_mph_s", nan_if_none(t60)),
+            ("quarter_mile_s", nan_if_none(tq)),
+            ("quarter_mile_trap_kmh", nan_if_none(trap)),
+        ],
+    )
+}
+
+fn top_speed(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
+    let (mut w, id) = straight_world(spec, 14_000.0);
+    w.settle(1.0, dt);
+    let mut r = Run::new(w, id, dt, 120.0, progress);
+    let full = DriverInput {
+        throttle: 1.0,
+        ..Default::default()
+    };
+    let mut history: Vec<f32> = Vec::new();
+    let mut best = 0.0f32;
+    let mut best_t = 0.0;
+    let mut next_check = 1.0;
+    while r.t < 240.0 && r.pos().z > -13_700.0 {
+        r.step(full);
+        let v = r.speed();
+        if v > best {
+            best = v;
+            best_t = r.t;
+        }
+        if r.t >= next_check {
+            next_check += 1.0;
+            history.push(v);
+            let n = history.len();
+            if n > 10 && (history[n - 1] - history[n - 11]) * 3.6 < 0.2 {
+                break;
+            }
+        }
+    }
+    let gear = r.world.car(id).telemetry().gear.number();
+    let engine = rpm(r.world.car(id).telemetry().engine_speed_rad_s);
+    r.finish(
+        Scenario::TopSpeed,
+        vec![
+            ("top_speed_kmh", f64::from(best * 3.6)),
+            ("time_to_top_s", f64::from(best_t)),
+            ("gear", f64::from(gear)),
+            ("rpm", f64::from(engine)),
+        ],
+    )
+}
+
+fn braking(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
+    let (mut w, id) = straight_world(spec, 600.0);
+    w.settle(1.0, dt);
+    let body = w.car(id).body();
+    w.physics.bodies[body].set_linvel(Vec3::NEG_Z * V100, true);
+    let mut r = Run::new(w, id, dt, 5.0, progress);
+    let z0 = r.pos().z;
+    let brake = DriverInput {
+        brake: 1.0,
+        selector: Selector::Neutral,
+        ..Default::default()
+    };
+    let mut stop = None;
+    while r.t < 20.0 {
+        r.step(brake);
+        if r.speed() < 0.01 {
+            stop = Some(r.t);
+            break;
+        }
+    }
+    let d = z0 - r.pos().z;
+    r.finish(
+        Scenario::Braking,
+        vec![
+            ("braking_100_0_m", f64::from(d)),
+            ("stop_time_s", nan_if_none(stop)),
+            ("mean_decel_g", f64::from(V100 * V100 / (2.0 * d * G))),
+        ],
+    )
+}
+
+/// Pure-pursuit steering toward a point `target` (world), as a steering input.
+fn pursue(r: &Run<'_>, target: Vec3) -> f32 {
+    let local = r.rot().inverse() * (target - r.pos());
+    let (fwd, left) = (-local.z, -local.x);
+    let l = (fwd * fwd + left * left).sqrt().max(0.1);
+    let alpha = left.atan2(fwd);
+    let delta = (2.0 * r.spec().wheelbase() * alpha.sin() / l).atan();
+    (delta / max_steer(r.spec())).clamp(-1.0, 1.0)
+}
+
+/// The front axle's road-wheel angle at full steering input (rad), as the core derives it.
+fn max_steer(spec: &ValidCarSpec) -> f32 {
+    spec.spec()
+        .axles
+        .front
+        .max_steer_deg
+        .unwrap_or(35.0)
+        .to_radians()
+}
+
+fn skidpad(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
+    let (mut w, id) = open_world(spec, 400.0);
+    w.settle(1.0, dt);
+    let body = w.car(id).body();
+    w.physics.bodies[body].set_linvel(Vec3::NEG_Z * 8.0, true);
+    let centre = Vec3::new(-SKIDPAD_RADIUS, 0.0, 0.0);
+    let mut r = Run::new(w, id, dt, 60.0, progress);
+    let mut window: std::collections::VecDeque<(f32, f32, bool)> = Default::default();
+    let mut best = 0.0f32;
+    let mut wide_since = None;
+    while r.t < 120.0 {
+        let p = r.pos();
+        let rel = p - centre;
+        let radius = Vec3::new(rel.x, 0.0, rel.z).length();
+        let phi = (-rel.z).atan2(rel.x);
+        let v = r.speed();
+        let look = (0.6 * v).max(6.0);
+        let phi_t = phi + look / SKIDPAD_RADIUS;
+        let target = centre + SKIDPAD_RADIUS * Vec3::new(phi_t.cos(), 0.0, -phi_t.sin());
+        let a_target = G * (0.3 + 0.02 * r.t).min(2.0);
+        let v_target = (a_target * SKIDPAD_RADIUS).sqrt();
+        let mut input = r.speed_input(v_target);
+        input.steer = pursue(&r, target);
+        input.selector = Selector::Drive;
+        r.step(input);
+        let on_line = (radius - SKIDPAD_RADIUS).abs() < 0.5;
+        window.push_back((r.t, v * v / (SKIDPAD_RADIUS * G), on_line));
+        while window.front().is_some_and(|f| r.t - f.0 > 2.0) {
+            window.pop_front();
+        }
+        if r.t > 8.0 && window.iter().all(|s| s.2) && window.len() > 1 {
+            let mean = window.iter().map(|s| s.1).sum::<f32>() / window.len() as f32;
+            best = best.max(mean);
+        }
+        if radius - SKIDPAD_RADIUS > 1.5 {
+            let since = *wide_since.get_or_insert(r.t);
+            if r.t - since > 1.0 {
+                break;
+            }
+        } else {
+            wide_since = None;
+        }
+    }
+    r.finish(
+        Scenario::Skidpad,
+        vec![
+            ("skidpad_g", f64::from(best)),
+            ("radius_m", f64::from(SKIDPAD_RADIUS)),
+        ],
+    )
+}
+
+fn step_steer(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
+    let (mut w, id) = open_world(spec, 1600.0);
+    w.settle(1.0, dt);
+    let body = w.car(id).body();
+    w.physics.bodies[body].set_linvel(Vec3::NEG_Z * (80.0 / 3.6), true);
+    let mut r = Run::new(w, id, dt, 8.0, progress);
+    let max = max_steer(spec).to_degrees();
+    let steer = (1.5 / max).min(1.0);
+    let target = 80.0 / 3.6;
+    while r.t < 3.0 {
+        let mut input = r.speed_input(target);
+        input.steer = 0.0;
+        r.step(input);
+    }
+    let t_step = r.t;
+    let mut log: Vec<(f32, f32, f32)> = Vec::new();
+    while r.t < t_step + 5.0 {
+        let mut input = r.speed_input(target);
+        input.steer = steer;
+        r.step(input);
+        let s = r.sample();
+        log.push((r.t - t_step, s.yaw_rate, s.lat_g));
+    }
+    let tail: Vec<_> = log.iter().filter(|s| s.0 > 4.0).collect();
+    let steady = tail.iter().map(|s| s.1).sum::<f32>() / tail.len().max(1) as f32;
+    let lat = tail.iter().map(|s| s.2).sum::<f32>() / tail.len().max(1) as f32;
+    let t90 = log.iter().find(|s| s.1 >= 0.9 * steady).map(|s| s.0);
+    let peak = log.iter().map(|s| s.1).fold(f32::MIN, f32::max);
+    r.finish(
+        Scenario::StepSteer,
+        vec![
+            ("road_wheel_deg", f64::from(steer * max)),
+            ("steady_yaw_rate_deg_s", f64::from(steady.to_degrees())),
+            ("steady_lat_g", f64::from(lat)),
+            ("yaw_rate_t90_s", nan_if_none(t90)),
+            (
+                "yaw_overshoot_pct",
+                f64::from(((peak - steady) / steady * 100.0).max(0.0)),
+            ),
+        ],
+    )
+}
+
+fn slope_hold(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
+    let mut w = World::new();
+    let rot = Quat::from_rotation_x(0.3f32.atan());
+    w.add_fixed(
+        ColliderBuilder::cuboid(100.0, 1.0, 100.0)
+            .rotation(rot.to_scaled_axis())
+            .translation(rot * Vec3::new(0.0, -1.0, 0.0))
+            .friction(1.0),
+    );
+    let id = w.spawn_car_oriented(spec.clone(), Vec3::ZERO, rot, CarOptions::default());
+    let mut r = Run::new(w, id, dt, 62.0, progress);
+    let park = DriverInput {
+        handbrake: 1.0,
+        selector: Selector::Drive,
+        ..Default::default()
+    };
+    while r.t < 2.0 {
+        r.step(park);
+    }
+    let start = r.pos();
+    let mut worst = 0.0f32;
+    while r.t < 62.0 {
+        r.step(park);
+        worst = worst.max((r.pos() - start).length());
+    }
+    let creep = (r.pos() - start).length();
+    r.finish(
+        Scenario::SlopeHold,
+        vec![
+            ("creep_m", f64::from(creep)),
+            ("max_excursion_m", f64::from(worst)),
+            ("grade_pct", 30.0),
+        ],
+    )
+}
+
+fn bumps(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
+    let mut w = World::new();
+    ground_box(
+        &mut w,
+        Vec3::new(0.0, 0.0, -200.0),
+        Vec3::new(40.0, 2.0, 600.0),
+    );
+    // Eight bumps 8 cm high: cylinders of 0.6 m radius across the road, mostly buried.
+    for i in 0..8 {
+        let z = -30.0 - 5.0 * i as f32;
+        w.add_fixed(
+            ColliderBuilder::cylinder(10.0, 0.6)
+                .rotation(Vec3::new(0.0, 0.0, std::f32::consts::FRAC_PI_2))
+                .translation(Vec3::new(0.0, 0.08 - 0.6, z))
+                .friction(1.0),
+        );
+    }
+    // A ramp rising 0.8 m over 8 m, ending in a drop.
+    let (z0, z1, hgt) = (-100.0f32, -108.0f32, 0.8f32);
+    let v = vec![
+        Vec3::new(-4.0, 0.0, z0),
+        Vec3::new(4.0, 0.0, z0),
+        Vec3::new(-4.0, hgt, z1),
+        Vec3::new(4.0, hgt, z1),
+        Vec3::new(-4.0, 0.0, z1),
+        Vec3::new(4.0, 0.0, z1),
+    ];
+    let idx = vec![
+        [0, 1, 2],
+        [1, 3, 2],
+        [2, 3, 4],
+        [3, 5, 4],
+        [0, 4, 1],
+        [1, 4, 5],
+    ];
+    if let Ok(b) = ColliderBuilder::trimesh(v, idx) {
+        w.add_fixed(b.friction(1.0));
+    }
+    let id = w.spawn_car(spec.clone(), Vec3::ZERO, 0.0, CarOptions::default());
+    w.settle(1.0, dt);
+    let mut r = Run::new(w, id, dt, 14.0, progress);
+    let target = 50.0 / 3.6;
+    let (mut max_pitch, mut max_roll, mut airborne, mut off_max) = (0.0f32, 0.0f32, 0.0f32, 0u8);
+    let mut landed_at = None;
+    let mut was_air = false;
+    let mut recovered = None;
+    while r.t < 14.0 {
+        let input = r.speed_input(target);
+        r.step(input);
+        let s = r.sample();
+        max_pitch = max_pitch.max(s.pitch_deg.abs());
+        max_roll = max_roll.max(s.roll_deg.abs());
+        off_max = off_max.max(4 - s.grounded);
+        if s.grounded == 0 {
+            airborne += dt;
+            was_air = true;
+        } else if was_air && s.grounded == 4 {
+            was_air = false;
+            landed_at = Some(r.t);
+            recovered = None;
+        }
+        if let (Some(l), None) = (landed_at, recovered) {
+            let settled =
+                s.grounded == 4 && s.pitch_deg.abs() < 2.0 && r.body().angvel().length() < 0.1;
+            if settled {
+                recovered = Some(r.t - l);
+            }
+        }
+    }
+    let up = (r.rot() * Vec3::Y).y;
+    r.finish(
+        Scenario::Bumps,
+        vec![
+            ("max_pitch_deg", f64::from(max_pitch)),
+            ("max_roll_deg", f64::from(max_roll)),
+            ("airborne_s", f64::from(airborne)),
+            ("wheels_off_max", f64::from(off_max)),
+            ("recovery_s", nan_if_none(recovered)),
+            ("upright", if up > 0.95 { 1.0 } else { 0.0 }),
+        ],
+    )
+}

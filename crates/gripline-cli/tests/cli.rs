@@ -1,0 +1,191 @@
+//! The `gripline` command end to end: every subcommand, its JSON, its error paths, and the
+//! published figures the issue requires.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::process::Command;
+
+fn gripline(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_gripline"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn check_prints_the_derived_figures() {
+    let (ok, out, _) = gripline(&["check", "cars/boxster-s-2004.toml"]);
+    assert!(ok);
+    assert!(out.contains("valid"));
+    assert!(
+        out.contains("static wheel loads: front 3159 N, rear 3708 N"),
+        "{out}"
+    );
+    assert!(out.contains("peak power 190.9 kW"), "{out}");
+    assert!(out.contains("1: 66 2: 114 3: 165"), "{out}");
+    assert!(out.contains("drag-limited top speed"), "{out}");
+}
+
+#[test]
+fn errors_are_one_clear_line_and_a_failure_exit() {
+    for (args, expect) in [
+        (
+            vec!["check", "cars/nope.toml"],
+            "error: cars/nope.toml: cannot read the file",
+        ),
+        (vec!["test", "Cargo.toml"], "error: Cargo.toml:"),
+        (vec!["validate", "README.md"], "error: README.md:"),
+        (
+            vec!["test", "cars/mustang-gt-2015.toml", "--scenario", "donuts"],
+            "error: --scenario: unknown scenario `donuts`",
+        ),
+        (
+            vec!["test", "cars/mustang-gt-2015.toml", "--dt", "0"],
+            "error: --dt: 0 is not a time step",
+        ),
+    ] {
+        let (ok, out, err) = gripline(&args);
+        assert!(!ok, "{args:?} succeeded: {out}");
+        assert!(err.starts_with(expect), "{args:?}: {err}");
+        assert!(
+            !err.contains("panicked") && !err.contains("backtrace"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn an_invalid_car_names_the_field() {
+    let dir = std::env::temp_dir().join(format!("gripline-cli-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../cars/mustang-gt-2015.toml"
+    ))
+    .unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, text.replace("mass_kg = 1761.0", "mass_kg = -5.0")).unwrap();
+    let path = bad.to_str().unwrap();
+    for cmd in ["check", "test", "validate"] {
+        let (ok, _, err) = gripline(&[cmd, path]);
+        assert!(!ok);
+        assert_eq!(
+            err.trim(),
+            format!("error: {path}: chassis.mass_kg: -5 must be positive")
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn test_json_has_every_scenario_and_metric() {
+    let dir = std::env::temp_dir().join(format!("gripline-cli-{}", std::process::id()));
+    let (ok, out, err) = gripline(&[
+        "test",
+        "cars/mustang-gt-2015.toml",
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("exactly one JSON object");
+    assert_eq!(v["car"], "Ford Mustang GT (S550, 2015, PP)");
+    assert!((v["dt"].as_f64().unwrap() - 1.0 / 60.0).abs() < 1e-6);
+    let s = &v["scenarios"];
+    for (scenario, metric) in [
+        ("accel", "zero_to_100_kmh_s"),
+        ("accel", "zero_to_60_mph_s"),
+        ("accel", "quarter_mile_s"),
+        ("top_speed", "top_speed_kmh"),
+        ("braking", "braking_100_0_m"),
+        ("skidpad", "skidpad_g"),
+        ("step_steer", "steady_yaw_rate_deg_s"),
+        ("slope_hold", "creep_m"),
+        ("bumps", "max_pitch_deg"),
+    ] {
+        assert!(
+            s[scenario][metric].as_f64().is_some(),
+            "{scenario}.{metric} missing in {out}"
+        );
+    }
+    assert!(s["slope_hold"]["creep_m"].as_f64().unwrap() < 0.01);
+    for name in [
+        "accel",
+        "top-speed",
+        "braking",
+        "skidpad",
+        "step-steer",
+        "slope-hold",
+        "bumps",
+    ] {
+        let csv = std::fs::read_to_string(dir.join(format!("{name}.csv"))).unwrap();
+        assert!(
+            csv.starts_with("t_s,speed_kmh,rpm,gear") && csv.lines().count() > 10,
+            "{name}.csv"
+        );
+        let png = std::fs::read(dir.join(format!("{name}.png"))).unwrap();
+        assert_eq!(&png[1..4], b"PNG", "{name}.png");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn test_prints_a_table_for_one_scenario() {
+    let (ok, out, _) = gripline(&[
+        "test",
+        "cars/boxster-s-2004.toml",
+        "--scenario",
+        "braking",
+        "--dt",
+        "0.01",
+    ]);
+    assert!(ok);
+    assert!(out.contains("| braking | braking_100_0_m |"), "{out}");
+    assert!(!out.contains("accel"));
+}
+
+fn validate(car: &str) -> serde_json::Value {
+    let (ok, out, err) = gripline(&["validate", car, "--json"]);
+    assert!(ok, "{err}");
+    serde_json::from_str(out.trim()).expect("exactly one JSON object")
+}
+
+fn error_of(v: &serde_json::Value, name: &str) -> f64 {
+    let m = v["metrics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["name"] == name)
+        .unwrap();
+    let (s, p, e) = (
+        m["simulated"].as_f64().unwrap(),
+        m["published"].as_f64().unwrap(),
+        m["error_pct"].as_f64().unwrap(),
+    );
+    assert!(((s - p) / p * 100.0 - e).abs() < 1e-3);
+    e
+}
+
+#[test]
+fn the_boxster_lands_within_10_percent_of_its_0_100_and_top_speed() {
+    let v = validate("cars/boxster-s-2004.toml");
+    for name in ["zero_to_100_kmh_s", "top_speed_kmh"] {
+        let e = error_of(&v, name);
+        assert!(e.abs() < 10.0, "{name}: {e:+.1} %");
+    }
+}
+
+#[test]
+fn the_mustang_lands_within_10_percent_of_its_0_60_braking_and_skidpad() {
+    let v = validate("cars/mustang-gt-2015.toml");
+    for name in ["zero_to_60_mph_s", "braking_100_0_m", "skidpad_g"] {
+        let e = error_of(&v, name);
+        assert!(e.abs() < 10.0, "{name}: {e:+.1} %");
+    }
+}
