@@ -45,7 +45,7 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Run the scenarios behind the car file's [published] figures and compare.
+    /// Run the scenarios behind the car file's `[published]` figures and compare.
     Validate {
         /// The car file (TOML).
         car: PathBuf,
