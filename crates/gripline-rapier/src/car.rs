@@ -227,19 +227,20 @@ impl RapierCar {
             let i = corner.index();
             let origin = chassis.position_world + rot * spec.hardpoint(corner);
             let radius = spec.wheel_radius(corner);
+            let cast_ray = || {
+                let ray = Ray::new(origin, down);
+                q.cast_ray_and_get_normal(&ray, spec.ray_length(corner), true)
+                    .map(|(h, hit)| {
+                        (
+                            h,
+                            origin + down * hit.time_of_impact,
+                            hit.normal,
+                            hit.time_of_impact,
+                        )
+                    })
+            };
             let hit = match self.options.wheel_cast {
-                WheelCast::Ray => {
-                    let ray = Ray::new(origin, down);
-                    q.cast_ray_and_get_normal(&ray, spec.ray_length(corner), true)
-                        .map(|(h, hit)| {
-                            (
-                                h,
-                                origin + down * hit.time_of_impact,
-                                hit.normal,
-                                hit.time_of_impact,
-                            )
-                        })
-                }
+                WheelCast::Ray => cast_ray(),
                 WheelCast::Sphere | WheelCast::Cylinder => {
                     let ball = Ball::new(radius);
                     let cyl = Cylinder::new(self.options.tyre_width * 0.5, radius);
@@ -258,9 +259,24 @@ impl RapierCar {
                     };
                     q.cast_shape(&Pose::from_parts(origin, shape_rot), down, shape, opts)
                         .map(|(h, hit)| {
-                            // The wheel centre travelled toi; report it as a ray distance (toi + radius).
-                            (h, hit.witness1, hit.normal1, hit.time_of_impact + radius)
+                            // The wheel centre travelled toi; report it as a ray distance (toi +
+                            // radius). Parry's iterative toi is off by up to a few mm, which
+                            // jitters a stiff spring at rest; the contact plane (witness point,
+                            // normal) is exact, so the travel to it along the suspension axis is
+                            // recomputed from that.
+                            let n = hit.normal1;
+                            let up = -down;
+                            let toi = if n.dot(up) > 0.3 {
+                                ((n.dot(origin - hit.witness1) - radius) / n.dot(up)).max(0.0)
+                            } else {
+                                hit.time_of_impact
+                            };
+                            (h, hit.witness1, n, toi + radius)
                         })
+                        // Parry's shape cast now and then misses ground the wheel's own axis
+                        // ray hits (seen on a flat cuboid); a wheel never floats over ground
+                        // its centre line touches.
+                        .or_else(cast_ray)
                 }
             };
             self.hits[i] = hit.map(|(h, point, normal, distance)| {

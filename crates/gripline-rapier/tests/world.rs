@@ -45,42 +45,27 @@ fn pos(w: &World, id: CarId) -> Vec3 {
 }
 
 #[test]
-fn with_ray_wheels_the_car_settles_at_its_ride_height_and_rests() {
-    let (w, id) = flat_world(WheelCast::Ray);
-    let spec = w.car(id).car().spec().clone();
-    let y = pos(&w, id).y;
-    assert!(
-        (y - spec.cg_height()).abs() < 1e-3,
-        "CoG at {y} m, spec {} m",
-        spec.cg_height()
-    );
-    let v = w.body(id).linvel().length();
-    assert!(v < 1e-3, "still moving at {v} m/s");
-    assert_eq!(w.car(id).telemetry().grounded_wheels, 4);
-    let up: f32 = w.car(id).output().forces[..4]
-        .iter()
-        .map(|f| f.force_world.y)
-        .sum();
-    assert!(
-        (up - spec.mass() * 9.81).abs() < 0.01 * spec.mass() * 9.81,
-        "{up}"
-    );
-}
-
-/// Known defect (open in issue 3): shape-cast wheels jitter at rest by about ±2 cm of
-/// suspension length; this pins only that they carry the car near its ride height.
-#[test]
-fn shape_cast_wheels_carry_the_car_near_its_ride_height() {
-    for cast in [WheelCast::Sphere, WheelCast::Cylinder] {
+fn the_car_settles_at_its_ride_height_and_rests_with_every_wheel_cast() {
+    for cast in [WheelCast::Ray, WheelCast::Sphere, WheelCast::Cylinder] {
         let (w, id) = flat_world(cast);
         let spec = w.car(id).car().spec().clone();
         let y = pos(&w, id).y;
         assert!(
-            (y - spec.cg_height()).abs() < 0.03,
+            (y - spec.cg_height()).abs() < 1e-3,
             "{cast:?}: CoG at {y} m, spec {} m",
             spec.cg_height()
         );
-        assert_eq!(w.car(id).telemetry().grounded_wheels, 4, "{cast:?}");
+        let v = w.body(id).linvel().length();
+        assert!(v < 1e-3, "{cast:?}: still moving at {v} m/s");
+        assert_eq!(w.car(id).telemetry().grounded_wheels, 4);
+        let up: f32 = w.car(id).output().forces[..4]
+            .iter()
+            .map(|f| f.force_world.y)
+            .sum();
+        assert!(
+            (up - spec.mass() * 9.81).abs() < 0.01 * spec.mass() * 9.81,
+            "{cast:?}: {up}"
+        );
     }
 }
 
@@ -312,4 +297,106 @@ fn parked_on_a_30_percent_grade_it_creeps_under_1_cm_in_60_s() {
         let creep = (pos(&w, id) - start).length();
         assert!(creep < 0.01, "{cast:?}: crept {creep} m");
     }
+}
+
+fn braking_distance_on(surface: gripline_rapier::SurfaceFriction, friction: f32) -> f32 {
+    let mut w = World::new();
+    let ground = w.add_fixed(
+        ColliderBuilder::cuboid(50.0, 1.0, 500.0)
+            .translation(Vec3::new(0.0, -1.0, -400.0))
+            .friction(friction),
+    );
+    let surface = match surface {
+        gripline_rapier::SurfaceFriction::Table(_) => {
+            gripline_rapier::SurfaceFriction::Table([(ground, friction)].into_iter().collect())
+        }
+        s => s,
+    };
+    let id = w.spawn_car(
+        car("mustang-gt-2015"),
+        Vec3::ZERO,
+        0.0,
+        CarOptions {
+            surface,
+            ..Default::default()
+        },
+    );
+    w.settle(1.0, DT);
+    let body = w.car(id).body();
+    w.physics.bodies[body].set_linvel(Vec3::NEG_Z * 20.0, true);
+    let z0 = pos(&w, id).z;
+    run(
+        &mut w,
+        id,
+        DriverInput {
+            brake: 1.0,
+            selector: gripline::Selector::Neutral,
+            ..Default::default()
+        },
+        15.0,
+    );
+    z0 - pos(&w, id).z
+}
+
+#[test]
+fn grass_and_gravel_grip_less_than_asphalt() {
+    use gripline_rapier::SurfaceFriction;
+    let asphalt = braking_distance_on(SurfaceFriction::Collider, 1.0);
+    let grass = braking_distance_on(SurfaceFriction::Collider, 0.35);
+    let gravel = braking_distance_on(SurfaceFriction::Table(Default::default()), 0.55);
+    // d = v²/(2·μ·g): the distance scales with 1/friction (load sensitivity aside).
+    assert!(
+        (grass / asphalt - 1.0 / 0.35).abs() < 0.15 / 0.35,
+        "grass {grass} vs asphalt {asphalt}"
+    );
+    assert!(
+        (gravel / asphalt - 1.0 / 0.55).abs() < 0.15 / 0.55,
+        "gravel {gravel} vs asphalt {asphalt}"
+    );
+    // The uniform default ignores the collider's friction.
+    let uniform = braking_distance_on(SurfaceFriction::Uniform, 0.35);
+    assert!((uniform - asphalt).abs() < 0.02 * asphalt);
+}
+
+#[test]
+fn the_tyres_push_a_dynamic_plank_backwards() {
+    let mut w = World::new();
+    // A slippery floor under a free 1000 kg plank the car stands on.
+    w.add_fixed(
+        ColliderBuilder::cuboid(200.0, 1.0, 200.0)
+            .translation(Vec3::new(0.0, -1.0, 0.0))
+            .friction(0.0),
+    );
+    let plank = w
+        .physics
+        .insert_body(RigidBodyBuilder::dynamic().translation(Vec3::new(0.0, 0.1, 0.0)));
+    // Zero collider friction (Rapier averages the pair); the tyres use the uniform surface factor.
+    w.physics.insert_collider(
+        ColliderBuilder::cuboid(5.0, 0.1, 20.0)
+            .density(1000.0 / 80.0)
+            .friction(0.0),
+        Some(plank),
+    );
+    let id = w.spawn_car(
+        car("mustang-gt-2015"),
+        Vec3::new(0.0, 0.2, 5.0),
+        0.0,
+        Default::default(),
+    );
+    w.settle(1.0, DT);
+    run(
+        &mut w,
+        id,
+        DriverInput {
+            throttle: 0.5,
+            ..Default::default()
+        },
+        1.5,
+    );
+    let v = w.physics.bodies[plank].linvel();
+    assert!(
+        v.z > 0.5,
+        "the plank moves backwards (+Z) under the driven wheels: {v:?}"
+    );
+    assert!(w.body(id).linvel().z < -1.0);
 }
