@@ -71,10 +71,15 @@ impl Default for CarOptions {
 
 /// What a wheel cast hit, kept for applying reactions.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Hit {
-    collider: ColliderHandle,
-    contact: WheelContact,
+pub struct WheelHit {
+    /// The collider under the wheel.
+    pub collider: ColliderHandle,
+    /// The contact handed to the core.
+    pub contact: WheelContact,
 }
+
+/// One optional hit per wheel, in `Corner` order.
+pub type WheelHits = [Option<WheelHit>; 4];
 
 /// A gripline car whose chassis is a Rapier rigid body.
 #[derive(Debug, Clone)]
@@ -83,13 +88,15 @@ pub struct RapierCar {
     body: RigidBodyHandle,
     collider: ColliderHandle,
     options: CarOptions,
-    hits: [Option<Hit>; 4],
+    hits: WheelHits,
     input: DriverInput,
     last: StepOutput,
 }
 
 /// The chassis collider's half extents and centre (body frame) for a spec.
-fn chassis_box(spec: &ValidCarSpec, clearance: f32) -> (Vec3, Vec3) {
+/// Half extents and centre (body frame) of the chassis collider box for a spec: the body from
+/// `clearance` above the ground at rest to its roof, centred between the axles.
+pub fn chassis_box(spec: &ValidCarSpec, clearance: f32) -> (Vec3, Vec3) {
     let c = &spec.spec().chassis;
     let h = spec.cg_height();
     let bottom = clearance - h;
@@ -186,23 +193,11 @@ impl RapierCar {
 
     /// The chassis pose and velocities as the core sees them.
     pub fn chassis(&self, bodies: &RigidBodySet) -> ChassisState {
-        match bodies.get(self.body) {
-            Some(rb) => ChassisState {
-                position_world: rb.translation(),
-                rotation: *rb.rotation(),
-                linear_velocity_world: rb.linvel(),
-                angular_velocity_world: rb.angvel(),
-            },
-            None => ChassisState::default(),
-        }
+        chassis_state(bodies, self.body)
     }
-
-    fn surface_factor(&self, handle: ColliderHandle, collider: Option<&Collider>) -> f32 {
-        match &self.options.surface {
-            SurfaceFriction::Uniform => 1.0,
-            SurfaceFriction::Collider => collider.map_or(1.0, |c| c.friction()),
-            SurfaceFriction::Table(t) => t.get(&handle).copied().unwrap_or(1.0),
-        }
+    /// What each wheel hit at the last sense.
+    pub fn hits(&self) -> &WheelHits {
+        &self.hits
     }
 
     /// Step 1, sense: casts the wheels and returns what the core needs.
@@ -213,97 +208,17 @@ impl RapierCar {
         query: &QueryPipeline,
         gravity: Vec3,
     ) -> Sensed {
-        let chassis = self.chassis(bodies);
-        let spec = self.car.spec();
-        let rot = chassis.rotation;
-        let down = rot * Vec3::NEG_Y;
-        let filter = QueryFilter::default()
-            .exclude_rigid_body(self.body)
-            .exclude_sensors()
-            .groups(self.options.groups);
-        let q = (*query).with_filter(filter);
-        let mut contacts = [None; 4];
-        for corner in Corner::ALL {
-            let i = corner.index();
-            let origin = chassis.position_world + rot * spec.hardpoint(corner);
-            let radius = spec.wheel_radius(corner);
-            let cast_ray = || {
-                let ray = Ray::new(origin, down);
-                q.cast_ray_and_get_normal(&ray, spec.ray_length(corner), true)
-                    .map(|(h, hit)| {
-                        (
-                            h,
-                            origin + down * hit.time_of_impact,
-                            hit.normal,
-                            hit.time_of_impact,
-                        )
-                    })
-            };
-            let hit = match self.options.wheel_cast {
-                WheelCast::Ray => cast_ray(),
-                WheelCast::Sphere | WheelCast::Cylinder => {
-                    let ball = Ball::new(radius);
-                    let cyl = Cylinder::new(self.options.tyre_width * 0.5, radius);
-                    let (shape, shape_rot): (&dyn Shape, Quat) = match self.options.wheel_cast {
-                        WheelCast::Sphere => (&ball, rot),
-                        _ => (
-                            &cyl,
-                            rot * Quat::from_rotation_z(std::f32::consts::FRAC_PI_2),
-                        ),
-                    };
-                    let opts = ShapeCastOptions {
-                        max_time_of_impact: spec.max_length(corner),
-                        stop_at_penetration: true,
-                        compute_impact_geometry_on_penetration: true,
-                        ..Default::default()
-                    };
-                    q.cast_shape(&Pose::from_parts(origin, shape_rot), down, shape, opts)
-                        .map(|(h, hit)| {
-                            // The wheel centre travelled toi; report it as a ray distance (toi +
-                            // radius). Parry's iterative toi is off by up to a few mm, which
-                            // jitters a stiff spring at rest; the contact plane (witness point,
-                            // normal) is exact, so the travel to it along the suspension axis is
-                            // recomputed from that.
-                            let n = hit.normal1;
-                            let up = -down;
-                            let toi = if n.dot(up) > 0.3 {
-                                ((n.dot(origin - hit.witness1) - radius) / n.dot(up)).max(0.0)
-                            } else {
-                                hit.time_of_impact
-                            };
-                            (h, hit.witness1, n, toi + radius)
-                        })
-                        // Parry's shape cast now and then misses ground the wheel's own axis
-                        // ray hits (seen on a flat cuboid); a wheel never floats over ground
-                        // its centre line touches.
-                        .or_else(cast_ray)
-                }
-            };
-            self.hits[i] = hit.map(|(h, point, normal, distance)| {
-                let co = colliders.get(h);
-                let ground_velocity = co
-                    .and_then(|c| c.parent())
-                    .and_then(|p| bodies.get(p))
-                    .map_or(Vec3::ZERO, |b| b.velocity_at_point(point));
-                let contact = WheelContact {
-                    point_world: point,
-                    normal_world: normal,
-                    distance_m: distance,
-                    ground_velocity_world: ground_velocity,
-                    friction: self.surface_factor(h, co),
-                };
-                Hit {
-                    collider: h,
-                    contact,
-                }
-            });
-            contacts[i] = self.hits[i].map(|h| h.contact);
-        }
-        Sensed {
-            chassis,
-            contacts,
-            gravity_world: gravity,
-        }
+        let (sensed, hits) = sense_wheels(
+            self.car.spec(),
+            self.body,
+            &self.options,
+            bodies,
+            colliders,
+            query,
+            gravity,
+        );
+        self.hits = hits;
+        sensed
     }
 
     /// Step 2: the core step with the stored driver input.
@@ -313,43 +228,9 @@ impl RapierCar {
         &self.last
     }
 
-    /// Step 3, apply: the step's forces onto the chassis as Rapier forces for the coming world
-    /// step (gravity stays Rapier's; the chassis' user forces are replaced each step), and their
-    /// reactions as impulses on dynamic bodies under the wheels.
+    /// Step 3, apply: see [`apply_output`].
     pub fn apply(&self, bodies: &mut RigidBodySet, colliders: &ColliderSet, dt: f32) {
-        if !(dt > 0.0 && dt.is_finite()) {
-            return;
-        }
-        let out = &self.last;
-        if let Some(rb) = bodies.get_mut(self.body) {
-            // As forces, not impulses: Rapier then integrates them over its substeps exactly as
-            // it integrates gravity, so the velocity the core predicted is the one Rapier ends
-            // with and a car held at rest does not drift by Rapier's substep half-steps.
-            rb.reset_forces(false);
-            rb.reset_torques(false);
-            for f in &out.forces {
-                if f.force_world != Vec3::ZERO {
-                    rb.add_force_at_point(f.force_world, f.point_world, true);
-                }
-            }
-            if out.torque_world != Vec3::ZERO {
-                rb.add_torque(out.torque_world, true);
-            }
-        }
-        for corner in Corner::ALL {
-            let i = corner.index();
-            let Some(hit) = self.hits[i] else { continue };
-            let Some(parent) = colliders.get(hit.collider).and_then(|c| c.parent()) else {
-                continue;
-            };
-            if let Some(ground) = bodies.get_mut(parent) {
-                if ground.is_dynamic() {
-                    // Suspension (at the hard point) and tyre force both react at the contact.
-                    let f = out.forces[i].force_world + out.forces[4 + i].force_world;
-                    ground.apply_impulse_at_point(-f * dt, hit.contact.point_world, true);
-                }
-            }
-        }
+        apply_output(&self.last, self.body, &self.hits, bodies, colliders, dt);
     }
 
     /// Sense, step and apply in one call, before the world's own step.
@@ -376,5 +257,184 @@ impl RapierCar {
             rb.set_angvel(Vec3::ZERO, true);
         }
         self.car.reset();
+    }
+}
+
+/// The chassis pose and velocities of a Rapier body, as the core sees them (identity at rest if the
+/// handle is stale).
+pub fn chassis_state(bodies: &RigidBodySet, body: RigidBodyHandle) -> ChassisState {
+    match bodies.get(body) {
+        Some(rb) => ChassisState {
+            position_world: rb.translation(),
+            rotation: *rb.rotation(),
+            linear_velocity_world: rb.linvel(),
+            angular_velocity_world: rb.angvel(),
+        },
+        None => ChassisState::default(),
+    }
+}
+
+fn surface_factor(
+    surface: &SurfaceFriction,
+    handle: ColliderHandle,
+    collider: Option<&Collider>,
+) -> f32 {
+    match surface {
+        SurfaceFriction::Uniform => 1.0,
+        SurfaceFriction::Collider => collider.map_or(1.0, |c| c.friction()),
+        SurfaceFriction::Table(t) => t.get(&handle).copied().unwrap_or(1.0),
+    }
+}
+
+/// Step 1 of the contract for any Rapier chassis `body`: casts its wheels (ray, sphere or
+/// cylinder, never hitting the body itself or sensors) and returns what the core needs, with the
+/// colliders hit (for the reactions of [`apply_output`]).
+pub fn sense_wheels(
+    spec: &ValidCarSpec,
+    body: RigidBodyHandle,
+    options: &CarOptions,
+    bodies: &RigidBodySet,
+    colliders: &ColliderSet,
+    query: &QueryPipeline,
+    gravity: Vec3,
+) -> (Sensed, WheelHits) {
+    let chassis = chassis_state(bodies, body);
+    let mut hits: WheelHits = [None; 4];
+    let rot = chassis.rotation;
+    let down = rot * Vec3::NEG_Y;
+    let filter = QueryFilter::default()
+        .exclude_rigid_body(body)
+        .exclude_sensors()
+        .groups(options.groups);
+    let q = (*query).with_filter(filter);
+    let mut contacts = [None; 4];
+    for corner in Corner::ALL {
+        let i = corner.index();
+        let origin = chassis.position_world + rot * spec.hardpoint(corner);
+        let radius = spec.wheel_radius(corner);
+        let cast_ray = || {
+            let ray = Ray::new(origin, down);
+            q.cast_ray_and_get_normal(&ray, spec.ray_length(corner), true)
+                .map(|(h, hit)| {
+                    (
+                        h,
+                        origin + down * hit.time_of_impact,
+                        hit.normal,
+                        hit.time_of_impact,
+                    )
+                })
+        };
+        let hit = match options.wheel_cast {
+            WheelCast::Ray => cast_ray(),
+            WheelCast::Sphere | WheelCast::Cylinder => {
+                let ball = Ball::new(radius);
+                let cyl = Cylinder::new(options.tyre_width * 0.5, radius);
+                let (shape, shape_rot): (&dyn Shape, Quat) = match options.wheel_cast {
+                    WheelCast::Sphere => (&ball, rot),
+                    _ => (
+                        &cyl,
+                        rot * Quat::from_rotation_z(std::f32::consts::FRAC_PI_2),
+                    ),
+                };
+                let opts = ShapeCastOptions {
+                    max_time_of_impact: spec.max_length(corner),
+                    stop_at_penetration: true,
+                    compute_impact_geometry_on_penetration: true,
+                    ..Default::default()
+                };
+                q.cast_shape(&Pose::from_parts(origin, shape_rot), down, shape, opts)
+                    .map(|(h, hit)| {
+                        // The wheel centre travelled toi; report it as a ray distance (toi +
+                        // radius). Parry's iterative toi is off by up to a few mm, which
+                        // jitters a stiff spring at rest; the contact plane (witness point,
+                        // normal) is exact, so the travel to it along the suspension axis is
+                        // recomputed from that.
+                        let n = hit.normal1;
+                        let up = -down;
+                        let toi = if n.dot(up) > 0.3 {
+                            ((n.dot(origin - hit.witness1) - radius) / n.dot(up)).max(0.0)
+                        } else {
+                            hit.time_of_impact
+                        };
+                        (h, hit.witness1, n, toi + radius)
+                    })
+                    // Parry's shape cast now and then misses ground the wheel's own axis
+                    // ray hits (seen on a flat cuboid); a wheel never floats over ground
+                    // its centre line touches.
+                    .or_else(cast_ray)
+            }
+        };
+        hits[i] = hit.map(|(h, point, normal, distance)| {
+            let co = colliders.get(h);
+            let ground_velocity = co
+                .and_then(|c| c.parent())
+                .and_then(|p| bodies.get(p))
+                .map_or(Vec3::ZERO, |b| b.velocity_at_point(point));
+            let contact = WheelContact {
+                point_world: point,
+                normal_world: normal,
+                distance_m: distance,
+                ground_velocity_world: ground_velocity,
+                friction: surface_factor(&options.surface, h, co),
+            };
+            WheelHit {
+                collider: h,
+                contact,
+            }
+        });
+        contacts[i] = hits[i].map(|h| h.contact);
+    }
+    (
+        Sensed {
+            chassis,
+            contacts,
+            gravity_world: gravity,
+        },
+        hits,
+    )
+}
+
+/// Step 3 of the contract: the step's forces onto the chassis `body` as Rapier forces for the
+/// coming world step (gravity stays Rapier's; the chassis' user forces are replaced each step),
+/// and their reactions as impulses on dynamic bodies under the wheels.
+pub fn apply_output(
+    out: &StepOutput,
+    body: RigidBodyHandle,
+    hits: &WheelHits,
+    bodies: &mut RigidBodySet,
+    colliders: &ColliderSet,
+    dt: f32,
+) {
+    if !(dt > 0.0 && dt.is_finite()) {
+        return;
+    }
+    if let Some(rb) = bodies.get_mut(body) {
+        // As forces, not impulses: Rapier then integrates them over its substeps exactly as
+        // it integrates gravity, so the velocity the core predicted is the one Rapier ends
+        // with and a car held at rest does not drift by Rapier's substep half-steps.
+        rb.reset_forces(false);
+        rb.reset_torques(false);
+        for f in &out.forces {
+            if f.force_world != Vec3::ZERO {
+                rb.add_force_at_point(f.force_world, f.point_world, true);
+            }
+        }
+        if out.torque_world != Vec3::ZERO {
+            rb.add_torque(out.torque_world, true);
+        }
+    }
+    for corner in Corner::ALL {
+        let i = corner.index();
+        let Some(hit) = hits[i] else { continue };
+        let Some(parent) = colliders.get(hit.collider).and_then(|c| c.parent()) else {
+            continue;
+        };
+        if let Some(ground) = bodies.get_mut(parent) {
+            if ground.is_dynamic() {
+                // Suspension (at the hard point) and tyre force both react at the contact.
+                let f = out.forces[i].force_world + out.forces[4 + i].force_world;
+                ground.apply_impulse_at_point(-f * dt, hit.contact.point_world, true);
+            }
+        }
     }
 }

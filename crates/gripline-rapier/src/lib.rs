@@ -25,6 +25,9 @@
 mod car;
 mod world;
 
-pub use car::{CarOptions, RapierCar, SurfaceFriction, WheelCast};
+pub use car::{
+    apply_output, chassis_box, chassis_state, sense_wheels, CarOptions, RapierCar, SurfaceFriction,
+    WheelCast, WheelHit, WheelHits,
+};
 pub use rapier3d;
 pub use world::{CarId, World};
