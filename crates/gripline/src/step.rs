@@ -676,11 +676,14 @@ pub fn step(
                     continue;
                 }
                 let fr = &frames[i];
-                let hp = spec.hardpoints[i];
-                let local = Vec3::new(hp.x, 0.0, hp.z);
-                let then = a.position_world + a.rotation * local;
-                let now = cog_now + rot * local;
-                let e = now - then;
+                // How far this tyre's point has slid along the ground since the anchor: the
+                // centre's drift plus the yaw about the ground normal. Pitch and roll (the body
+                // rocking on its springs) are left out: they do not slide a tyre, and counting
+                // them would make the front and rear tyres pull against each other.
+                let n = fr.normal;
+                let dq = rot * a.rotation.inverse();
+                let yaw = 2.0 * Vec3::new(dq.x, dq.y, dq.z).dot(n).atan2(dq.w);
+                let e = (cog_now - a.position_world) + n.cross(fr.r_app) * yaw;
                 release |= e.length() > ANCHOR_RELEASE;
                 target_long[i] = -anchor_rate * fr.fwd.dot(e) / h;
                 target_lat[i] = -anchor_rate * fr.left.dot(e) / h;
