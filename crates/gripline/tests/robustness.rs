@@ -1,0 +1,271 @@
+//! No NaN, no panic, ever: property tests over random valid specs, hostile inputs, time steps
+//! and contacts; and determinism with a golden state hash.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use glam::{Quat, Vec3};
+use gripline::sandbox::{FlatGround, Sandbox};
+use gripline::{
+    step, CarSpec, CarState, ChassisState, DriverInput, Selector, Sensed, WheelContact,
+};
+use proptest::prelude::*;
+
+fn special() -> impl Strategy<Value = f32> {
+    prop_oneof![
+        Just(f32::NAN),
+        Just(f32::INFINITY),
+        Just(f32::NEG_INFINITY),
+        Just(0.0),
+        Just(-0.0),
+        Just(1e30),
+        Just(-1e30),
+        Just(f32::MIN_POSITIVE),
+        -2.0f32..2.0,
+    ]
+}
+
+fn input() -> impl Strategy<Value = DriverInput> {
+    (special(), special(), special(), special(), 0u8..8).prop_map(|(t, b, s, h, g)| DriverInput {
+        throttle: t,
+        brake: b,
+        steer: s,
+        handbrake: h,
+        selector: match g {
+            0 => Selector::Drive,
+            1 => Selector::Reverse,
+            2 => Selector::Neutral,
+            3 => Selector::Park,
+            n => Selector::Manual(n * 3),
+        },
+    })
+}
+
+fn dt() -> impl Strategy<Value = f32> {
+    prop_oneof![
+        Just(0.0),
+        Just(-1.0),
+        Just(1.0),
+        Just(f32::NAN),
+        Just(f32::INFINITY),
+        Just(1e-7),
+        1e-4f32..0.1
+    ]
+}
+
+fn vec3(range: f32) -> impl Strategy<Value = Vec3> {
+    prop_oneof![
+        4 => (-range..range, -range..range, -range..range).prop_map(|(x, y, z)| Vec3::new(x, y, z)),
+        1 => Just(Vec3::ZERO),
+        1 => Just(Vec3::NAN),
+        1 => Just(Vec3::splat(f32::INFINITY)),
+    ]
+}
+
+fn contact() -> impl Strategy<Value = Option<WheelContact>> {
+    prop_oneof![
+        1 => Just(None),
+        4 => (vec3(5.0), vec3(1.0), special(), vec3(50.0), special()).prop_map(|(p, n, d, v, f)| Some(WheelContact {
+            point_world: p,
+            normal_world: n,
+            distance_m: d,
+            ground_velocity_world: v,
+            friction: f,
+        })),
+    ]
+}
+
+fn spec() -> impl Strategy<Value = gripline::ValidCarSpec> {
+    (
+        500.0f32..4000.0,
+        0.3f32..0.8,
+        0.2f32..0.8,
+        0.2f32..2.0,
+        2.0f32..30.0,
+        0.4f32..4.0,
+        0.5f32..3.0,
+        0u8..3,
+    )
+        .prop_filter_map("valid", |(mass, h, front, mu, cs, hz, zeta, layout)| {
+            let mut s = CarSpec::default();
+            s.chassis.mass_kg = mass;
+            s.chassis.cg_height_m = h;
+            s.chassis.front_weight_fraction = Some(front);
+            for t in [&mut s.tyres.front, &mut s.tyres.rear] {
+                t.max_grip = mu;
+                t.cornering_stiffness_per_rad = cs;
+            }
+            s.suspension.front.ride_frequency_hz = Some(hz);
+            s.suspension.rear.damping_ratio = Some(zeta.min(2.0));
+            s.drivetrain.layout = [
+                gripline::spec::Layout::Rwd,
+                gripline::spec::Layout::Fwd,
+                gripline::spec::Layout::Awd,
+            ][layout as usize];
+            s.validate().ok()
+        })
+}
+
+fn finite_state(s: &CarState) -> bool {
+    s.drivetrain.engine_speed.is_finite()
+        && s.drivetrain.shift_remaining.is_finite()
+        && s.wheels
+            .iter()
+            .all(|w| w.spin.is_finite() && w.rotation.is_finite())
+        && s.anchor
+            .is_none_or(|a| a.position_world.is_finite() && a.rotation.is_finite())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn one_step_of_anything_is_finite(
+        spec in spec(),
+        inputs in proptest::collection::vec(input(), 1..6),
+        dts in proptest::collection::vec(dt(), 1..6),
+        pos in vec3(1e4),
+        vel in vec3(100.0),
+        angvel in vec3(20.0),
+        rot in (-3.2f32..3.2, -3.2f32..3.2, -3.2f32..3.2),
+        contacts in proptest::array::uniform4(contact()),
+        gravity in vec3(20.0),
+    ) {
+        let mut state = CarState::default();
+        let chassis = ChassisState {
+            position_world: pos,
+            rotation: Quat::from_euler(glam::EulerRot::YXZ, rot.0, rot.1, rot.2),
+            linear_velocity_world: vel,
+            angular_velocity_world: angvel,
+        };
+        let sensed = Sensed { chassis, contacts, gravity_world: gravity };
+        for (i, input) in inputs.iter().enumerate() {
+            let out = step(&spec, &mut state, input, &sensed, dts[i % dts.len()]);
+            prop_assert!(out.linear_velocity_world.is_finite(), "{:?}", out.linear_velocity_world);
+            prop_assert!(out.angular_velocity_world.is_finite());
+            prop_assert!(out.torque_world.is_finite());
+            prop_assert!(out.forces.iter().all(|f| f.force_world.is_finite()));
+            let t = out.telemetry;
+            prop_assert!(t.speed_m_s.is_finite() && t.engine_speed_rad_s.is_finite() && t.acceleration_body.is_finite());
+            prop_assert!(t.wheels.iter().all(|w| w.load_n.is_finite() && w.slip_angle_rad.is_finite()
+                && w.lateral_force_n.is_finite() && w.longitudinal_force_n.is_finite() && w.compression_m.is_finite()));
+            prop_assert!(finite_state(&state));
+        }
+    }
+
+    #[test]
+    fn driving_anything_anyhow_stays_finite_and_in_the_world(
+        spec in spec(),
+        inputs in proptest::collection::vec(input(), 20..40),
+        dt in 1e-3f32..0.05,
+    ) {
+        let mut sim = Sandbox::new(spec, FlatGround::default());
+        for input in &inputs {
+            for _ in 0..10 {
+                sim.step(input, dt);
+            }
+            let c = sim.chassis();
+            prop_assert!(c.position_world.is_finite() && c.linear_velocity_world.is_finite());
+            prop_assert!(c.position_world.y > -1.0, "fell through: {:?}", c.position_world);
+            prop_assert!(finite_state(sim.car().state()));
+        }
+    }
+}
+
+#[test]
+fn non_finite_inputs_and_bad_dt_are_flagged_not_propagated() {
+    let spec = CarSpec::default().validate().unwrap();
+    let mut state = CarState::default();
+    let sensed = Sensed {
+        chassis: ChassisState::default(),
+        contacts: [None; 4],
+        gravity_world: Vec3::new(0.0, -9.81, 0.0),
+    };
+    let nan = DriverInput {
+        throttle: f32::NAN,
+        ..Default::default()
+    };
+    let out = step(&spec, &mut state, &nan, &sensed, 1.0 / 60.0);
+    assert!(out.telemetry.faults.input && out.linear_velocity_world.is_finite());
+    for bad in [0.0, -1.0, f32::NAN] {
+        let before = state;
+        let out = step(&spec, &mut state, &DriverInput::default(), &sensed, bad);
+        assert_eq!(state, before, "dt {bad} changed the state");
+        assert_eq!(out.total_force(), Vec3::ZERO);
+        assert_eq!(out.telemetry.faults.dt, bad != 0.0);
+    }
+    let mut broken = sensed;
+    broken.chassis.linear_velocity_world = Vec3::NAN;
+    let out = step(
+        &spec,
+        &mut state,
+        &DriverInput::default(),
+        &broken,
+        1.0 / 60.0,
+    );
+    assert!(out.telemetry.faults.chassis && out.linear_velocity_world == Vec3::ZERO);
+}
+
+/// FNV-1a over the bits of the pose, velocities and car state.
+fn state_hash(sim: &Sandbox<FlatGround>) -> u64 {
+    let c = sim.chassis();
+    let s = sim.car().state();
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |v: f32| {
+        for b in v.to_bits().to_le_bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for v in [
+        c.position_world,
+        c.linear_velocity_world,
+        c.angular_velocity_world,
+    ] {
+        v.to_array().into_iter().for_each(&mut eat);
+    }
+    c.rotation.to_array().into_iter().for_each(&mut eat);
+    eat(s.drivetrain.engine_speed);
+    eat(s.drivetrain.gear.number() as f32);
+    for w in s.wheels {
+        eat(w.spin);
+        eat(w.rotation);
+    }
+    h
+}
+
+fn scripted_drive() -> u64 {
+    let spec = gripline::load_car_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../cars/mustang-gt-2015.toml"
+    ))
+    .unwrap();
+    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let dt = 1.0 / 60.0;
+    for i in 0..(20 * 60) {
+        let t = i as f32 * dt;
+        let input = DriverInput {
+            throttle: if t < 8.0 { 1.0 } else { 0.3 },
+            brake: if (14.0..16.0).contains(&t) { 0.8 } else { 0.0 },
+            steer: (t * 0.7).sin() * 0.4,
+            handbrake: 0.0,
+            selector: Selector::Drive,
+        };
+        sim.step(&input, dt);
+    }
+    state_hash(&sim)
+}
+
+/// Golden hash of the scripted 20 s drive. Valid for x86_64 Linux with Rust 1.95 and the current
+/// physics; a deliberate physics change updates it (and says why in the commit).
+const GOLDEN: u64 = 0x167a_a334_686d_a0fe;
+
+#[test]
+fn the_same_drive_twice_is_bit_identical_and_matches_the_golden_hash() {
+    let a = scripted_drive();
+    let b = scripted_drive();
+    assert_eq!(a, b, "two runs differ");
+    println!("state hash {a:#018x}");
+    if cfg!(all(target_arch = "x86_64", target_os = "linux")) {
+        assert_eq!(a, GOLDEN, "golden hash changed: {a:#018x}");
+    }
+}
