@@ -1,1 +1,247 @@
-fn main() {}
+//! The gripline driving demo: a real car on a mountain road.
+//!
+//! `cargo run --release` (from the workspace root) starts it with the Ford Mustang GT, the
+//! paper's demo car; `-- --car cars/boxster-s-2004.toml` picks another car file, Tab cycles
+//! through `cars/`. Headless: `--frames N --screenshot FILE --autodrive` drives a scripted lap
+//! start and writes a PNG of the last frame plus one JSON line of telemetry on stdout.
+
+mod drive;
+mod panels;
+mod scene;
+mod view;
+
+use std::path::{Path, PathBuf};
+
+use bevy::prelude::*;
+use bevy::render::view::screenshot::{save_to_disk, Screenshot};
+use bevy::time::TimeUpdateStrategy;
+use bevy::window::WindowResolution;
+use bevy_rapier3d::prelude::*;
+use gripline_bevy::GriplinePlugin;
+
+/// The workspace root (car files are assets relative to it).
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// Command-line options.
+#[derive(Resource, Debug, Clone, Default)]
+pub struct Args {
+    /// Car file, relative to the workspace root.
+    pub car: Option<String>,
+    /// Exit after this many frames.
+    pub frames: Option<u32>,
+    /// Write a screenshot of the last frame here.
+    pub screenshot: Option<PathBuf>,
+    /// Drive the scripted lap start.
+    pub autodrive: bool,
+}
+
+const USAGE: &str =
+    "usage: gripline-demo [--car FILE.toml] [--frames N] [--screenshot FILE.png] [--autodrive]";
+
+fn parse_args() -> Result<Args, String> {
+    let mut a = Args::default();
+    let mut it = std::env::args().skip(1);
+    while let Some(arg) = it.next() {
+        match arg.as_str() {
+            "--car" => a.car = Some(it.next().ok_or("--car needs a file")?),
+            "--frames" => {
+                let v = it.next().ok_or("--frames needs a number")?;
+                a.frames = Some(
+                    v.parse()
+                        .map_err(|_| format!("--frames: `{v}` is not a whole number"))?,
+                );
+            }
+            "--screenshot" => {
+                a.screenshot = Some(PathBuf::from(it.next().ok_or("--screenshot needs a file")?))
+            }
+            "--autodrive" => a.autodrive = true,
+            "-h" | "--help" => {
+                println!("{USAGE}");
+                std::process::exit(0);
+            }
+            other => return Err(format!("unknown argument `{other}`\n{USAGE}")),
+        }
+    }
+    Ok(a)
+}
+
+/// Car files in `cars/`, as asset paths, sorted.
+pub fn car_files() -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(workspace().join("cars"))
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+                .filter_map(|p| {
+                    p.file_name()
+                        .map(|n| format!("cars/{}", n.to_string_lossy()))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+/// Turns a `--car` path (relative to the current folder or absolute) into an asset path.
+fn asset_path(car: &str) -> Result<String, String> {
+    let p = Path::new(car);
+    let abs = std::fs::canonicalize(p).map_err(|e| format!("--car {car}: {e}"))?;
+    let root = std::fs::canonicalize(workspace()).map_err(|e| e.to_string())?;
+    gripline::load_car_file(&abs).map_err(|e| e.to_string())?;
+    abs.strip_prefix(&root)
+        .map(|r| r.to_string_lossy().replace('\\', "/"))
+        .map_err(|_| format!("--car {car}: car files must be inside {}", root.display()))
+}
+
+fn has_display() -> bool {
+    if cfg!(target_os = "linux") {
+        std::env::var_os("DISPLAY").is_some() || std::env::var_os("WAYLAND_DISPLAY").is_some()
+    } else {
+        true
+    }
+}
+
+fn main() {
+    let mut args = match parse_args() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("gripline-demo: {e}");
+            std::process::exit(2);
+        }
+    };
+    if let Some(car) = &args.car {
+        match asset_path(car) {
+            Ok(p) => args.car = Some(p),
+            Err(e) => {
+                eprintln!("gripline-demo: {e}");
+                std::process::exit(2);
+            }
+        }
+    }
+    if !has_display() {
+        eprintln!(
+            "gripline-demo: no display (DISPLAY and WAYLAND_DISPLAY are unset); to run headless: \
+             xvfb-run -a cargo run --release -- --frames 300 --screenshot shot.png --autodrive"
+        );
+        std::process::exit(3);
+    }
+    let headless = args.frames.is_some();
+    let mut app = App::new();
+    app.add_plugins(
+        DefaultPlugins
+            .set(AssetPlugin {
+                file_path: workspace().to_string_lossy().into_owned(),
+                watch_for_changes_override: Some(!headless),
+                ..default()
+            })
+            .set(WindowPlugin {
+                primary_window: Some(Window {
+                    title: "gripline — mountain road".into(),
+                    // Headless frames go through a software renderer: keep them smaller.
+                    resolution: if headless {
+                        WindowResolution::new(960, 540)
+                    } else {
+                        WindowResolution::new(1280, 720)
+                    },
+                    ..default()
+                }),
+                ..default()
+            }),
+    )
+    .insert_resource(Time::<Fixed>::from_hz(60.0))
+    .insert_resource(TimestepMode::Fixed {
+        dt: 1.0 / 60.0,
+        substeps: 1,
+    })
+    .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
+    .add_plugins(GriplinePlugin::default())
+    .add_plugins(bevy_egui::EguiPlugin::default())
+    .insert_resource(ClearColor(Color::srgb(0.55, 0.72, 0.92)))
+    .insert_resource(args.clone())
+    .add_plugins((drive::DrivePlugin, view::ViewPlugin, panels::PanelsPlugin))
+    .add_systems(Startup, setup_world);
+    if headless {
+        // One frame = one physics step, so the scripted drive does the same whatever the renderer's speed.
+        app.insert_resource(TimeUpdateStrategy::ManualDuration(
+            std::time::Duration::from_secs_f64(1.0 / 60.0),
+        ));
+        app.add_systems(Update, headless_frames);
+    }
+    app.run();
+}
+
+pub(crate) fn setup_world(
+    mut commands: Commands,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<StandardMaterial>>,
+) {
+    let road = scene::build(&mut commands, &mut meshes, &mut materials);
+    commands.insert_resource(road);
+    commands.spawn((
+        DirectionalLight {
+            illuminance: 9000.0,
+            shadow_maps_enabled: true,
+            ..default()
+        },
+        Transform::from_xyz(120.0, 200.0, 80.0).looking_at(Vec3::ZERO, Vec3::Y),
+    ));
+    commands.insert_resource(GlobalAmbientLight {
+        brightness: 500.0,
+        ..default()
+    });
+}
+
+/// Counts frames in headless mode: screenshot near the end, telemetry and exit at the end.
+fn headless_frames(
+    mut commands: Commands,
+    args: Res<Args>,
+    mut frame: Local<u32>,
+    cars: Query<(&Transform, &gripline_bevy::CarTelemetry), With<gripline_bevy::GriplineCar>>,
+    start: Option<Res<drive::StartPose>>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    *frame += 1;
+    let Some(total) = args.frames else { return };
+    if std::env::var_os("GRIPLINE_DEMO_TRACE").is_some() && (*frame).is_multiple_of(10) {
+        if let Some((t, tel)) = cars.iter().next() {
+            let up = t.rotation * Vec3::Y;
+            eprintln!(
+                "trace frame {} pos {:.2?} up {:.2?} speed {:.1} grounded {}",
+                *frame, t.translation, up, tel.0.speed_m_s, tel.0.grounded_wheels
+            );
+        }
+    }
+    if *frame == total {
+        if let Some(path) = &args.screenshot {
+            commands
+                .spawn(Screenshot::primary_window())
+                .observe(save_to_disk(path.clone()));
+        }
+    }
+    if *frame == total + 10 {
+        if let (Some((t, tel)), Some(start)) = (cars.iter().next(), start) {
+            let d = t.translation - start.0.translation;
+            let f0 = start.0.rotation * Vec3::NEG_Z;
+            let f1 = t.rotation * Vec3::NEG_Z;
+            let yaw = f0.z.atan2(f0.x) - f1.z.atan2(f1.x);
+            let yaw = (yaw + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU)
+                - std::f32::consts::PI;
+            println!(
+                "{{\"frames\":{},\"forward_m\":{:.3},\"distance_m\":{:.3},\"yaw_deg\":{:.2},\"speed_kmh\":{:.2},\"gear\":{},\"rpm\":{:.0}}}",
+                total,
+                d.dot(f0),
+                Vec3::new(d.x, 0.0, d.z).length(),
+                yaw.to_degrees(),
+                tel.0.speed_m_s * 3.6,
+                tel.0.gear.number(),
+                gripline::engine::rpm(tel.0.engine_speed_rad_s)
+            );
+        } else {
+            println!("{{\"frames\":{total},\"error\":\"no car\"}}");
+        }
+        exit.write(AppExit::Success);
+    }
+}

@@ -1,1 +1,479 @@
-//! gripline-bevy
+//! # gripline-bevy — gripline cars in a `bevy_rapier3d` world
+//!
+//! Add [`GriplinePlugin`] next to `RapierPhysicsPlugin` (both in the same schedule, `FixedUpdate`
+//! by default), spawn an entity with a [`GriplineCar`] and a [`Transform`] at the ground point
+//! under it, and drive it through its [`CarInput`]. The plugin builds the chassis rigid body and
+//! collider from the car file, and every step runs gripline's contract in three public sets:
+//! [`GriplineSet::Sense`] (wheel casts in the Rapier world), [`GriplineSet::Step`] (the core) and
+//! [`GriplineSet::Apply`] (forces onto the chassis, reactions onto dynamic ground), all before
+//! bevy_rapier's `PhysicsSet::SyncBackend`. [`CarTelemetry`] holds the last step's telemetry;
+//! children with a [`WheelVisual`] follow suspension travel, steer and spin.
+//!
+//! Car files are assets ([`CarAsset`], loaded by [`CarFileLoader`] from `.toml`); a file with an
+//! error is logged with its field path and the car is not built. Editing a loaded car file
+//! re-applies it to the running car (with Bevy's `file_watcher` feature).
+//!
+//! ```no_run
+//! use bevy::prelude::*;
+//! use bevy_rapier3d::prelude::*;
+//! use gripline_bevy::{CarInput, GriplineCar, GriplinePlugin};
+//!
+//! fn setup(mut commands: Commands, assets: Res<AssetServer>) {
+//!     commands.spawn((Collider::cuboid(100.0, 0.5, 100.0), Transform::from_xyz(0.0, -0.5, 0.0)));
+//!     commands.spawn((GriplineCar::from_asset(assets.load("cars/mustang-gt-2015.toml")), Transform::default()));
+//! }
+//!
+//! fn drive(mut cars: Query<&mut CarInput>) {
+//!     for mut input in &mut cars {
+//!         input.0.throttle = 1.0;
+//!     }
+//! }
+//!
+//! App::new()
+//!     .add_plugins((MinimalPlugins, AssetPlugin::default(), TransformPlugin))
+//!     .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
+//!     .add_plugins(GriplinePlugin::default())
+//!     .add_systems(Startup, setup)
+//!     .add_systems(FixedUpdate, drive.before(gripline_bevy::GriplineSet::Sense))
+//!     .run();
+//! ```
+#![warn(missing_docs)]
+
+use bevy::asset::io::Reader;
+use bevy::asset::{AssetLoader, LoadContext, LoadState};
+use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
+use bevy::prelude::*;
+use bevy_rapier3d::plugin::{PhysicsSet, RapierConfiguration, WriteRapierContext};
+use bevy_rapier3d::prelude::{
+    AdditionalMassProperties, Ccd, Collider, ColliderMassProperties, CollisionGroups, Friction,
+    Group, MassProperties, RapierRigidBodyHandle, RigidBody, Sleeping, Velocity,
+};
+use gripline::{Car, Corner, DriverInput, Sensed, StepOutput, Telemetry, ValidCarSpec};
+use gripline_rapier::{apply_output, chassis_box, sense_wheels, CarOptions, WheelHits};
+
+pub use gripline;
+pub use gripline_rapier;
+
+/// The plugin. Runs in `FixedUpdate` unless told otherwise; put `RapierPhysicsPlugin` in the
+/// same schedule (`.in_fixed_schedule()`).
+#[derive(Debug, Clone)]
+pub struct GriplinePlugin {
+    schedule: InternedScheduleLabel,
+}
+
+impl Default for GriplinePlugin {
+    fn default() -> Self {
+        Self {
+            schedule: FixedUpdate.intern(),
+        }
+    }
+}
+
+impl GriplinePlugin {
+    /// Runs the car systems in `schedule` (the one bevy_rapier steps in).
+    pub fn in_schedule(schedule: impl ScheduleLabel) -> Self {
+        Self {
+            schedule: schedule.intern(),
+        }
+    }
+}
+
+/// The three stages of gripline's step contract, in order, before bevy_rapier's backend sync.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum GriplineSet {
+    /// Build new cars; cast every wheel against the Rapier world.
+    Sense,
+    /// Run the core step of every car.
+    Step,
+    /// Apply forces to the chassis bodies and reactions to dynamic ground.
+    Apply,
+}
+
+impl Plugin for GriplinePlugin {
+    fn build(&self, app: &mut App) {
+        app.init_asset::<CarAsset>()
+            .register_asset_loader(CarFileLoader)
+            .configure_sets(
+                self.schedule,
+                (GriplineSet::Sense, GriplineSet::Step, GriplineSet::Apply)
+                    .chain()
+                    .before(PhysicsSet::SyncBackend),
+            )
+            .add_systems(
+                self.schedule,
+                (
+                    (build_cars, sense).chain().in_set(GriplineSet::Sense),
+                    step.in_set(GriplineSet::Step),
+                    apply.in_set(GriplineSet::Apply),
+                ),
+            )
+            .add_systems(Update, reload_cars)
+            .add_systems(
+                PostUpdate,
+                update_wheel_visuals.before(TransformSystems::Propagate),
+            );
+        #[cfg(feature = "debug-draw")]
+        app.add_systems(PostUpdate, debug_draw);
+    }
+}
+
+/// A validated car file as a Bevy asset.
+#[derive(Asset, TypePath, Debug, Clone)]
+pub struct CarAsset(pub ValidCarSpec);
+
+/// Loads `.toml` car files into [`CarAsset`]s; errors name the file, field path and reason.
+#[derive(Default, TypePath)]
+pub struct CarFileLoader;
+
+/// Why a car file asset failed to load: the file, the field path and the reason.
+#[derive(Debug)]
+pub struct CarFileError(pub String);
+
+impl std::error::Error for CarFileError {}
+
+impl std::fmt::Display for CarFileError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl AssetLoader for CarFileLoader {
+    type Asset = CarAsset;
+    type Settings = ();
+    type Error = CarFileError;
+
+    async fn load(
+        &self,
+        reader: &mut dyn Reader,
+        _settings: &(),
+        load_context: &mut LoadContext<'_>,
+    ) -> Result<CarAsset, CarFileError> {
+        let file = load_context.path().to_string();
+        let mut bytes = Vec::new();
+        reader
+            .read_to_end(&mut bytes)
+            .await
+            .map_err(|e| CarFileError(format!("{file}: cannot read the file: {e}")))?;
+        if bytes.len() > gripline::MAX_CAR_FILE_BYTES {
+            return Err(CarFileError(format!(
+                "{file}: is {} bytes; a car file has at most {} bytes",
+                bytes.len(),
+                gripline::MAX_CAR_FILE_BYTES
+            )));
+        }
+        let text = String::from_utf8(bytes)
+            .map_err(|_| CarFileError(format!("{file}: is not UTF-8 text: a car file is TOML")))?;
+        gripline::load_car_str(&text, &file)
+            .map(CarAsset)
+            .map_err(|e| CarFileError(e.to_string()))
+    }
+
+    fn extensions(&self) -> &[&str] {
+        &["toml"]
+    }
+}
+
+/// Where a car's spec comes from.
+#[derive(Debug, Clone)]
+pub enum CarSource {
+    /// A car file asset (hot-reloaded when it changes).
+    Asset(Handle<CarAsset>),
+    /// A spec built in code.
+    Spec(Box<ValidCarSpec>),
+}
+
+/// A gripline car. Spawn it with a [`Transform`] at the ground point under the car; once its
+/// spec is available the plugin lifts it to ride height and adds the rigid body, mass
+/// properties and chassis collider.
+#[derive(Component, Debug, Clone)]
+#[require(Transform, CarInput, CarTelemetry)]
+pub struct GriplineCar {
+    /// Where the spec comes from.
+    pub source: CarSource,
+    /// How the car is built and senses the ground.
+    pub options: CarOptions,
+    core: Option<Car>,
+    hits: WheelHits,
+    sensed: Option<Sensed>,
+    last: StepOutput,
+}
+
+impl GriplineCar {
+    /// A car from a car file asset.
+    pub fn from_asset(handle: Handle<CarAsset>) -> Self {
+        Self::new(CarSource::Asset(handle))
+    }
+    /// A car from a spec.
+    pub fn from_spec(spec: ValidCarSpec) -> Self {
+        Self::new(CarSource::Spec(Box::new(spec)))
+    }
+    fn new(source: CarSource) -> Self {
+        Self {
+            source,
+            options: CarOptions::default(),
+            core: None,
+            hits: [None; 4],
+            sensed: None,
+            last: StepOutput::default(),
+        }
+    }
+    /// With build options (wheel cast, surfaces, ...).
+    pub fn with_options(mut self, options: CarOptions) -> Self {
+        self.options = options;
+        self
+    }
+    /// The core car, once built.
+    pub fn core(&self) -> Option<&Car> {
+        self.core.as_ref()
+    }
+    /// Replaces the spec of the running car (e.g. from a tuning panel), keeping its state.
+    pub fn set_spec(&mut self, spec: ValidCarSpec) {
+        if let Some(c) = &mut self.core {
+            c.set_spec(spec);
+        }
+    }
+    /// Resets the core state (neutral, idle, wheels still); move the body yourself.
+    pub fn reset_state(&mut self) {
+        if let Some(c) = &mut self.core {
+            c.reset();
+        }
+    }
+    /// The last step's output (forces at points, velocities, telemetry).
+    pub fn output(&self) -> &StepOutput {
+        &self.last
+    }
+    /// What the wheels hit at the last sense.
+    pub fn hits(&self) -> &WheelHits {
+        &self.hits
+    }
+}
+
+/// The driver's input for a car, read every step.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct CarInput(pub DriverInput);
+
+/// The last step's telemetry of a car.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct CarTelemetry(pub Telemetry);
+
+/// Marks a child entity of a car as the visual of one wheel: its transform follows the wheel's
+/// suspension travel, steer angle and spin (attach the wheel mesh to it, axle along X).
+#[derive(Component, Debug, Clone, Copy)]
+pub struct WheelVisual(pub Corner);
+
+fn mass_properties(spec: &ValidCarSpec) -> AdditionalMassProperties {
+    AdditionalMassProperties::MassProperties(MassProperties {
+        local_center_of_mass: Vec3::ZERO,
+        mass: spec.mass(),
+        principal_inertia_local_frame: Quat::IDENTITY,
+        principal_inertia: spec.inertia(),
+    })
+}
+
+fn spec_of(car: &GriplineCar, specs: &Assets<CarAsset>) -> Option<ValidCarSpec> {
+    match &car.source {
+        CarSource::Spec(s) => Some((**s).clone()),
+        CarSource::Asset(h) => specs.get(h).map(|a| a.0.clone()),
+    }
+}
+
+/// Builds the bodies of cars whose spec became available; logs and removes cars whose car file failed.
+fn build_cars(
+    mut commands: Commands,
+    mut cars: Query<(Entity, &mut GriplineCar, &mut Transform)>,
+    specs: Res<Assets<CarAsset>>,
+    server: Res<AssetServer>,
+) {
+    for (entity, mut car, mut transform) in &mut cars {
+        if car.core.is_some() {
+            continue;
+        }
+        let Some(spec) = spec_of(&car, &specs) else {
+            if let CarSource::Asset(h) = &car.source {
+                if let LoadState::Failed(err) = server.load_state(h) {
+                    error!("gripline: car not built: {err}");
+                    commands.entity(entity).despawn();
+                }
+            }
+            continue;
+        };
+        let (half, centre) = chassis_box(&spec, car.options.ground_clearance);
+        let up = transform.rotation * Vec3::Y;
+        transform.translation += up * spec.cg_height();
+        let o = &car.options;
+        let groups = CollisionGroups::new(
+            Group::from_bits_truncate(o.groups.memberships.bits()),
+            Group::from_bits_truncate(o.groups.filter.bits()),
+        );
+        commands.entity(entity).insert((
+            RigidBody::Dynamic,
+            mass_properties(&spec),
+            Velocity::default(),
+            Sleeping::disabled(),
+            Ccd { enabled: o.ccd },
+        ));
+        commands.entity(entity).with_children(|c| {
+            c.spawn((
+                Collider::cuboid(half.x, half.y, half.z),
+                Transform::from_translation(centre),
+                ColliderMassProperties::Density(0.0),
+                Friction::coefficient(o.body_friction),
+                groups,
+            ));
+        });
+        car.core = Some(Car::new(spec));
+    }
+}
+
+/// [`GriplineSet::Sense`]: wheel casts against the Rapier world.
+fn sense(
+    mut cars: Query<(&mut GriplineCar, &RapierRigidBodyHandle)>,
+    ctx: WriteRapierContext,
+    config: Query<&RapierConfiguration>,
+) {
+    let Ok(ctx) = ctx.single() else {
+        return;
+    };
+    let gravity = config
+        .iter()
+        .next()
+        .map_or(Vec3::new(0.0, -9.81, 0.0), |c| c.gravity);
+    let sim = ctx.simulation;
+    let bodies = &ctx.rigidbody_set.bodies;
+    let colliders = &ctx.colliders.colliders;
+    let q = sim.broad_phase.as_query_pipeline(
+        sim.narrow_phase.query_dispatcher(),
+        bodies,
+        colliders,
+        bevy_rapier3d::rapier::prelude::QueryFilter::default(),
+    );
+    for (mut car, handle) in &mut cars {
+        let car = &mut *car;
+        let Some(core) = &car.core else { continue };
+        let (sensed, hits) = sense_wheels(
+            core.spec(),
+            handle.0,
+            &car.options,
+            bodies,
+            colliders,
+            &q,
+            gravity,
+        );
+        car.sensed = Some(sensed);
+        car.hits = hits;
+    }
+}
+
+/// [`GriplineSet::Step`]: the core step.
+fn step(mut cars: Query<(&mut GriplineCar, &CarInput, &mut CarTelemetry)>, time: Res<Time>) {
+    let dt = time.delta_secs();
+    for (mut car, input, mut telemetry) in &mut cars {
+        let car = &mut *car;
+        let (Some(core), Some(sensed)) = (&mut car.core, car.sensed.take()) else {
+            continue;
+        };
+        car.last = core.step(&input.0, &sensed, dt);
+        telemetry.0 = car.last.telemetry;
+    }
+}
+
+/// [`GriplineSet::Apply`]: forces onto the chassis, reactions onto dynamic ground.
+fn apply(
+    cars: Query<(&GriplineCar, &RapierRigidBodyHandle)>,
+    mut ctx: WriteRapierContext,
+    time: Res<Time>,
+) {
+    let Ok(mut ctx) = ctx.single_mut() else {
+        return;
+    };
+    let dt = time.delta_secs();
+    let colliders = &ctx.colliders.colliders;
+    let bodies = &mut ctx.rigidbody_set.bodies;
+    for (car, handle) in &cars {
+        if car.core.is_some() {
+            apply_output(&car.last, handle.0, &car.hits, bodies, colliders, dt);
+        }
+    }
+}
+
+/// Re-applies an edited car file to the cars built from it.
+fn reload_cars(
+    mut events: MessageReader<AssetEvent<CarAsset>>,
+    specs: Res<Assets<CarAsset>>,
+    mut cars: Query<(&mut GriplineCar, &mut AdditionalMassProperties)>,
+) {
+    for ev in events.read() {
+        let AssetEvent::Modified { id } = ev else {
+            continue;
+        };
+        let Some(asset) = specs.get(*id) else {
+            continue;
+        };
+        for (mut car, mut mass) in &mut cars {
+            if matches!(&car.source, CarSource::Asset(h) if h.id() == *id) {
+                info!("gripline: reloaded {}", asset.0.name());
+                car.set_spec(asset.0.clone());
+                *mass = mass_properties(&asset.0);
+            }
+        }
+    }
+}
+
+/// Moves wheel visuals to their suspension length, steer angle and spin.
+fn update_wheel_visuals(
+    cars: Query<(&GriplineCar, &CarTelemetry, &Children)>,
+    mut wheels: Query<(&WheelVisual, &mut Transform)>,
+) {
+    for (car, telemetry, children) in &cars {
+        let Some(core) = &car.core else { continue };
+        let spec = core.spec();
+        for child in children.iter() {
+            let Ok((wheel, mut t)) = wheels.get_mut(child) else {
+                continue;
+            };
+            let w = telemetry.0.wheels[wheel.0.index()];
+            let length = if w.length_m > 0.0 {
+                w.length_m
+            } else {
+                spec.rest_length(wheel.0)
+            };
+            t.translation = spec.hardpoint(wheel.0) - Vec3::Y * length;
+            // Rolling forward (−Z) turns the wheel about −X.
+            t.rotation =
+                Quat::from_rotation_y(w.steer_rad) * Quat::from_rotation_x(-w.rotation_rad);
+        }
+    }
+}
+
+#[cfg(feature = "debug-draw")]
+fn debug_draw(cars: Query<(&GriplineCar, &GlobalTransform)>, mut gizmos: Gizmos) {
+    use bevy::color::palettes::css::{LIME, ORANGE, RED, YELLOW};
+    for (car, gt) in &cars {
+        let Some(core) = &car.core else { continue };
+        let spec = core.spec();
+        for corner in Corner::ALL {
+            let i = corner.index();
+            let origin = gt.transform_point(spec.hardpoint(corner));
+            match car.hits[i] {
+                Some(hit) => {
+                    gizmos.line(origin, hit.contact.point_world, LIME);
+                    gizmos.sphere(
+                        Isometry3d::from_translation(hit.contact.point_world),
+                        0.05,
+                        YELLOW,
+                    );
+                }
+                None => {
+                    let end = origin + gt.rotation() * Vec3::NEG_Y * spec.ray_length(corner);
+                    gizmos.line(origin, end, RED);
+                }
+            }
+            let f = car.last.forces[4 + i];
+            gizmos.arrow(
+                f.point_world,
+                f.point_world + f.force_world * 2.0e-4,
+                ORANGE,
+            );
+        }
+    }
+}

@@ -400,3 +400,31 @@ fn the_tyres_push_a_dynamic_plank_backwards() {
     );
     assert!(w.body(id).linvel().z < -1.0);
 }
+
+#[test]
+fn a_trimesh_wound_the_wrong_way_still_carries_the_car() {
+    // A road mesh whose triangles face down still gives normals toward the wheels (Rapier casts
+    // rays against both faces); a demo road was built that way once.
+    let mut w = World::new();
+    let v = vec![
+        Vec3::new(-20.0, 0.0, 20.0),
+        Vec3::new(20.0, 0.0, 20.0),
+        Vec3::new(-20.0, 0.0, -20.0),
+        Vec3::new(20.0, 0.0, -20.0),
+    ];
+    // Clockwise seen from above: the face normals point down.
+    w.add_fixed(
+        ColliderBuilder::trimesh(v, vec![[0, 2, 1], [1, 2, 3]])
+            .unwrap()
+            .friction(1.0),
+    );
+    let id = w.spawn_car(car("mustang-gt-2015"), Vec3::ZERO, 0.0, Default::default());
+    w.settle(2.0, DT);
+    let spec = w.car(id).car().spec().clone();
+    assert_eq!(w.car(id).telemetry().grounded_wheels, 4);
+    assert!(
+        (pos(&w, id).y - spec.cg_height()).abs() < 0.01,
+        "{:?}",
+        pos(&w, id)
+    );
+}

@@ -1,0 +1,199 @@
+//! The plugin in a headless Bevy app (MinimalPlugins, manual time step), with bevy_rapier.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::time::Duration;
+
+use bevy::asset::LoadState;
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use bevy_rapier3d::prelude::*;
+use gripline::DriverInput;
+use gripline_bevy::{CarInput, CarTelemetry, GriplineCar, GriplinePlugin, WheelVisual};
+
+fn app(asset_root: &str) -> App {
+    let mut app = App::new();
+    app.add_plugins((MinimalPlugins, TransformPlugin))
+        .add_plugins(AssetPlugin {
+            file_path: asset_root.to_string(),
+            ..default()
+        })
+        .insert_resource(Time::<Fixed>::from_hz(60.0))
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+            1.0 / 60.0,
+        )))
+        .insert_resource(TimestepMode::Fixed {
+            dt: 1.0 / 60.0,
+            substeps: 1,
+        })
+        .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
+        .add_plugins(GriplinePlugin::default());
+    app.world_mut().spawn((
+        Collider::cuboid(500.0, 0.5, 500.0),
+        Transform::from_xyz(0.0, -0.5, 0.0),
+        Friction::coefficient(1.0),
+    ));
+    app
+}
+
+fn workspace() -> String {
+    format!("{}/../..", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn run(app: &mut App, frames: usize) {
+    for _ in 0..frames {
+        app.update();
+    }
+}
+
+fn car_state(app: &mut App, e: Entity) -> (Transform, CarTelemetry) {
+    let w = app.world();
+    (
+        *w.get::<Transform>(e).unwrap(),
+        *w.get::<CarTelemetry>(e).unwrap(),
+    )
+}
+
+#[test]
+fn a_car_from_a_car_file_settles_accelerates_and_turns() {
+    let mut app = app(&workspace());
+    let handle = app
+        .world()
+        .resource::<AssetServer>()
+        .load("cars/mustang-gt-2015.toml");
+    let car = app
+        .world_mut()
+        .spawn((GriplineCar::from_asset(handle), Transform::default()))
+        .id();
+    let wheel = app
+        .world_mut()
+        .spawn((
+            WheelVisual(gripline::Corner::FrontLeft),
+            Transform::default(),
+            ChildOf(car),
+        ))
+        .id();
+    // Load, build and settle.
+    run(&mut app, 120);
+    let (t, tel) = car_state(&mut app, car);
+    let h = app
+        .world()
+        .get::<GriplineCar>(car)
+        .unwrap()
+        .core()
+        .expect("built")
+        .spec()
+        .cg_height();
+    assert!(
+        (t.translation.y - h).abs() < 0.01,
+        "settled at {} m, ride height {h} m",
+        t.translation.y
+    );
+    assert_eq!(tel.0.grounded_wheels, 4);
+    assert!(tel.0.speed_m_s.abs() < 0.01);
+    // The wheel visual hangs at its suspension length below its hard point.
+    let wt = app.world().get::<Transform>(wheel).unwrap().translation;
+    let spec = app
+        .world()
+        .get::<GriplineCar>(car)
+        .unwrap()
+        .core()
+        .unwrap()
+        .spec()
+        .clone();
+    let hp = spec.hardpoint(gripline::Corner::FrontLeft);
+    assert!(
+        (wt - (hp - Vec3::Y * spec.rest_length(gripline::Corner::FrontLeft))).length() < 0.01,
+        "{wt:?}"
+    );
+
+    app.world_mut().get_mut::<CarInput>(car).unwrap().0 = DriverInput {
+        throttle: 1.0,
+        ..Default::default()
+    };
+    run(&mut app, 120);
+    let (t2, tel2) = car_state(&mut app, car);
+    assert!(
+        tel2.0.speed_m_s > 8.0,
+        "accelerates: {} m/s",
+        tel2.0.speed_m_s
+    );
+    assert!(t2.translation.z < t.translation.z - 5.0, "forward is −Z");
+
+    app.world_mut().get_mut::<CarInput>(car).unwrap().0 = DriverInput {
+        throttle: 0.3,
+        steer: 0.5,
+        ..Default::default()
+    };
+    run(&mut app, 60);
+    let yaw_rate = app.world().get::<Velocity>(car).unwrap().angular.y;
+    assert!(yaw_rate > 0.1, "a left steer yaws left: {yaw_rate}");
+    assert!(app.world().get::<CarTelemetry>(car).unwrap().0.wheels[0].steer_rad > 0.0);
+}
+
+#[test]
+fn a_car_built_from_a_spec_drives_too() {
+    let mut app = app(&workspace());
+    let spec = gripline::CarSpec::default().validate().unwrap();
+    let car = app
+        .world_mut()
+        .spawn((
+            GriplineCar::from_spec(spec),
+            Transform::from_xyz(5.0, 0.0, 0.0),
+            CarInput(DriverInput {
+                throttle: 0.5,
+                ..Default::default()
+            }),
+        ))
+        .id();
+    run(&mut app, 180);
+    let (t, tel) = car_state(&mut app, car);
+    assert!(tel.0.speed_m_s > 3.0);
+    assert!((t.translation.x - 5.0).abs() < 0.2);
+}
+
+#[test]
+fn a_bad_car_file_is_logged_with_its_field_and_builds_nothing() {
+    let dir = std::env::temp_dir().join(format!("gripline-bevy-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("cars")).unwrap();
+    let good =
+        std::fs::read_to_string(format!("{}/cars/mustang-gt-2015.toml", workspace())).unwrap();
+    std::fs::write(
+        dir.join("cars/bad.toml"),
+        good.replace("mass_kg = 1761.0", "mass_kg = -5.0"),
+    )
+    .unwrap();
+    let mut app = app(dir.to_str().unwrap());
+    let handle = app.world().resource::<AssetServer>().load("cars/bad.toml");
+    let car = app
+        .world_mut()
+        .spawn((
+            GriplineCar::from_asset(handle.clone()),
+            Transform::default(),
+        ))
+        .id();
+    run(&mut app, 60);
+    match app.world().resource::<AssetServer>().load_state(&handle) {
+        LoadState::Failed(err) => {
+            let msg = err.to_string();
+            assert!(
+                msg.contains("chassis.mass_kg: -5 must be positive"),
+                "{msg}"
+            );
+        }
+        other => panic!("expected a failed load, got {other:?}"),
+    }
+    assert!(
+        app.world().get_entity(car).is_err(),
+        "the car entity was removed"
+    );
+    assert_eq!(
+        app.world_mut()
+            .query::<&RigidBody>()
+            .iter(app.world())
+            .count(),
+        0,
+        "no body was built"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

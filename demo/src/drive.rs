@@ -1,0 +1,249 @@
+//! Spawning and driving the car: keyboard (and gamepad) with racing-game smoothing, the scripted
+//! autodrive, reset onto the road, cycling car files.
+
+use bevy::prelude::*;
+use bevy_rapier3d::prelude::*;
+use gripline::{DriverInput, Selector};
+use gripline_bevy::{CarInput, CarTelemetry, GriplineCar, GriplineSet};
+
+use crate::scene::{Road, START};
+use crate::Args;
+
+/// The demo's drive logic.
+pub struct DrivePlugin;
+
+impl Plugin for DrivePlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<Driver>()
+            .add_systems(Startup, spawn_first_car.after(crate::setup_world))
+            .add_systems(Update, (keys, reset_and_cycle))
+            .add_systems(FixedUpdate, drive.before(GriplineSet::Sense));
+    }
+}
+
+/// Where the car started (for the headless report).
+#[derive(Resource, Clone, Copy)]
+pub struct StartPose(pub Transform);
+
+/// Which car file is driven, and the smoothed controls.
+#[derive(Resource, Default)]
+pub struct Driver {
+    /// Index into `car_files()`.
+    pub car_index: usize,
+    /// Asset path of the current car.
+    pub car_path: String,
+    /// Smoothed steering, −1..1.
+    pub steer: f32,
+    /// Raw key state.
+    keys: KeyState,
+    /// Time (s) since the autodrive began.
+    auto_t: f32,
+    /// Reverse engaged by holding brake at a standstill.
+    reverse: bool,
+}
+
+#[derive(Default, Clone, Copy)]
+struct KeyState {
+    up: bool,
+    down: bool,
+    left: bool,
+    right: bool,
+    brake: bool,
+    handbrake: bool,
+}
+
+/// Marks the driven car.
+#[derive(Component)]
+pub struct PlayerCar;
+
+fn spawn_car(commands: &mut Commands, assets: &AssetServer, path: &str, at: Transform) {
+    commands.spawn((
+        GriplineCar::from_asset(assets.load(path.to_string())),
+        at,
+        Visibility::default(),
+        PlayerCar,
+        Name::new(path.to_string()),
+    ));
+}
+
+fn spawn_first_car(
+    mut commands: Commands,
+    assets: Res<AssetServer>,
+    args: Res<Args>,
+    road: Res<Road>,
+    mut driver: ResMut<Driver>,
+) {
+    let files = crate::car_files();
+    let path = args
+        .car
+        .clone()
+        .unwrap_or_else(|| "cars/mustang-gt-2015.toml".to_string());
+    driver.car_index = files.iter().position(|f| *f == path).unwrap_or(0);
+    driver.car_path = path.clone();
+    // The headless lap start begins on the road before its first bend; a player starts on the test area.
+    let at = if args.autodrive {
+        let i = road
+            .points
+            .iter()
+            .position(|p| p.z < crate::scene::ROAD_START.z)
+            .unwrap_or(0);
+        Transform::from_translation(road.points[i] + Vec3::Y * 0.1)
+            .looking_to(road.tangent(i), Vec3::Y)
+    } else {
+        Transform::from_translation(START)
+    };
+    commands.insert_resource(StartPose(at));
+    spawn_car(&mut commands, &assets, &path, at);
+}
+
+fn keys(
+    input: Res<ButtonInput<KeyCode>>,
+    mut driver: ResMut<Driver>,
+    mut exit: MessageWriter<AppExit>,
+    args: Res<Args>,
+) {
+    let k = &mut driver.keys;
+    k.up = input.any_pressed([KeyCode::KeyW, KeyCode::ArrowUp]);
+    k.down = input.any_pressed([KeyCode::KeyS, KeyCode::ArrowDown]);
+    k.left = input.any_pressed([KeyCode::KeyA, KeyCode::ArrowLeft]);
+    k.right = input.any_pressed([KeyCode::KeyD, KeyCode::ArrowRight]);
+    k.handbrake = input.pressed(KeyCode::Space);
+    k.brake = input.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]);
+    if input.just_pressed(KeyCode::Escape) && args.frames.is_none() {
+        exit.write(AppExit::Success);
+    }
+}
+
+/// The scripted lap start's pedals: full throttle, a lift for the first bend, a brake.
+fn autodrive_pedals(t: f32) -> (f32, f32) {
+    if t < 2.0 {
+        (1.0, 0.0)
+    } else if t < 3.4 {
+        (0.25, 0.0)
+    } else {
+        (0.0, 1.0)
+    }
+}
+
+/// Steering along the road: pure pursuit of a point 12 m ahead on the centre line.
+fn pursue_road(road: &Road, at: &Transform, wheelbase: f32, max_steer: f32) -> f32 {
+    let i = road.nearest(at.translation);
+    let ahead = (i + 6).min(road.points.len() - 1);
+    let local = at.rotation.inverse() * (road.points[ahead] - at.translation);
+    let (fwd, left) = (-local.z, -local.x);
+    let l = (fwd * fwd + left * left).sqrt().max(1.0);
+    let delta = (2.0 * wheelbase * left.atan2(fwd).sin() / l).atan();
+    (delta / max_steer).clamp(-1.0, 1.0)
+}
+
+fn drive(
+    mut driver: ResMut<Driver>,
+    args: Res<Args>,
+    time: Res<Time>,
+    road: Option<Res<Road>>,
+    mut cars: Query<(&mut CarInput, &CarTelemetry, &Transform, &GriplineCar), With<PlayerCar>>,
+) {
+    let dt = time.delta_secs();
+    let Ok((mut input, tel, at, car)) = cars.single_mut() else {
+        return;
+    };
+    let speed = tel.0.speed_m_s;
+    let (throttle_key, brake_key, steer_target) = if args.autodrive {
+        driver.auto_t += dt;
+        let (t, b) = autodrive_pedals(driver.auto_t);
+        let steer = match (&road, car.core()) {
+            (Some(road), Some(core)) => {
+                let s = core.spec();
+                let max = s
+                    .spec()
+                    .axles
+                    .front
+                    .max_steer_deg
+                    .unwrap_or(35.0)
+                    .to_radians();
+                pursue_road(road, at, s.wheelbase(), max)
+            }
+            _ => 0.0,
+        };
+        (t, b, steer)
+    } else {
+        let k = driver.keys;
+        let steer = (k.left as i32 - k.right as i32) as f32;
+        (k.up as u8 as f32, k.down as u8 as f32, steer)
+    };
+    // Arcade reverse: hold brake at a standstill to engage reverse; throttle to go forward again.
+    if !args.autodrive {
+        if brake_key > 0.0 && speed.abs() < 0.5 {
+            driver.reverse = true;
+        } else if throttle_key > 0.0 && speed > -0.5 {
+            driver.reverse = false;
+        }
+    }
+    let (throttle, brake) = if driver.reverse {
+        (brake_key, throttle_key)
+    } else {
+        (throttle_key, brake_key)
+    };
+    // Speed-sensitive steering with a rate limit, as racing games do: full lock when parking,
+    // less at speed; turning in at 2.5/s, returning at 4/s.
+    let limit = 1.0 / (1.0 + (speed.abs() / 22.0).powi(2));
+    let target = steer_target * limit;
+    let rate = if target.abs() < driver.steer.abs() || target * driver.steer < 0.0 {
+        4.0
+    } else {
+        2.5
+    };
+    let delta = (target - driver.steer).clamp(-rate * dt, rate * dt);
+    driver.steer += delta;
+    let k = driver.keys;
+    input.0 = DriverInput {
+        throttle,
+        brake: if k.brake { 1.0 } else { brake },
+        steer: driver.steer,
+        handbrake: if k.handbrake { 1.0 } else { 0.0 },
+        selector: if driver.reverse {
+            Selector::Reverse
+        } else {
+            Selector::Drive
+        },
+    };
+}
+
+fn reset_and_cycle(
+    mut commands: Commands,
+    input: Res<ButtonInput<KeyCode>>,
+    assets: Res<AssetServer>,
+    road: Option<Res<Road>>,
+    mut driver: ResMut<Driver>,
+    mut cars: Query<(Entity, &mut Transform, &mut Velocity, &mut GriplineCar), With<PlayerCar>>,
+) {
+    if input.just_pressed(KeyCode::KeyR) {
+        if let (Ok((_, mut t, mut v, mut car)), Some(road)) = (cars.single_mut(), road) {
+            // Back onto the nearest road point, facing along the road, at rest.
+            let i = road.nearest(t.translation);
+            let p = road.points[i];
+            let dir = road.tangent(i);
+            let h = car.core().map_or(0.5, |c| c.spec().cg_height());
+            *t = Transform::from_translation(p + Vec3::Y * (h + 0.3)).looking_to(dir, Vec3::Y);
+            *v = Velocity::zero();
+            car.reset_state();
+            driver.reverse = false;
+        }
+    }
+    if input.just_pressed(KeyCode::Tab) {
+        let files = crate::car_files();
+        if files.is_empty() {
+            return;
+        }
+        let mut at = Transform::from_translation(START);
+        for (e, t, _, _) in &cars {
+            at = Transform::from_translation(t.translation - Vec3::Y * 0.5)
+                .with_rotation(t.rotation);
+            commands.entity(e).despawn();
+        }
+        driver.car_index = (driver.car_index + 1) % files.len();
+        driver.car_path = files[driver.car_index].clone();
+        info!("driving {}", driver.car_path);
+        spawn_car(&mut commands, &assets, &driver.car_path.clone(), at);
+    }
+}

@@ -1,0 +1,105 @@
+//! The demo under Xvfb with Mesa's software Vulkan: a few hundred frames of the scripted drive,
+//! then the screenshot must show sky and ground in many colours, and the car must have driven
+//! forward and turned. Needs `xvfb-run` (Debian: xvfb, mesa-vulkan-drivers); skipped without it
+//! unless GRIPLINE_RENDER_TEST=1, which CI sets.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::collections::HashSet;
+use std::process::Command;
+
+fn have(cmd: &str) -> bool {
+    Command::new("sh")
+        .arg("-c")
+        .arg(format!("command -v {cmd}"))
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+#[test]
+fn the_demo_renders_a_car_on_a_mountain_road() {
+    let required = std::env::var("GRIPLINE_RENDER_TEST").is_ok_and(|v| v == "1");
+    if !have("xvfb-run") {
+        assert!(
+            !required,
+            "GRIPLINE_RENDER_TEST=1 but xvfb-run is not installed"
+        );
+        eprintln!("skipped: xvfb-run is not installed (apt-get install xvfb mesa-vulkan-drivers)");
+        return;
+    }
+    let shot = std::env::temp_dir().join(format!("gripline-demo-{}.png", std::process::id()));
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x720x24"])
+        .arg(env!("CARGO_BIN_EXE_gripline-demo"))
+        .args(["--frames", "240", "--autodrive", "--screenshot"])
+        .arg(&shot)
+        .env("WGPU_BACKEND", "vulkan")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "demo failed:\n{stdout}\n{stderr}");
+    let line = stdout
+        .lines()
+        .rev()
+        .find(|l| l.starts_with('{'))
+        .expect("a telemetry line");
+    let forward = field(line, "forward_m");
+    let yaw = field(line, "yaw_deg");
+    assert!(forward > 10.0, "the car drove forward: {line}");
+    assert!(yaw.abs() > 10.0, "the car turned: {line}");
+
+    let file = std::fs::File::open(&shot).expect("the screenshot was written");
+    let decoder = png::Decoder::new(std::io::BufReader::new(file));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let (w, h) = (info.width as usize, info.height as usize);
+    let ch = info.color_type.samples();
+    let px = |x: usize, y: usize| {
+        let i = (y * w + x) * ch;
+        (buf[i], buf[i + 1], buf[i + 2])
+    };
+    let mut colours = HashSet::new();
+    for y in (0..h).step_by(4) {
+        for x in (0..w).step_by(4) {
+            let (r, g, b) = px(x, y);
+            colours.insert((r >> 3, g >> 3, b >> 3));
+        }
+    }
+    assert!(
+        colours.len() > 200,
+        "only {} distinct colours: blank or flat image",
+        colours.len()
+    );
+    // Sky (bluish, bright) in the top rows, ground (not sky) in the bottom rows.
+    let sky = (0..w).step_by(8).filter(|&x| {
+        let (r, _, b) = px(x, h / 20);
+        b > r && b > 120
+    });
+    assert!(sky.count() > w / 8 / 3, "no sky in the top of the picture");
+    let ground = (0..w).step_by(8).filter(|&x| {
+        let (r, _, b) = px(x, h - h / 20);
+        !(b > r && b > 150)
+    });
+    assert!(
+        ground.count() > w / 8 / 2,
+        "no ground in the bottom of the picture"
+    );
+    let keep = std::env::var("GRIPLINE_SCREENSHOT").ok();
+    if let Some(p) = keep {
+        std::fs::copy(&shot, p).unwrap();
+    }
+    std::fs::remove_file(&shot).ok();
+}
+
+fn field(json: &str, key: &str) -> f64 {
+    let k = format!("\"{key}\":");
+    let start = json.find(&k).map(|i| i + k.len()).expect(key);
+    json[start..]
+        .split([',', '}'])
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap()
+}
