@@ -112,8 +112,12 @@ impl Plugin for GriplinePlugin {
                 PostUpdate,
                 update_wheel_visuals.before(TransformSystems::Propagate),
             );
+        // Only where gizmos are set up (a render app), so headless apps with the feature still run.
         #[cfg(feature = "debug-draw")]
-        app.add_systems(PostUpdate, debug_draw);
+        app.add_systems(
+            PostUpdate,
+            debug_draw.run_if(resource_exists::<bevy::gizmos::config::GizmoConfigStore>),
+        );
     }
 }
 
