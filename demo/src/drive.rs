@@ -18,6 +18,8 @@ impl Plugin for DrivePlugin {
             .add_systems(Startup, spawn_first_car.after(crate::setup_world))
             .add_systems(Update, (keys, reset_and_cycle))
             .add_systems(FixedUpdate, drive.before(GriplineSet::Sense));
+        #[cfg(feature = "gamepad")]
+        app.add_systems(Update, gamepad.after(keys));
     }
 }
 
@@ -40,6 +42,8 @@ pub struct Driver {
     auto_t: f32,
     /// Reverse engaged by holding brake at a standstill.
     reverse: bool,
+    /// Analog pedals and steering from a gamepad (throttle, brake, steer left, handbrake).
+    pad: Option<(f32, f32, f32, bool)>,
 }
 
 #[derive(Default, Clone, Copy)]
@@ -94,6 +98,17 @@ fn spawn_first_car(
     };
     commands.insert_resource(StartPose(at));
     spawn_car(&mut commands, &assets, &path, at);
+}
+
+/// Right trigger throttle, left trigger brake, left stick steers, South (A/Cross) handbrake.
+#[cfg(feature = "gamepad")]
+fn gamepad(pads: Query<&Gamepad>, mut driver: ResMut<Driver>) {
+    driver.pad = pads.iter().next().map(|g| {
+        let steer = -g.get(GamepadAxis::LeftStickX).unwrap_or(0.0);
+        let throttle = g.get(GamepadButton::RightTrigger2).unwrap_or(0.0);
+        let brake = g.get(GamepadButton::LeftTrigger2).unwrap_or(0.0);
+        (throttle, brake, steer, g.pressed(GamepadButton::South))
+    });
 }
 
 fn keys(
@@ -169,7 +184,12 @@ fn drive(
     } else {
         let k = driver.keys;
         let steer = (k.left as i32 - k.right as i32) as f32;
-        (k.up as u8 as f32, k.down as u8 as f32, steer)
+        let (t, b, s) = (k.up as u8 as f32, k.down as u8 as f32, steer);
+        match driver.pad {
+            // The stronger of pad and keys wins, so either works at any time.
+            Some((pt, pb, ps, _)) => (t.max(pt), b.max(pb), if s != 0.0 { s } else { ps }),
+            None => (t, b, s),
+        }
     };
     // Arcade reverse: hold brake at a standstill to engage reverse; throttle to go forward again.
     if !args.autodrive {
@@ -200,7 +220,11 @@ fn drive(
         throttle,
         brake: if k.brake { 1.0 } else { brake },
         steer: driver.steer,
-        handbrake: if k.handbrake { 1.0 } else { 0.0 },
+        handbrake: if k.handbrake || driver.pad.is_some_and(|p| p.3) {
+            1.0
+        } else {
+            0.0
+        },
         selector: if driver.reverse {
             Selector::Reverse
         } else {

@@ -11,6 +11,11 @@ use bevy_rapier3d::prelude::*;
 use gripline::DriverInput;
 use gripline_bevy::{CarInput, CarTelemetry, GriplineCar, GriplinePlugin, WheelVisual};
 
+/// These tests run one at a time: with several Bevy apps stepping in parallel in one process,
+/// a car in one of them was found about 4 m up after settling in half the runs (not understood
+/// yet; noted in the issue). Each app alone is deterministic.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn app(asset_root: &str) -> App {
     let mut app = App::new();
     app.add_plugins((MinimalPlugins, TransformPlugin))
@@ -56,6 +61,7 @@ fn car_state(app: &mut App, e: Entity) -> (Transform, CarTelemetry) {
 
 #[test]
 fn a_car_from_a_car_file_settles_accelerates_and_turns() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
     let handle = app
         .world()
@@ -133,6 +139,7 @@ fn a_car_from_a_car_file_settles_accelerates_and_turns() {
 
 #[test]
 fn a_car_built_from_a_spec_drives_too() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
     let spec = gripline::CarSpec::default().validate().unwrap();
     let car = app
@@ -154,6 +161,7 @@ fn a_car_built_from_a_spec_drives_too() {
 
 #[test]
 fn a_bad_car_file_is_logged_with_its_field_and_builds_nothing() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = std::env::temp_dir().join(format!("gripline-bevy-{}", std::process::id()));
     std::fs::create_dir_all(dir.join("cars")).unwrap();
     let good =
@@ -196,4 +204,53 @@ fn a_bad_car_file_is_logged_with_its_field_and_builds_nothing() {
         "no body was built"
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn an_edited_car_file_is_re_applied_to_the_running_car() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut app = app(&workspace());
+    let handle = app
+        .world()
+        .resource::<AssetServer>()
+        .load("cars/mustang-gt-2015.toml");
+    let car = app
+        .world_mut()
+        .spawn((
+            GriplineCar::from_asset(handle.clone()),
+            Transform::default(),
+        ))
+        .id();
+    run(&mut app, 30);
+    let mass = |app: &App| {
+        app.world()
+            .get::<GriplineCar>(car)
+            .unwrap()
+            .core()
+            .expect("built")
+            .spec()
+            .mass()
+    };
+    assert_eq!(mass(&app), 1761.0);
+    // What the file watcher does when the file changes on disk: the asset is replaced.
+    let mut spec = app
+        .world()
+        .resource::<Assets<gripline_bevy::CarAsset>>()
+        .get(&handle)
+        .unwrap()
+        .0
+        .spec()
+        .clone();
+    spec.chassis.mass_kg = 1900.0;
+    let edited = gripline_bevy::CarAsset(spec.validate().unwrap());
+    app.world_mut()
+        .resource_mut::<Assets<gripline_bevy::CarAsset>>()
+        .insert(&handle, edited)
+        .unwrap();
+    run(&mut app, 3);
+    assert_eq!(mass(&app), 1900.0, "the running car took the edited file");
+    match app.world().get::<AdditionalMassProperties>(car).unwrap() {
+        AdditionalMassProperties::MassProperties(m) => assert_eq!(m.mass, 1900.0),
+        other => panic!("{other:?}"),
+    }
 }
