@@ -313,14 +313,18 @@ fn spawn_hud(mut commands: Commands) {
         });
     commands.spawn((
         Text::new(
-            "W/Up throttle   S/Down brake (hold at a stop: reverse)   A/D or Left/Right steer\n\
-             Shift brake   Space handbrake   R reset onto the road   C camera   Tab next car   Esc quit",
+            "W/Up throttle   S/Down brake, reverse at a stop\n\
+             A/D Left/Right steer   Shift brake   Space handbrake\n\
+             R reset   C camera   Tab next car   Esc quit",
         ),
-        TextFont { font_size: FontSize::Px(13.0), ..default() },
+        TextFont {
+            font_size: FontSize::Px(13.0),
+            ..default()
+        },
         Node {
             position_type: PositionType::Absolute,
-            left: Val::Px(150.0),
-            top: Val::Px(12.0),
+            right: Val::Px(16.0),
+            bottom: Val::Px(12.0),
             ..default()
         },
         TextColor(Color::srgba(1.0, 1.0, 1.0, 0.85)),
