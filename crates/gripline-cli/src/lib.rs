@@ -6,6 +6,7 @@
 //! the scenarios so tests and tools can run them too.
 #![warn(missing_docs)]
 
+pub mod bench;
 pub mod check;
 pub mod plot;
 pub mod scenarios;

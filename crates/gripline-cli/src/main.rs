@@ -56,6 +56,27 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Cost per car per step of gripline and of Rapier's DynamicRayCastVehicleController, side by side.
+    Bench {
+        /// Car counts, comma-separated.
+        #[arg(long, default_value = "1,10,100,1000")]
+        cars: String,
+        /// flat, heightfield, or both.
+        #[arg(long, default_value = "both")]
+        ground: String,
+        /// Car file for gripline's cars (the Rapier cars copy its mass, size and wheel positions).
+        #[arg(long, default_value = "cars/mustang-gt-2015.toml")]
+        car: PathBuf,
+        /// Measured steps per repetition.
+        #[arg(long, default_value_t = 60)]
+        steps: usize,
+        /// Repetitions (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        reps: usize,
+        /// Print one JSON object instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// A progress bar that appears only once a run has taken more than a second, and only on a terminal.
@@ -224,6 +245,85 @@ fn cmd_validate(car: PathBuf, dt: f32, as_json: bool) -> Result<(), String> {
     Ok(())
 }
 
+fn cmd_bench(
+    cars: String,
+    ground: String,
+    car: PathBuf,
+    steps: usize,
+    reps: usize,
+    as_json: bool,
+) -> Result<(), String> {
+    use gripline_cli::bench::{row, Ground};
+    let spec = load(&car)?;
+    let counts: Vec<usize> = cars
+        .split(',')
+        .map(|c| {
+            c.trim()
+                .parse::<usize>()
+                .ok()
+                .filter(|&n| n > 0 && n <= 100_000)
+        })
+        .collect::<Option<_>>()
+        .ok_or_else(|| {
+            format!("--cars: `{cars}` is not a comma-separated list of car counts (1..=100000)")
+        })?;
+    let grounds = match ground.as_str() {
+        "flat" => vec![Ground::Flat],
+        "heightfield" => vec![Ground::Heightfield],
+        "both" => vec![Ground::Flat, Ground::Heightfield],
+        g => {
+            return Err(format!(
+                "--ground: unknown ground `{g}`; expected flat, heightfield or both"
+            ))
+        }
+    };
+    if steps == 0 || reps == 0 {
+        return Err("--steps and --reps must be at least 1".into());
+    }
+    let mut rows = Vec::new();
+    let mut progress = Progress::new();
+    let total = (grounds.len() * counts.len()) as f32;
+    for g in &grounds {
+        for &n in &counts {
+            progress.update("bench", rows.len() as f32 / total);
+            rows.push(row(&spec, *g, n, steps, reps));
+        }
+    }
+    progress.done();
+    if as_json {
+        let v: Vec<Value> = rows
+            .iter()
+            .map(|r| json!({"ground": r.ground.name(), "cars": r.cars, "core_ns": num(r.core_ns), "full_ns": num(r.full_ns),
+                "rapier_controller_ns": num(r.rapier_controller_ns), "rapier_world_ns": num(r.rapier_world_ns), "ratio": num(r.ratio)}))
+            .collect();
+        println!("{}", json!({"rows": v}));
+    } else {
+        println!(
+            "ns per car per step, median of {reps} x {steps} steps (spread min-max), {}",
+            spec.name()
+        );
+        println!("| ground | cars | gripline core | gripline full | Rapier controller | Rapier world step | full / controller |");
+        println!("|---|---|---|---|---|---|---|");
+        for r in &rows {
+            println!(
+                "| {} | {} | {:.0} | {:.0} ({:.0}-{:.0}) | {:.0} ({:.0}-{:.0}) | {:.0} | {:.2} |",
+                r.ground.name(),
+                r.cars,
+                r.core_ns,
+                r.full_ns,
+                r.full_spread.0,
+                r.full_spread.1,
+                r.rapier_controller_ns,
+                r.rapier_spread.0,
+                r.rapier_spread.1,
+                r.rapier_world_ns,
+                r.ratio
+            );
+        }
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -236,6 +336,14 @@ fn main() -> ExitCode {
             json,
         } => cmd_test(car, scenario, dt, out, json),
         Command::Validate { car, dt, json } => cmd_validate(car, dt, json),
+        Command::Bench {
+            cars,
+            ground,
+            car,
+            steps,
+            reps,
+            json,
+        } => cmd_bench(cars, ground, car, steps, reps, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

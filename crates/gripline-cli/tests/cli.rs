@@ -189,3 +189,29 @@ fn the_mustang_lands_within_10_percent_of_its_0_60_braking_and_skidpad() {
         assert!(e.abs() < 10.0, "{name}: {e:+.1} %");
     }
 }
+
+#[test]
+fn bench_json_has_a_row_per_ground_and_count() {
+    let (ok, out, err) = gripline(&[
+        "bench", "--cars", "1,3", "--steps", "3", "--reps", "1", "--json",
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("exactly one JSON object");
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    for r in rows {
+        for k in [
+            "core_ns",
+            "full_ns",
+            "rapier_controller_ns",
+            "rapier_world_ns",
+            "ratio",
+        ] {
+            assert!(r[k].as_f64().is_some_and(|x| x > 0.0), "{k} in {r}");
+        }
+    }
+    assert_eq!(rows[0]["ground"], "flat");
+    assert_eq!(rows[3]["ground"], "heightfield");
+    let (ok, _, err) = gripline(&["bench", "--cars", "0"]);
+    assert!(!ok && err.starts_with("error: --cars:"), "{err}");
+}

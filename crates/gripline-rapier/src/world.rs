@@ -135,13 +135,31 @@ impl World {
         &self.physics.bodies[self.cars[id.0].body()]
     }
 
-    /// One step: every car senses, steps and applies, then Rapier steps.
+    /// One step: every car senses, steps and applies ([`update_cars`](Self::update_cars)), then
+    /// Rapier steps ([`step_physics`](Self::step_physics)).
     pub fn step(&mut self, dt: f32) {
         if !(dt > 0.0 && dt.is_finite()) {
             return;
         }
+        self.update_cars(dt);
+        self.step_physics(dt);
+    }
+
+    /// Rapier's own world step.
+    pub fn step_physics(&mut self, dt: f32) {
+        if !(dt > 0.0 && dt.is_finite()) {
+            return;
+        }
+        self.physics.integration_parameters.dt = dt;
+        self.physics.step();
+    }
+
+    /// Sense, step and apply every car (before the world step).
+    pub fn update_cars(&mut self, dt: f32) {
+        if !(dt > 0.0 && dt.is_finite()) {
+            return;
+        }
         let w = &mut self.physics;
-        w.integration_parameters.dt = dt;
         let gravity = w.gravity;
         for car in &mut self.cars {
             let sensed = {
@@ -156,7 +174,22 @@ impl World {
             car.step(&sensed, dt);
             car.apply(&mut w.bodies, &w.colliders, dt);
         }
-        w.step();
+    }
+
+    /// Senses every car and returns what each sensed (for timing the core step alone).
+    pub fn sense_all(&mut self) -> Vec<gripline::Sensed> {
+        let w = &self.physics;
+        let q = w.broad_phase.as_query_pipeline(
+            w.narrow_phase.query_dispatcher(),
+            &w.bodies,
+            &w.colliders,
+            QueryFilter::default(),
+        );
+        let gravity = w.gravity;
+        self.cars
+            .iter_mut()
+            .map(|c| c.sense(&w.bodies, &w.colliders, &q, gravity))
+            .collect()
     }
 
     /// Steps with neutral input for `seconds`, so the cars settle on their springs.

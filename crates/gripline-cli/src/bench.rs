@@ -1,0 +1,237 @@
+//! `gripline bench`: cost per car per step of gripline and of Rapier's own
+//! `DynamicRayCastVehicleController`, in the same Rapier version, world, ground and car count,
+//! both driving with throttle and steering. Warm-up excluded; median and spread of repetitions.
+
+use std::time::Instant;
+
+use glam::Vec3;
+use gripline::{DriverInput, ValidCarSpec};
+use gripline_rapier::rapier3d::control::{DynamicRayCastVehicleController, WheelTuning};
+use gripline_rapier::rapier3d::prelude::*;
+use gripline_rapier::{CarOptions, World};
+
+/// Ground of a bench world.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ground {
+    /// One large cuboid.
+    Flat,
+    /// A 129×129 heightfield with gentle hills.
+    Heightfield,
+}
+
+impl Ground {
+    /// `flat` or `heightfield`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Ground::Flat => "flat",
+            Ground::Heightfield => "heightfield",
+        }
+    }
+}
+
+/// Medians (and spreads) of one bench row, ns per car per step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Ground.
+    pub ground: Ground,
+    /// Number of cars.
+    pub cars: usize,
+    /// gripline's core step alone, given contacts.
+    pub core_ns: f64,
+    /// gripline's full car update: casts + step + apply.
+    pub full_ns: f64,
+    /// Rapier's controller `update_vehicle`.
+    pub rapier_controller_ns: f64,
+    /// Rapier's world step, per car (in the gripline world).
+    pub rapier_world_ns: f64,
+    /// full / Rapier controller.
+    pub ratio: f64,
+    /// (min, max) of full_ns over the repetitions.
+    pub full_spread: (f64, f64),
+    /// (min, max) of rapier_controller_ns over the repetitions.
+    pub rapier_spread: (f64, f64),
+}
+
+fn add_ground(w: &mut PhysicsWorld, ground: Ground, size: f32) {
+    let c = match ground {
+        Ground::Flat => ColliderBuilder::cuboid(size * 0.5, 1.0, size * 0.5)
+            .translation(Vec3::new(0.0, -1.0, 0.0)),
+        Ground::Heightfield => {
+            let n = 129;
+            let mut h = vec![0.0f32; n * n];
+            for (i, v) in h.iter_mut().enumerate() {
+                let (r, c) = ((i % n) as f32, (i / n) as f32);
+                *v = 0.6 * (r * 0.21).sin() * (c * 0.17).cos();
+            }
+            ColliderBuilder::heightfield(
+                gripline_rapier::rapier3d::parry::utils::Array2::new(n, n, h),
+                Vec3::new(size, 1.0, size),
+            )
+        }
+    };
+    w.insert_collider(c.friction(1.0), None);
+}
+
+fn grid(n: usize) -> impl Iterator<Item = Vec3> {
+    let side = (n as f32).sqrt().ceil() as usize;
+    (0..n).map(move |i| {
+        Vec3::new(
+            (i % side) as f32 * 8.0 - side as f32 * 4.0,
+            1.0,
+            (i / side) as f32 * 8.0 - side as f32 * 4.0,
+        )
+    })
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+/// Runs one row: `steps` measured steps per repetition, `reps` repetitions.
+pub fn row(spec: &ValidCarSpec, ground: Ground, cars: usize, steps: usize, reps: usize) -> Row {
+    let dt = 1.0 / 60.0;
+    let size = ((cars as f32).sqrt() * 8.0 + 200.0).max(400.0);
+    let input = DriverInput {
+        throttle: 0.5,
+        steer: 0.1,
+        ..Default::default()
+    };
+
+    // gripline.
+    let mut w = World::new();
+    add_ground(&mut w.physics, ground, size);
+    let ids: Vec<_> = grid(cars)
+        .map(|p| {
+            w.spawn_car(
+                spec.clone(),
+                Vec3::new(p.x, 0.0, p.z),
+                0.0,
+                CarOptions::default(),
+            )
+        })
+        .collect();
+    for &id in &ids {
+        w.set_input(id, input);
+    }
+    for _ in 0..30 {
+        w.step(dt);
+    }
+    let (mut core, mut full, mut world) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..reps {
+        let (mut tc, mut tf, mut tw) = (0.0f64, 0.0f64, 0.0f64);
+        for _ in 0..steps {
+            // The core step alone, on copies so the world's cars are stepped once per step.
+            let sensed = w.sense_all();
+            let mut copies: Vec<gripline::Car> =
+                ids.iter().map(|&id| w.car(id).car().clone()).collect();
+            let t0 = Instant::now();
+            for (car, s) in copies.iter_mut().zip(&sensed) {
+                std::hint::black_box(car.step(&input, s, dt));
+            }
+            tc += t0.elapsed().as_secs_f64();
+            let t1 = Instant::now();
+            w.update_cars(dt);
+            tf += t1.elapsed().as_secs_f64();
+            let t2 = Instant::now();
+            w.step_physics(dt);
+            tw += t2.elapsed().as_secs_f64();
+        }
+        let per = 1e9 / (steps * cars) as f64;
+        core.push(tc * per);
+        full.push(tf * per);
+        world.push(tw * per);
+    }
+
+    // Rapier's controller, same ground, same cars (mass, size, wheel positions).
+    let mut p = PhysicsWorld::new();
+    add_ground(&mut p, ground, size);
+    let c = &spec.spec().chassis;
+    let tuning = WheelTuning::default();
+    let mut controllers: Vec<DynamicRayCastVehicleController> = grid(cars)
+        .map(|pos| {
+            let body = p.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .translation(pos + Vec3::Y * spec.cg_height())
+                    .can_sleep(false),
+            );
+            let volume = c.length_m * c.width_m * (c.height_m * 0.5);
+            p.insert_collider(
+                ColliderBuilder::cuboid(c.width_m * 0.5, c.height_m * 0.25, c.length_m * 0.5)
+                    .density(spec.mass() / volume),
+                Some(body),
+            );
+            let mut v = DynamicRayCastVehicleController::new(body);
+            v.index_forward_axis = 2;
+            for corner in gripline::Corner::ALL {
+                v.add_wheel(
+                    spec.hardpoint(corner),
+                    Vec3::NEG_Y,
+                    Vec3::X,
+                    spec.rest_length(corner),
+                    spec.wheel_radius(corner),
+                    &tuning,
+                );
+            }
+            v
+        })
+        .collect();
+    let drive = |v: &mut DynamicRayCastVehicleController| {
+        for (i, wheel) in v.wheels_mut().iter_mut().enumerate() {
+            wheel.engine_force = if i >= 2 { -500.0 } else { 0.0 };
+            wheel.steering = if i < 2 { 0.1 } else { 0.0 };
+        }
+    };
+    let update_all = |p: &mut PhysicsWorld, controllers: &mut [DynamicRayCastVehicleController]| {
+        for v in controllers.iter_mut() {
+            drive(v);
+            let q = p.broad_phase.as_query_pipeline_mut(
+                p.narrow_phase.query_dispatcher(),
+                &mut p.bodies,
+                &mut p.colliders,
+                QueryFilter::default().exclude_rigid_body(v.chassis),
+            );
+            v.update_vehicle(dt, q);
+        }
+    };
+    p.integration_parameters.dt = dt;
+    for _ in 0..30 {
+        update_all(&mut p, &mut controllers);
+        p.step();
+    }
+    let mut rapier = Vec::new();
+    for _ in 0..reps {
+        let mut t = 0.0f64;
+        for _ in 0..steps {
+            let t0 = Instant::now();
+            update_all(&mut p, &mut controllers);
+            t += t0.elapsed().as_secs_f64();
+            p.step();
+        }
+        rapier.push(t * 1e9 / (steps * cars) as f64);
+    }
+    let spread = |v: &[f64]| {
+        (
+            v.iter().cloned().fold(f64::MAX, f64::min),
+            v.iter().cloned().fold(f64::MIN, f64::max),
+        )
+    };
+    let (fs, rs) = (spread(&full), spread(&rapier));
+    let (core_ns, full_ns, world_ns, rapier_ns) = (
+        median(&mut core),
+        median(&mut full),
+        median(&mut world),
+        median(&mut rapier),
+    );
+    Row {
+        ground,
+        cars,
+        core_ns,
+        full_ns,
+        rapier_controller_ns: rapier_ns,
+        rapier_world_ns: world_ns,
+        ratio: full_ns / rapier_ns,
+        full_spread: fs,
+        rapier_spread: rs,
+    }
+}
