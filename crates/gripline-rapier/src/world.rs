@@ -130,6 +130,11 @@ impl World {
     pub fn set_input(&mut self, id: CarId, input: DriverInput) {
         self.cars[id.0].set_input(input);
     }
+    /// Puts a car back on its wheels at rest at `ground_point`, heading `yaw`.
+    pub fn reset_car(&mut self, id: CarId, ground_point: Vec3, yaw: f32) {
+        self.cars[id.0].reset(&mut self.physics.bodies, ground_point, yaw);
+    }
+
     /// Chassis rigid body of a car.
     pub fn body(&self, id: CarId) -> &RigidBody {
         &self.physics.bodies[self.cars[id.0].body()]

@@ -183,3 +183,168 @@ fn braking_to_a_standstill_ends_at_rest_without_creeping_back() {
         }
     }
 }
+
+fn mustang() -> ValidCarSpec {
+    load_car_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../cars/mustang-gt-2015.toml"
+    ))
+    .unwrap()
+}
+
+#[test]
+fn at_250_kmh_small_steering_corrections_stay_stable() {
+    let mut w = World::new();
+    w.add_fixed(
+        ColliderBuilder::cuboid(100.0, 1.0, 2500.0)
+            .translation(Vec3::new(0.0, -1.0, -2300.0))
+            .friction(1.0),
+    );
+    let id = w.spawn_car(mustang(), Vec3::ZERO, 0.0, CarOptions::default());
+    run(&mut w, 1.0, 1.0 / 60.0);
+    let body = w.car(id).body();
+    w.physics.bodies[body].set_linvel(Vec3::NEG_Z * (250.0 / 3.6), true);
+    // Eight seconds of weaving by ±0.7° of road-wheel angle, then hands off for two.
+    let mut max_slip = 0.0f32;
+    let mut slip = 0.0f32;
+    for i in 0..600 {
+        let t = i as f32 / 60.0;
+        let steer = if t < 8.0 { 0.02 * (t * 2.0).sin() } else { 0.0 };
+        w.set_input(
+            id,
+            DriverInput {
+                throttle: 1.0,
+                steer,
+                selector: Selector::Manual(6),
+                ..Default::default()
+            },
+        );
+        w.step(1.0 / 60.0);
+        let b = w.body(id);
+        let local = b.rotation().inverse() * b.linvel();
+        slip = (local.x / -local.z).atan().abs();
+        max_slip = max_slip.max(slip);
+    }
+    let b = w.body(id);
+    // Stable: the weave never turns into a slide, and the car settles straight once the wheel is let go.
+    assert!(
+        max_slip.to_degrees() < 5.0,
+        "body slip reached {}°",
+        max_slip.to_degrees()
+    );
+    assert!(
+        slip.to_degrees() < 0.5,
+        "still sliding {}° after letting go",
+        slip.to_degrees()
+    );
+    assert!(b.angvel().length() < 0.05, "{:?}", b.angvel());
+    assert!(b.linvel().length() > 60.0);
+}
+
+#[test]
+fn a_2_m_drop_lands_on_its_wheels_without_bouncing_away() {
+    let mut w = World::new();
+    w.add_ground_cuboid(100.0, 100.0, 2.0);
+    let id = w.spawn_car(
+        mustang(),
+        Vec3::new(0.0, 2.0, 0.0),
+        0.0,
+        CarOptions::default(),
+    );
+    let h = mustang().cg_height();
+    let mut landed = false;
+    let mut rebound = 0.0f32;
+    for _ in 0..(4.0 * 60.0) as usize {
+        w.step(1.0 / 60.0);
+        let y = w.body(id).translation().y;
+        assert!(y > 0.15, "went through the ground: {y}");
+        if w.car(id).telemetry().grounded_wheels == 4 {
+            landed = true;
+        }
+        if landed {
+            rebound = rebound.max(y - h);
+        }
+    }
+    assert!(landed);
+    assert!(
+        rebound < 0.5,
+        "bounced {rebound} m above ride height after landing"
+    );
+    assert!((w.body(id).translation().y - h).abs() < 0.01);
+    assert!((*w.body(id).rotation() * Vec3::Y).y > 0.999);
+}
+
+#[test]
+fn a_100_kmh_wall_hit_does_not_tunnel() {
+    let mut w = World::new();
+    w.add_ground_cuboid(200.0, 400.0, 2.0);
+    w.add_fixed(ColliderBuilder::cuboid(20.0, 2.0, 0.25).translation(Vec3::new(0.0, 2.0, -40.0)));
+    let id = w.spawn_car(mustang(), Vec3::ZERO, 0.0, CarOptions::default());
+    run(&mut w, 1.0, 1.0 / 60.0);
+    let body = w.car(id).body();
+    w.physics.bodies[body].set_linvel(Vec3::NEG_Z * (100.0 / 3.6), true);
+    let half = 4.783 / 2.0;
+    for _ in 0..180 {
+        w.step(1.0 / 60.0);
+        let z = w.body(id).translation().z;
+        assert!(z - half > -40.5, "tunnelled: the nose reached {}", z - half);
+        assert!(w.body(id).linvel().is_finite());
+    }
+}
+
+#[test]
+fn an_upside_down_car_can_be_reset_onto_its_wheels() {
+    let mut w = World::new();
+    w.add_ground_cuboid(100.0, 100.0, 2.0);
+    let id = w.spawn_car_oriented(
+        mustang(),
+        Vec3::new(0.0, 1.0, 0.0),
+        Quat::from_rotation_z(std::f32::consts::PI),
+        CarOptions::default(),
+    );
+    run(&mut w, 2.0, 1.0 / 60.0);
+    assert!(
+        (*w.body(id).rotation() * Vec3::Y).y < -0.9,
+        "lies on its roof"
+    );
+    assert_eq!(w.car(id).telemetry().grounded_wheels, 0);
+    w.reset_car(id, Vec3::ZERO, 0.0);
+    run(&mut w, 2.0, 1.0 / 60.0);
+    assert_eq!(w.car(id).telemetry().grounded_wheels, 4);
+    assert!((*w.body(id).rotation() * Vec3::Y).y > 0.999);
+}
+
+#[test]
+fn a_wheel_off_a_ledge_does_not_spin_up() {
+    let mut w = World::new();
+    // The ground ends at x = 0.6: the right wheels (x = +0.79) hang over the ledge.
+    w.add_fixed(
+        ColliderBuilder::cuboid(50.0, 1.0, 50.0)
+            .translation(Vec3::new(-49.4, -1.0, 0.0))
+            .friction(1.0),
+    );
+    let id = w.spawn_car(mustang(), Vec3::ZERO, 0.0, CarOptions::default());
+    w.set_input(
+        id,
+        DriverInput {
+            throttle: 0.6,
+            ..Default::default()
+        },
+    );
+    for _ in 0..60 {
+        w.step(1.0 / 60.0);
+        let wheels = w.car(id).telemetry().wheels;
+        let grounded = wheels
+            .iter()
+            .filter(|x| x.grounded)
+            .map(|x| x.spin_rad_s.abs())
+            .fold(0.0f32, f32::max);
+        for x in wheels.iter().filter(|x| !x.grounded) {
+            assert!(
+                x.spin_rad_s.abs() <= grounded + 1.0,
+                "a hanging wheel spins at {} rad/s",
+                x.spin_rad_s
+            );
+        }
+    }
+}
