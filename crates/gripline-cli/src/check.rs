@@ -1,7 +1,6 @@
 //! Derived figures of a car file, computed from the spec alone.
 
 use gripline::engine::{gear_top_speed, rpm};
-use gripline::forces::rolling_resistance_coefficient;
 use gripline::{Corner, ValidCarSpec};
 
 /// Figures a car file implies before any simulation.
@@ -21,23 +20,6 @@ pub struct Derived {
     pub drag_limited_kmh: (f32, usize),
     /// Drag area C_d·A·ρ/2 (kg/m).
     pub drag_constant: f32,
-}
-
-/// Drive force minus resistance at speed `v` in gear index `g` (N).
-pub fn net_force(spec: &ValidCarSpec, g: usize, v: f32) -> f32 {
-    let ratio = spec.gear_ratios()[g] * spec.final_drive();
-    let r = spec.wheel_radius(Corner::RearLeft);
-    let w = v * ratio / r;
-    if w > spec.redline() {
-        return -1.0;
-    }
-    let drive = spec.engine_torque(w) * ratio * (1.0 - spec.drivetrain_loss()) / r;
-    let loads = spec.static_wheel_loads();
-    let rr: f32 = Corner::ALL
-        .iter()
-        .map(|&c| loads[c.index()] * rolling_resistance_coefficient(spec.tyre_pressure(c), v))
-        .sum();
-    drive - rr - spec.drag_constant() * v * v
 }
 
 /// Computes the derived figures.
@@ -71,7 +53,7 @@ pub fn derive(spec: &ValidCarSpec) -> Derived {
         let mut top = 0.0f32;
         for i in 1..=steps {
             let v = vmax * i as f32 / steps as f32;
-            if net_force(spec, g, v) > 0.0 {
+            if spec.net_drive_force(g, v).is_some_and(|f| f > 0.0) {
                 top = v;
             }
         }

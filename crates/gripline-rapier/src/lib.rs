@@ -11,7 +11,7 @@
 //!
 //! let mut world = World::new();
 //! world.add_ground_cuboid(200.0, 200.0, 1.0);
-//! let spec = gripline::CarSpec::default().validate().unwrap();
+//! let spec = gripline::CarSpec::default().validate()?;
 //! let car = world.spawn_car(spec, glam::Vec3::ZERO, 0.0, Default::default());
 //! world.settle(1.0, 1.0 / 60.0);
 //! world.set_input(car, gripline::DriverInput { throttle: 1.0, ..Default::default() });
@@ -19,6 +19,7 @@
 //!     world.step(1.0 / 60.0);
 //! }
 //! assert!(world.car(car).telemetry().speed_m_s > 5.0);
+//! # Ok::<(), gripline::SpecError>(())
 //! ```
 #![warn(missing_docs)]
 

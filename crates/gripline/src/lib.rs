@@ -11,7 +11,7 @@
 //! ```
 //! use gripline::{CarSpec, DriverInput, sandbox::{FlatGround, Sandbox}};
 //!
-//! let spec = CarSpec::default().validate().expect("the default car is valid");
+//! let spec = CarSpec::default().validate()?;
 //! let mut sim = Sandbox::new(spec, FlatGround::default());
 //! let input = DriverInput { throttle: 1.0, ..Default::default() };
 //! for _ in 0..(5 * 60) {
@@ -20,6 +20,7 @@
 //! let t = sim.telemetry();
 //! assert!(t.speed_m_s > 15.0);
 //! assert!(t.gear.number() >= 2);
+//! # Ok::<(), gripline::SpecError>(())
 //! ```
 //!
 //! ## The step contract

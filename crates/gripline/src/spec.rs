@@ -14,8 +14,9 @@ use serde::{Deserialize, Serialize};
 ///
 /// ```
 /// let spec = gripline::CarSpec::default();
-/// let car = spec.validate().unwrap();
+/// let car = spec.validate()?;
 /// assert!(car.mass() > 1000.0);
+/// # Ok::<(), gripline::SpecError>(())
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -269,11 +269,12 @@ impl StepOutput {
 ///
 /// ```
 /// use gripline::{Car, CarSpec, DriverInput, sandbox::{FlatGround, Sandbox}};
-/// let mut sim = Sandbox::new(CarSpec::default().validate().unwrap(), FlatGround::default());
+/// let mut sim = Sandbox::new(CarSpec::default().validate()?, FlatGround::default());
 /// for _ in 0..120 {
 ///     sim.step(&DriverInput { throttle: 1.0, ..Default::default() }, 1.0 / 60.0);
 /// }
 /// assert!(sim.telemetry().speed_m_s > 3.0);
+/// # Ok::<(), gripline::SpecError>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Car {

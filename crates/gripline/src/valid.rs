@@ -24,10 +24,11 @@ pub const RAD_S_PER_RPM: f32 = std::f32::consts::PI / 30.0;
 /// (cheap: no per-step cost).
 ///
 /// ```
-/// let car = gripline::CarSpec::default().validate().unwrap();
+/// let car = gripline::CarSpec::default().validate()?;
 /// // Static loads sum to the weight (paper eq. 4.1.7).
 /// let sum: f32 = car.static_wheel_loads().iter().sum();
 /// assert!((sum - car.mass() * 9.81).abs() < 1.0);
+/// # Ok::<(), gripline::SpecError>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct ValidCarSpec {
@@ -929,6 +930,34 @@ impl ValidCarSpec {
     /// Longest internal substep (s).
     pub fn max_substep(&self) -> f32 {
         self.sim.max_substep
+    }
+    /// Steady-state force balance on level ground at speed `v` (m/s) in forward gear index
+    /// `gear` (0 = first) at full throttle (N): drive force (eqs. 4.1.1, 4.1.3, 2.1.3) minus
+    /// rolling resistance at the static loads (eq. 2.1.7) and drag (eq. 2.1.8). `None` past the
+    /// redline or for a gear the box does not have. Its zero is the drag-limited top speed.
+    pub fn net_drive_force(&self, gear: usize, v: f32) -> Option<f32> {
+        let ratio = self.gearbox.ratios.get(gear)? * self.gearbox.final_drive;
+        let driven = Corner::ALL
+            .into_iter()
+            .find(|c| self.drive_share[c.index()] > 0.0)
+            .unwrap_or(Corner::RearLeft);
+        let r = self.wheel_radius(driven);
+        let w = crate::engine::engine_speed_from_road(v, ratio, 1.0, r);
+        if w > self.engine.redline {
+            return None;
+        }
+        let drive =
+            crate::engine::wheel_torque(self.engine_torque(w), ratio, 1.0, self.gearbox.loss, 1.0)
+                / r;
+        let loads = self.static_wheel_loads();
+        let rr: f32 = Corner::ALL
+            .iter()
+            .map(|&c| {
+                loads[c.index()]
+                    * crate::forces::rolling_resistance_coefficient(self.tyre_pressure(c), v)
+            })
+            .sum();
+        Some(drive - rr - self.drag_k * v * v)
     }
     /// Published figures from the car file, if any.
     pub fn published(&self) -> Option<&crate::spec::PublishedFigures> {

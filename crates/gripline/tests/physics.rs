@@ -132,6 +132,19 @@ fn full_throttle_boxster_shifts_up_one_by_one_and_reaches_the_drag_limit() {
         }
     }
     let v_eq = 0.5 * (lo + hi);
+    // The library's own balance (used by `gripline check`) agrees with this hand solve.
+    for v in [20.0f32, 50.0, v_eq] {
+        let lib = spec.net_drive_force(top, v).unwrap();
+        assert!(
+            (lib - net_force(&spec, top, v)).abs() < 1.0,
+            "{lib} vs {}",
+            net_force(&spec, top, v)
+        );
+    }
+    assert!(
+        spec.net_drive_force(0, 100.0).is_none(),
+        "first gear at 360 km/h is past the redline"
+    );
     let v = sim.telemetry().speed_m_s;
     assert!(
         (v - v_eq).abs() < 0.02 * v_eq,
