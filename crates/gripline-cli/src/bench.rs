@@ -44,6 +44,9 @@ pub struct Row {
     pub rapier_controller_ns: f64,
     /// Rapier's world step, per car (in the gripline world).
     pub rapier_world_ns: f64,
+    /// gripline's full car update spread over rayon's threads (`World::update_cars_parallel`);
+    /// `None` when built without the `parallel` feature.
+    pub full_parallel_ns: Option<f64>,
     /// full / Rapier controller.
     pub ratio: f64,
     /// (min, max) of full_ns over the repetitions.
@@ -72,15 +75,27 @@ fn add_ground(w: &mut PhysicsWorld, ground: Ground, size: f32) {
     w.insert_collider(c.friction(1.0), None);
 }
 
-fn grid(n: usize) -> impl Iterator<Item = Vec3> {
+/// Car positions on an 8 m grid, each on the ground (found by a ray down the world's query).
+fn grid(w: &World, n: usize) -> Vec<Vec3> {
     let side = (n as f32).sqrt().ceil() as usize;
-    (0..n).map(move |i| {
-        Vec3::new(
-            (i % side) as f32 * 8.0 - side as f32 * 4.0,
-            1.0,
-            (i / side) as f32 * 8.0 - side as f32 * 4.0,
-        )
-    })
+    let p = &w.physics;
+    let q = p.broad_phase.as_query_pipeline(
+        p.narrow_phase.query_dispatcher(),
+        &p.bodies,
+        &p.colliders,
+        QueryFilter::default(),
+    );
+    (0..n)
+        .map(|i| {
+            let (x, z) = (
+                (i % side) as f32 * 8.0 - side as f32 * 4.0,
+                (i / side) as f32 * 8.0 - side as f32 * 4.0,
+            );
+            let ray = Ray::new(Vec3::new(x, 50.0, z), Vec3::NEG_Y);
+            let y = q.cast_ray(&ray, 100.0, true).map_or(0.0, |(_, t)| 50.0 - t);
+            Vec3::new(x, y, z)
+        })
+        .collect()
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -101,15 +116,11 @@ pub fn row(spec: &ValidCarSpec, ground: Ground, cars: usize, steps: usize, reps:
     // gripline.
     let mut w = World::new();
     add_ground(&mut w.physics, ground, size);
-    let ids: Vec<_> = grid(cars)
-        .map(|p| {
-            w.spawn_car(
-                spec.clone(),
-                Vec3::new(p.x, 0.0, p.z),
-                0.0,
-                CarOptions::default(),
-            )
-        })
+    w.refresh_queries();
+    let spots = grid(&w, cars);
+    let ids: Vec<_> = spots
+        .iter()
+        .map(|&p| w.spawn_car(spec.clone(), p, 0.0, CarOptions::default()))
         .collect();
     for &id in &ids {
         w.set_input(id, input);
@@ -118,8 +129,12 @@ pub fn row(spec: &ValidCarSpec, ground: Ground, cars: usize, steps: usize, reps:
         w.step(dt);
     }
     let (mut core, mut full, mut world) = (Vec::new(), Vec::new(), Vec::new());
+    #[cfg(feature = "parallel")]
+    let mut parallel = Vec::new();
     for _ in 0..reps {
         let (mut tc, mut tf, mut tw) = (0.0f64, 0.0f64, 0.0f64);
+        #[cfg(feature = "parallel")]
+        let mut tp = 0.0f64;
         for _ in 0..steps {
             // The core step alone, on copies so the world's cars are stepped once per step.
             let sensed = w.sense_all();
@@ -136,20 +151,35 @@ pub fn row(spec: &ValidCarSpec, ground: Ground, cars: usize, steps: usize, reps:
             let t2 = Instant::now();
             w.step_physics(dt);
             tw += t2.elapsed().as_secs_f64();
+            // The same update on rayon's threads, one more world step (the cars drive on).
+            #[cfg(feature = "parallel")]
+            {
+                let t3 = Instant::now();
+                w.update_cars_parallel(dt);
+                tp += t3.elapsed().as_secs_f64();
+                w.step_physics(dt);
+            }
         }
         let per = 1e9 / (steps * cars) as f64;
         core.push(tc * per);
         full.push(tf * per);
         world.push(tw * per);
+        #[cfg(feature = "parallel")]
+        parallel.push(tp * per);
     }
+    #[cfg(feature = "parallel")]
+    let full_parallel_ns = Some(median(&mut parallel));
+    #[cfg(not(feature = "parallel"))]
+    let full_parallel_ns = None;
 
     // Rapier's controller, same ground, same cars (mass, size, wheel positions).
     let mut p = PhysicsWorld::new();
     add_ground(&mut p, ground, size);
     let c = &spec.spec().chassis;
     let tuning = WheelTuning::default();
-    let mut controllers: Vec<DynamicRayCastVehicleController> = grid(cars)
-        .map(|pos| {
+    let mut controllers: Vec<DynamicRayCastVehicleController> = spots
+        .iter()
+        .map(|&pos| {
             let body = p.insert_body(
                 RigidBodyBuilder::dynamic()
                     .translation(pos + Vec3::Y * spec.cg_height())
@@ -230,6 +260,7 @@ pub fn row(spec: &ValidCarSpec, ground: Ground, cars: usize, steps: usize, reps:
         full_ns,
         rapier_controller_ns: rapier_ns,
         rapier_world_ns: world_ns,
+        full_parallel_ns,
         ratio: full_ns / rapier_ns,
         full_spread: fs,
         rapier_spread: rs,

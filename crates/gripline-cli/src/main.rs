@@ -302,11 +302,24 @@ fn cmd_bench(
             "ns per car per step, median of {reps} x {steps} steps (spread min-max), {}",
             spec.name()
         );
-        println!("| ground | cars | gripline core | gripline full | Rapier controller | Rapier world step | full / controller |");
-        println!("|---|---|---|---|---|---|---|");
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let par = rows.iter().any(|r| r.full_parallel_ns.is_some());
+        let par_head = if par {
+            format!(" gripline full, {threads} threads |")
+        } else {
+            String::new()
+        };
+        println!("| ground | cars | gripline core | gripline full |{par_head} Rapier controller | Rapier world step | full / controller |");
+        println!(
+            "|---|---|---|---|{}---|---|---|",
+            if par { "---|" } else { "" }
+        );
         for r in &rows {
+            let par_cell = r
+                .full_parallel_ns
+                .map_or(String::new(), |p| format!(" {p:.0} |"));
             println!(
-                "| {} | {} | {:.0} | {:.0} ({:.0}-{:.0}) | {:.0} ({:.0}-{:.0}) | {:.0} | {:.2} |",
+                "| {} | {} | {:.0} | {:.0} ({:.0}-{:.0}) |{par_cell} {:.0} ({:.0}-{:.0}) | {:.0} | {:.2} |",
                 r.ground.name(),
                 r.cars,
                 r.core_ns,

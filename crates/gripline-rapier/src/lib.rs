@@ -3,7 +3,7 @@
 //! The world adapter of gripline's step contract: each step a [`RapierCar`] casts one ray (or a
 //! sphere or cylinder) per wheel against the world's colliders — never its own chassis or
 //! sensors — builds the [`gripline::WheelContact`]s, runs the core step, and applies the result
-//! to the chassis body as impulses at points, with the reactions pushed onto dynamic ground
+//! to the chassis body as forces at points, with the reactions pushed onto dynamic ground
 //! bodies. Rapier then integrates and resolves every collision: walls, ramps, other cars, props.
 //!
 //! ```
@@ -31,4 +31,4 @@ pub use car::{
     WheelCast, WheelHit, WheelHits,
 };
 pub use rapier3d;
-pub use world::{CarId, World};
+pub use world::{CarId, World, PARALLEL_MIN_CARS};

@@ -10,11 +10,18 @@ use crate::car::{CarOptions, RapierCar};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct CarId(pub usize);
 
+/// With the `parallel` feature, [`World::step`] updates the cars on rayon's threads from this
+/// many cars on (below it the threads' start-up costs more than they save).
+pub const PARALLEL_MIN_CARS: usize = 64;
+
 /// A Rapier [`PhysicsWorld`] with gripline cars in it.
 pub struct World {
-    /// The Rapier world: add any bodies and colliders to it.
+    /// The Rapier world: add any bodies and colliders to it. After adding colliders directly,
+    /// call [`World::refresh_queries`] before the next step if a car must see them at once
+    /// (otherwise they are seen from the step after Rapier's next world step).
     pub physics: PhysicsWorld,
     cars: Vec<RapierCar>,
+    queries_dirty: bool,
 }
 
 impl Default for World {
@@ -31,6 +38,7 @@ impl World {
         Self {
             physics,
             cars: Vec::new(),
+            queries_dirty: false,
         }
     }
 
@@ -45,11 +53,13 @@ impl World {
             .translation(Vec3::new(0.0, -thickness * 0.5, 0.0))
             .friction(1.0)
             .build();
+        self.queries_dirty = true;
         self.physics.insert_collider(c, None)
     }
 
     /// A fixed collider of any shape.
     pub fn add_fixed(&mut self, collider: impl Into<Collider>) -> ColliderHandle {
+        self.queries_dirty = true;
         self.physics.insert_collider(collider, None)
     }
 
@@ -63,6 +73,7 @@ impl World {
             .density(mass / volume)
             .friction(0.6);
         self.physics.insert_collider(c, Some(body));
+        self.queries_dirty = true;
         body
     }
 
@@ -101,12 +112,17 @@ impl World {
             options,
         );
         self.cars.push(car);
-        // Keep the query structures current so the first sense sees the ground.
-        self.refresh_queries();
+        // The query structures are brought up to date before the next sense (once for any
+        // number of spawns), so the first sense sees the ground and every new car.
+        self.queries_dirty = true;
         CarId(self.cars.len() - 1)
     }
 
-    fn refresh_queries(&mut self) {
+    /// Brings Rapier's query structures up to date with every body and collider added since
+    /// the last world step (a world step of zero length). The world's own methods that add
+    /// things do this lazily before the next sense.
+    pub fn refresh_queries(&mut self) {
+        self.queries_dirty = false;
         let w = &mut self.physics;
         let saved = w.integration_parameters.dt;
         w.integration_parameters.dt = 0.0;
@@ -141,9 +157,17 @@ impl World {
     }
 
     /// One step: every car senses, steps and applies ([`update_cars`](Self::update_cars)), then
-    /// Rapier steps ([`step_physics`](Self::step_physics)).
+    /// Rapier steps ([`step_physics`](Self::step_physics)). With the `parallel` feature and at
+    /// least [`PARALLEL_MIN_CARS`] cars, the cars are updated on rayon's threads
+    /// ([`update_cars_parallel`](Self::update_cars_parallel)); the result is the same.
     pub fn step(&mut self, dt: f32) {
         if !(dt > 0.0 && dt.is_finite()) {
+            return;
+        }
+        #[cfg(feature = "parallel")]
+        if self.cars.len() >= PARALLEL_MIN_CARS {
+            self.update_cars_parallel(dt);
+            self.step_physics(dt);
             return;
         }
         self.update_cars(dt);
@@ -159,30 +183,75 @@ impl World {
         self.physics.step();
     }
 
-    /// Sense, step and apply every car (before the world step).
+    /// Sense, step and apply every car (before the world step), on this thread.
+    ///
+    /// Every car senses the world as the last world step left it, so the order of the cars
+    /// does not matter: all cars are sensed and stepped first, then all apply their forces.
     pub fn update_cars(&mut self, dt: f32) {
         if !(dt > 0.0 && dt.is_finite()) {
             return;
         }
+        if self.queries_dirty {
+            self.refresh_queries();
+        }
         let w = &mut self.physics;
         let gravity = w.gravity;
-        for car in &mut self.cars {
-            let sensed = {
-                let q = w.broad_phase.as_query_pipeline(
-                    w.narrow_phase.query_dispatcher(),
-                    &w.bodies,
-                    &w.colliders,
+        {
+            let q = w.broad_phase.as_query_pipeline(
+                w.narrow_phase.query_dispatcher(),
+                &w.bodies,
+                &w.colliders,
+                QueryFilter::default(),
+            );
+            for car in &mut self.cars {
+                let sensed = car.sense(&w.bodies, &w.colliders, &q, gravity);
+                car.step(&sensed, dt);
+            }
+        }
+        for car in &self.cars {
+            car.apply(&mut w.bodies, &w.colliders, dt);
+        }
+    }
+
+    /// [`update_cars`](Self::update_cars) with the sensing and stepping spread over rayon's
+    /// threads (the world is only read then); the forces are applied on this thread after.
+    /// Gives bit-identical results to `update_cars`.
+    #[cfg(feature = "parallel")]
+    pub fn update_cars_parallel(&mut self, dt: f32) {
+        use rayon::prelude::*;
+        if !(dt > 0.0 && dt.is_finite()) {
+            return;
+        }
+        if self.queries_dirty {
+            self.refresh_queries();
+        }
+        let w = &mut self.physics;
+        let gravity = w.gravity;
+        {
+            let (bodies, colliders) = (&w.bodies, &w.colliders);
+            let (broad_phase, dispatcher) = (&w.broad_phase, w.narrow_phase.query_dispatcher());
+            self.cars.par_iter_mut().with_min_len(16).for_each(|car| {
+                // A query filter may hold a closure that is not `Sync`: one pipeline per car.
+                let q = broad_phase.as_query_pipeline(
+                    dispatcher,
+                    bodies,
+                    colliders,
                     QueryFilter::default(),
                 );
-                car.sense(&w.bodies, &w.colliders, &q, gravity)
-            };
-            car.step(&sensed, dt);
+                let sensed = car.sense(bodies, colliders, &q, gravity);
+                car.step(&sensed, dt);
+            });
+        }
+        for car in &self.cars {
             car.apply(&mut w.bodies, &w.colliders, dt);
         }
     }
 
     /// Senses every car and returns what each sensed (for timing the core step alone).
     pub fn sense_all(&mut self) -> Vec<gripline::Sensed> {
+        if self.queries_dirty {
+            self.refresh_queries();
+        }
         let w = &self.physics;
         let q = w.broad_phase.as_query_pipeline(
             w.narrow_phase.query_dispatcher(),

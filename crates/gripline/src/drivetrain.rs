@@ -172,7 +172,7 @@ impl DrivetrainState {
         if ratio == 0.0 {
             // Clutch open: the engine revs freely toward a throttle-set speed.
             let target = e.idle + throttle * (e.redline - e.idle);
-            let rate = 1.0 - (-dt / 0.25f32).exp();
+            let rate = 1.0 - crate::fastmath::exp(-dt / 0.25);
             self.engine_speed += (target - self.engine_speed) * rate;
             self.update_limiter(spec);
             return DriveOutput {

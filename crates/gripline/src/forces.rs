@@ -30,6 +30,7 @@ pub fn brake_force(v_forward: f32, brake_force_max: f32) -> f32 {
 
 /// Rolling-resistance coefficient of a pneumatic tyre on a dry road, paper eq. 2.1.7:
 /// 0.005 + (10⁵/P)·(0.01 + 0.0095·(0.036·V)²), P in Pa, V in m/s (0.036·V is km/h / 100).
+#[inline]
 pub fn rolling_resistance_coefficient(pressure_pa: f32, speed: f32) -> f32 {
     let v = 0.036 * speed;
     0.005 + (1.0e5 / pressure_pa) * (0.01 + 0.0095 * v * v)

@@ -67,6 +67,7 @@ pub mod drivetrain;
 pub mod dynamics;
 pub mod engine;
 mod error;
+pub mod fastmath;
 pub mod forces;
 pub mod frame;
 mod input;

@@ -25,14 +25,14 @@
 //! The result is both the forces at points (for a host that applies forces or impulses) and
 //! the final linear and angular velocity (the paper's hand-off, §1.2 and §3.3).
 
-use glam::{Mat3, Quat, Vec3};
+use glam::{Mat3A, Quat, Vec3, Vec3A};
 
 use crate::drivetrain::{DrivetrainState, Gear};
+use crate::fastmath::{atan, exp, sin_cos, wrap_angle};
 use crate::forces::rolling_resistance_coefficient;
 use crate::frame::{Axle, Corner, FORWARD, RIGHT, UP};
 use crate::input::DriverInput;
 use crate::tyre::{lateral_mu, slip_angle};
-use crate::utils::smoothstep;
 use crate::valid::ValidCarSpec;
 use crate::weight::{lateral_transfer, longitudinal_transfer};
 
@@ -116,6 +116,11 @@ pub struct WheelState {
     pub spin: f32,
     /// Accumulated rotation angle for visuals (rad, wrapped to 0..2π).
     pub rotation: f32,
+    /// The tyre solver's last longitudinal resistance force (N, brake + rolling + static
+    /// hold, along the wheel's heading): where the next substep's solve starts (warm start).
+    pub solver_long_n: f32,
+    /// The tyre solver's last lateral force (N): where the next substep's solve starts.
+    pub solver_lat_n: f32,
 }
 
 /// Where a standing car holds on to the ground: its pose when every grounded tyre came to rest.
@@ -218,12 +223,17 @@ pub struct Telemetry {
     pub grounded_wheels: u8,
     /// Substeps this step used.
     pub substeps: u32,
+    /// Most tyre-solver iterations any substep needed (at most `simulation.solver_iterations`).
+    pub solver_iterations: u32,
     /// Per-wheel values, in [`Corner`] order.
     pub wheels: [WheelTelemetry; 4],
     /// Faults met this step.
     pub faults: Faults,
 }
 
+/// The tyre solver stops when no wheel's impulses changed the contact velocity by more than
+/// this in an iteration (m/s): 0.01 mm/s, far below anything a car or a player can notice.
+const SOLVER_TOLERANCE: f32 = 1.0e-5;
 /// Time constant of the static-friction anchor (s).
 const ANCHOR_TIME: f32 = 0.1;
 /// A tyre slower than this (m/s) on still ground takes an anchor.
@@ -314,9 +324,9 @@ impl Car {
 
 #[derive(Clone, Copy, Default)]
 struct Row {
-    dir: Vec3,
-    ang: Vec3,
-    inv_ang: Vec3,
+    dir: Vec3A,
+    ang: Vec3A,
+    inv_ang: Vec3A,
     /// Inverse effective mass along the row (1/kg).
     k: f32,
     /// Effective mass along the row (kg).
@@ -324,7 +334,7 @@ struct Row {
 }
 
 impl Row {
-    fn new(dir: Vec3, r: Vec3, inv_mass: f32, inv_i: &Mat3) -> Self {
+    fn new(dir: Vec3A, r: Vec3A, inv_mass: f32, inv_i: &Mat3A) -> Self {
         let ang = r.cross(dir);
         let inv_ang = *inv_i * ang;
         let k = inv_mass + ang.dot(inv_ang);
@@ -336,10 +346,10 @@ impl Row {
             inv_k: if k > 0.0 { 1.0 / k } else { 0.0 },
         }
     }
-    fn velocity(&self, v: Vec3, w: Vec3, ground: Vec3) -> f32 {
+    fn velocity(&self, v: Vec3A, w: Vec3A, ground: Vec3A) -> f32 {
         self.dir.dot(v - ground) + self.ang.dot(w)
     }
-    fn apply(&self, j: f32, inv_mass: f32, v: &mut Vec3, w: &mut Vec3) {
+    fn apply(&self, j: f32, inv_mass: f32, v: &mut Vec3A, w: &mut Vec3A) {
         *v += self.dir * (j * inv_mass);
         *w += self.inv_ang * j;
     }
@@ -348,12 +358,12 @@ impl Row {
 #[derive(Clone, Copy, Default)]
 struct WheelFrame {
     grounded: bool,
-    r_hp: Vec3,
-    r_app: Vec3,
-    normal: Vec3,
-    fwd: Vec3,
-    left: Vec3,
-    ground_v: Vec3,
+    r_hp: Vec3A,
+    r_app: Vec3A,
+    normal: Vec3A,
+    fwd: Vec3A,
+    left: Vec3A,
+    ground_v: Vec3A,
     friction: f32,
     base_length: f32,
     up_dot_n: f32,
@@ -365,6 +375,7 @@ fn finite3(v: Vec3) -> bool {
 }
 
 /// Road-wheel angles of an axle (left, right), positive left; partial Ackermann as in the spec.
+#[inline]
 fn axle_steer(spec: &ValidCarSpec, axle: Axle, steer_input: f32) -> [f32; 2] {
     let a = &spec.axles[axle.index()];
     let sign = if axle == Axle::Rear { -1.0 } else { 1.0 };
@@ -373,12 +384,11 @@ fn axle_steer(spec: &ValidCarSpec, axle: Axle, steer_input: f32) -> [f32; 2] {
         return [d, d];
     }
     let l = spec.b + spec.c;
-    let radius = l / d.abs().tan();
+    let (s, c) = sin_cos(d.abs());
+    let radius = l * c / s;
     let half = a.track * 0.5;
-    let inner = (l / (radius - half).max(1e-3))
-        .atan()
-        .min(a.max_steer * 1.5);
-    let outer = (l / (radius + half)).atan();
+    let inner = atan(l / (radius - half).max(1e-3)).min(a.max_steer * 1.5);
+    let outer = atan(l / (radius + half));
     let (inner, outer) = (
         d.abs() + a.ackermann * (inner - d.abs()),
         d.abs() + a.ackermann * (outer - d.abs()),
@@ -423,22 +433,22 @@ pub fn step(
         return out;
     }
     let gravity = if finite3(sensed.gravity_world) {
-        sensed.gravity_world
+        Vec3A::from(sensed.gravity_world)
     } else {
         out.telemetry.faults.gravity = true;
-        Vec3::ZERO
+        Vec3A::ZERO
     };
     let g_mag = gravity.length();
 
     let rot = ch.rotation.normalize();
-    let up = rot * UP;
-    let fwd_body = rot * FORWARD;
-    let right_body = rot * RIGHT;
+    let up = rot * Vec3A::from(UP);
+    let fwd_body = rot * Vec3A::from(FORWARD);
+    let right_body = rot * Vec3A::from(RIGHT);
     let m = spec.mass;
-    let inv_m = 1.0 / m;
-    let r_mat = Mat3::from_quat(rot);
-    let inv_i = r_mat * Mat3::from_diagonal(spec.inertia.recip()) * r_mat.transpose();
-    let cog = ch.position_world;
+    let inv_m = spec.inv_mass;
+    let r_mat = Mat3A::from_quat(rot);
+    let inv_i = r_mat * Mat3A::from_diagonal(spec.inv_inertia) * r_mat.transpose();
+    let cog = Vec3A::from(ch.position_world);
 
     let steer_f = axle_steer(spec, Axle::Front, input.steer);
     let steer_r = axle_steer(spec, Axle::Rear, input.steer);
@@ -448,7 +458,7 @@ pub fn step(
     let mut frames = [WheelFrame::default(); 4];
     for corner in Corner::ALL {
         let i = corner.index();
-        let r_hp = rot * spec.hardpoints[i];
+        let r_hp = rot * Vec3A::from(spec.hardpoints[i]);
         let mut f = WheelFrame {
             r_hp,
             steer: steer[i],
@@ -460,24 +470,26 @@ pub fn step(
                 && c.distance_m.is_finite()
                 && finite3(c.ground_velocity_world)
                 && c.friction.is_finite();
-            let n = if ok {
-                c.normal_world.normalize_or_zero()
+            let n = if !ok {
+                Vec3A::ZERO
+            } else if (c.normal_world.length_squared() - 1.0).abs() < 1e-6 {
+                // Already unit (what ray casts return): spare the square root and division.
+                Vec3A::from(c.normal_world)
             } else {
-                Vec3::ZERO
+                Vec3A::from(c.normal_world.normalize_or_zero())
             };
             let up_dot_n = n.dot(up);
-            if n == Vec3::ZERO || up_dot_n < 0.05 {
-                out.telemetry.faults.contact |= !ok || n == Vec3::ZERO;
+            if n == Vec3A::ZERO || up_dot_n < 0.05 {
+                out.telemetry.faults.contact |= !ok || n == Vec3A::ZERO;
             } else {
-                let (s, co) = f.steer.sin_cos();
+                let (s, co) = sin_cos(f.steer);
                 // Heading turned left by δ: forward·cos δ − right·sin δ.
                 let heading = fwd_body * co - right_body * s;
                 let fwd = (heading - n * heading.dot(n)).normalize_or_zero();
-                if fwd != Vec3::ZERO {
+                if fwd != Vec3A::ZERO {
                     // The wheel's body-frame (x, z) at the centre of gravity's height, in the
                     // ground plane: pitching and rolling do not move it along the ground.
-                    let hp = spec.hardpoints[i];
-                    let r_c = rot * Vec3::new(hp.x, 0.0, hp.z);
+                    let r_c = r_hp - up * spec.hardpoints[i].y;
                     f.grounded = true;
                     f.normal = n;
                     f.fwd = fwd;
@@ -485,7 +497,7 @@ pub fn step(
                     // Tyre forces act there, so a rocking body neither drags its tyres nor
                     // moves its static anchors.
                     f.r_app = r_c - n * r_c.dot(n);
-                    f.ground_v = c.ground_velocity_world;
+                    f.ground_v = Vec3A::from(c.ground_velocity_world);
                     f.friction = c.friction.clamp(0.0, 10.0);
                     f.base_length =
                         (c.distance_m.max(0.0)) - spec.axles[corner.axle().index()].radius;
@@ -498,28 +510,30 @@ pub fn step(
 
     let n_sub = ((dt / spec.sim.max_substep).ceil() as u32).clamp(1, 64);
     let h = dt / n_sub as f32;
-    let mut v = ch.linear_velocity_world;
-    let mut w = ch.angular_velocity_world;
-    let mut imp_hp = [Vec3::ZERO; 4];
-    let mut imp_tyre = [Vec3::ZERO; 4];
-    let mut imp_drag = Vec3::ZERO;
-    let mut imp_torque = Vec3::ZERO;
+    let inv_h = n_sub as f32 / dt;
+    let mut v = Vec3A::from(ch.linear_velocity_world);
+    let mut w = Vec3A::from(ch.angular_velocity_world);
+    let mut imp_hp = [Vec3A::ZERO; 4];
+    let mut imp_tyre = [Vec3A::ZERO; 4];
+    let mut imp_drag = Vec3A::ZERO;
+    let mut imp_torque = Vec3A::ZERO;
     let mut length_offset = [0.0f32; 4];
     let mut wheel_tel = [WheelTelemetry::default(); 4];
     let mut grounded_count = 0u8;
-    let mut accel_body = Vec3::ZERO;
+    let mut accel_body = Vec3A::ZERO;
     let mut dl_tel = 0.0;
     let mut dlat_tel = [0.0; 2];
     let mut engine_torque = 0.0;
-    let mut cog_offset = Vec3::ZERO;
+    let mut cog_offset = Vec3A::ZERO;
+    let mut max_iterations = 0u32;
     // Static-friction anchors pull a standing tyre back to where it stopped with this time constant.
-    let anchor_rate = 1.0 - (-h / ANCHOR_TIME).exp();
+    let anchor_rate = 1.0 - exp(-h / ANCHOR_TIME);
 
     for _ in 0..n_sub {
         // 1. Suspension (eqs. 4.1.4–4.1.6).
         let mut load = [0.0f32; 4];
-        let mut susp_force = Vec3::ZERO;
-        let mut susp_torque = Vec3::ZERO;
+        let mut susp_force = Vec3A::ZERO;
+        let mut susp_torque = Vec3A::ZERO;
         let mut ext_rate = [0.0f32; 4];
         let mut grounded = [false; 4];
         grounded_count = 0;
@@ -590,11 +604,8 @@ pub fn step(
                 share_sum += spec.drive_share[i];
             }
         }
-        let driven_spin = if share_sum > 0.0 {
-            spin_sum / share_sum
-        } else {
-            0.0
-        };
+        // The shares of the driven wheels sum to 1 (validation); 0 when nothing is driven.
+        let driven_spin = if share_sum > 0.0 { spin_sum } else { 0.0 };
         let v_forward = v.dot(fwd_body);
         let drive = state.drivetrain.update(
             spec,
@@ -626,7 +637,7 @@ pub fn step(
             let fr = &frames[i];
             let a = &spec.axles[corner.axle().index()];
             let tyre = &a.tyre;
-            let r = a.radius;
+            let inv_r = a.inv_radius;
             let vc = v + w.cross(fr.r_app) - fr.ground_v;
             let v_long = fr.fwd.dot(vc);
             let v_lat = fr.left.dot(vc);
@@ -639,19 +650,22 @@ pub fn step(
             let slip = lateral_mu(tyre.model, alpha, tyre.cornering_stiffness, mu, tyre.mf_c).abs()
                 * w_load;
             let speed = (v_long * v_long + v_lat * v_lat).sqrt();
-            let blend = smoothstep(spec.sim.static_speed, spec.sim.slip_speed, speed);
+            let blend = {
+                let t = ((speed - spec.sim.static_speed) * spec.sim.inv_blend_band).clamp(0.0, 1.0);
+                t * t * (3.0 - 2.0 * t)
+            };
             lat_bound[i] = (fmax + (slip.min(fmax) - fmax) * blend) * h;
             let brake_t =
                 spec.brake_torque[i] * input.brake + spec.handbrake_torque[i] * input.handbrake;
             let rr = rolling_resistance_coefficient(tyre.pressure_pa, v_long.abs()) * w_load;
-            let mut res = brake_t / r + rr;
+            let mut res = brake_t * inv_r + rr;
             if drive.park_lock && spec.drive_share[i] > 0.0 {
                 res = fmax;
             }
             resist[i] = res.min(fmax) * h;
             speeds[i] = speed;
             drive_imp[i] =
-                (drive.wheel_torque * spec.drive_share[i] / r * h).clamp(-limit[i], limit[i]);
+                (drive.wheel_torque * spec.drive_share[i] * inv_r * h).clamp(-limit[i], limit[i]);
             long_rows[i] = Row::new(fr.fwd, fr.r_app, inv_m, &inv_i);
             lat_rows[i] = Row::new(fr.left, fr.r_app, inv_m, &inv_i);
             long_rows[i].apply(drive_imp[i], inv_m, &mut vp, &mut wp);
@@ -683,11 +697,11 @@ pub fn step(
                 // them would make the front and rear tyres pull against each other.
                 let n = fr.normal;
                 let dq = rot * a.rotation.inverse();
-                let yaw = 2.0 * Vec3::new(dq.x, dq.y, dq.z).dot(n).atan2(dq.w);
-                let e = (cog_now - a.position_world) + n.cross(fr.r_app) * yaw;
+                let yaw = 2.0 * Vec3A::new(dq.x, dq.y, dq.z).dot(n).atan2(dq.w);
+                let e = (cog_now - Vec3A::from(a.position_world)) + n.cross(fr.r_app) * yaw;
                 release |= e.length() > ANCHOR_RELEASE;
-                target_long[i] = -anchor_rate * fr.fwd.dot(e) / h;
-                target_lat[i] = -anchor_rate * fr.left.dot(e) / h;
+                target_long[i] = -anchor_rate * inv_h * fr.fwd.dot(e);
+                target_lat[i] = -anchor_rate * inv_h * fr.left.dot(e);
             }
             if release {
                 state.anchor = None;
@@ -696,31 +710,52 @@ pub fn step(
             }
         } else if all_still {
             state.anchor = Some(Anchor {
-                position_world: cog_now,
+                position_world: cog_now.into(),
                 rotation: rot,
             });
         }
+        // Warm start: the last substep's forces, inside this substep's bounds. A steady car
+        // then converges in one iteration instead of two or three.
+        for i in 0..4 {
+            if !grounded[i] {
+                continue;
+            }
+            let ws = &state.wheels[i];
+            let mut l = (ws.solver_long_n * h).clamp(-resist[i], resist[i]);
+            let mut t = (ws.solver_lat_n * h).clamp(-lat_bound[i], lat_bound[i]);
+            let tot_long = drive_imp[i] + l;
+            let mag = (tot_long * tot_long + t * t).sqrt();
+            if mag > limit[i] && mag > 0.0 {
+                let s = limit[i] / mag;
+                l = tot_long * s - drive_imp[i];
+                t *= s;
+            }
+            if l.is_finite() && t.is_finite() {
+                long_rows[i].apply(l, inv_m, &mut vp, &mut wp);
+                lat_rows[i].apply(t, inv_m, &mut vp, &mut wp);
+                acc_long[i] = l;
+                acc_lat[i] = t;
+            }
+        }
+        let mut iterations = 0;
         for _ in 0..spec.sim.iterations {
+            iterations += 1;
             let mut change = 0.0f32;
             for i in 0..4 {
                 if !grounded[i] {
                     continue;
                 }
                 let g = frames[i].ground_v;
-                let lr = &long_rows[i];
+                let (lr, tr) = (&long_rows[i], &lat_rows[i]);
+                let (before_long, before_lat) = (acc_long[i], acc_lat[i]);
                 let vel = lr.velocity(vp, wp, g) - target_long[i];
                 let new = (acc_long[i] - vel * lr.inv_k).clamp(-resist[i], resist[i]);
-                let d = new - acc_long[i];
+                lr.apply(new - acc_long[i], inv_m, &mut vp, &mut wp);
                 acc_long[i] = new;
-                lr.apply(d, inv_m, &mut vp, &mut wp);
-                change = change.max((d * lr.k).abs());
-                let tr = &lat_rows[i];
                 let vel = tr.velocity(vp, wp, g) - target_lat[i];
                 let new = (acc_lat[i] - vel * tr.inv_k).clamp(-lat_bound[i], lat_bound[i]);
-                let d2 = new - acc_lat[i];
+                tr.apply(new - acc_lat[i], inv_m, &mut vp, &mut wp);
                 acc_lat[i] = new;
-                tr.apply(d2, inv_m, &mut vp, &mut wp);
-                change = change.max((d2 * tr.k).abs());
                 // Friction circle: |traction + resistance, lateral| ≤ μ·W.
                 let tot_long = drive_imp[i] + acc_long[i];
                 let mag = (tot_long * tot_long + acc_lat[i] * acc_lat[i]).sqrt();
@@ -733,16 +768,25 @@ pub fn step(
                     acc_long[i] = nl;
                     acc_lat[i] = nt;
                 }
+                // Convergence: the velocity change this wheel's impulses made over the whole
+                // iteration (a sliding tyre pushed back onto its friction circle every time
+                // has converged even though its rows keep asking for more).
+                change = change
+                    .max(((acc_long[i] - before_long) * lr.k).abs())
+                    .max(((acc_lat[i] - before_lat) * tr.k).abs());
             }
-            if change < 1e-6 {
+            if change < SOLVER_TOLERANCE {
                 break;
             }
         }
+        max_iterations = max_iterations.max(iterations);
 
         // 4. Weight transfer couple (eqs. 4.1.8–4.1.9) from this substep's tyre forces.
-        let mut tyre_force = Vec3::ZERO;
+        let mut tyre_force = Vec3A::ZERO;
         for i in 0..4 {
             if !grounded[i] {
+                state.wheels[i].solver_long_n = 0.0;
+                state.wheels[i].solver_lat_n = 0.0;
                 wheel_tel[i].longitudinal_force_n = 0.0;
                 wheel_tel[i].lateral_force_n = 0.0;
                 wheel_tel[i].sliding = false;
@@ -752,11 +796,14 @@ pub fn step(
             let jl = drive_imp[i] + acc_long[i];
             let jt = acc_lat[i];
             let j = fr.fwd * jl + fr.left * jt;
+            state.wheels[i].solver_long_n = acc_long[i] * inv_h;
+            state.wheels[i].solver_lat_n = jt * inv_h;
             imp_tyre[i] += j;
-            tyre_force += j / h;
-            wheel_tel[i].longitudinal_force_n = jl / h;
-            wheel_tel[i].lateral_force_n = jt / h;
-            wheel_tel[i].sliding = (jl * jl + jt * jt).sqrt() >= limit[i] * 0.999 && limit[i] > 0.0;
+            tyre_force += j * inv_h;
+            wheel_tel[i].longitudinal_force_n = jl * inv_h;
+            wheel_tel[i].lateral_force_n = jt * inv_h;
+            let edge = limit[i] * 0.999;
+            wheel_tel[i].sliding = jl * jl + jt * jt >= edge * edge && limit[i] > 0.0;
         }
         let a_vec = (tyre_force + drag) * inv_m;
         accel_body = rot.inverse() * a_vec;
@@ -766,7 +813,7 @@ pub fn step(
             let wl = spec.b + spec.c;
             let dl = longitudinal_transfer(spec.cg_height, wl, m, a_fwd, spec.max_long_transfer);
             let scale = if g_mag > 0.0 {
-                g_mag / crate::valid::STANDARD_GRAVITY
+                g_mag * (1.0 / crate::valid::STANDARD_GRAVITY)
             } else {
                 0.0
             };
@@ -790,7 +837,7 @@ pub fn step(
             );
             // Extra load per wheel; the body is pushed down where the load grows.
             let extra = [-dl * 0.5 + df, -dl * 0.5 - df, dl * 0.5 + dr, dl * 0.5 - dr];
-            let mut tau = Vec3::ZERO;
+            let mut tau = Vec3A::ZERO;
             for i in 0..4 {
                 let f = -up * extra[i];
                 tau += frames[i].r_hp.cross(f);
@@ -811,15 +858,12 @@ pub fn step(
             let ws = &mut state.wheels[i];
             if grounded[i] {
                 let vc = vp + wp.cross(fr.r_app) - fr.ground_v;
-                ws.spin = fr.fwd.dot(vc) / spec.axles[corner.axle().index()].radius;
+                ws.spin = fr.fwd.dot(vc) * spec.axles[corner.axle().index()].inv_radius;
                 length_offset[i] += ext_rate[i] * h;
             } else {
-                ws.spin *= (-h / 2.0f32).exp();
+                ws.spin *= exp(-h / 2.0);
             }
-            ws.rotation = (ws.rotation + ws.spin * h).rem_euclid(std::f32::consts::TAU);
-            if !ws.rotation.is_finite() {
-                ws.rotation = 0.0;
-            }
+            ws.rotation = wrap_angle(ws.rotation + ws.spin * h);
             wheel_tel[i].grounded = grounded[i];
             wheel_tel[i].load_n = load[i];
             wheel_tel[i].spin_rad_s = ws.spin;
@@ -831,40 +875,41 @@ pub fn step(
     }
 
     // Keep everything finite whatever happened.
-    if !(finite3(v) && finite3(w)) {
+    if !(v.is_finite() && w.is_finite()) {
         out.telemetry.faults.chassis = true;
-        v = Vec3::ZERO;
-        w = Vec3::ZERO;
-        imp_hp = [Vec3::ZERO; 4];
-        imp_tyre = [Vec3::ZERO; 4];
-        imp_drag = Vec3::ZERO;
-        imp_torque = Vec3::ZERO;
+        v = Vec3A::ZERO;
+        w = Vec3A::ZERO;
+        imp_hp = [Vec3A::ZERO; 4];
+        imp_tyre = [Vec3A::ZERO; 4];
+        imp_drag = Vec3A::ZERO;
+        imp_torque = Vec3A::ZERO;
         *state = CarState::default();
     }
 
     let inv_dt = 1.0 / dt;
     for i in 0..4 {
         out.forces[i] = ForceAtPoint {
-            force_world: imp_hp[i] * inv_dt,
-            point_world: cog + frames[i].r_hp,
+            force_world: (imp_hp[i] * inv_dt).into(),
+            point_world: (cog + frames[i].r_hp).into(),
         };
         out.forces[4 + i] = ForceAtPoint {
-            force_world: imp_tyre[i] * inv_dt,
-            point_world: cog
+            force_world: (imp_tyre[i] * inv_dt).into(),
+            point_world: (cog
                 + if frames[i].grounded {
                     frames[i].r_app
                 } else {
                     frames[i].r_hp
-                },
+                })
+            .into(),
         };
     }
     out.forces[8] = ForceAtPoint {
-        force_world: imp_drag * inv_dt,
-        point_world: cog,
+        force_world: (imp_drag * inv_dt).into(),
+        point_world: cog.into(),
     };
-    out.torque_world = imp_torque * inv_dt;
-    out.linear_velocity_world = v;
-    out.angular_velocity_world = w;
+    out.torque_world = (imp_torque * inv_dt).into();
+    out.linear_velocity_world = v.into();
+    out.angular_velocity_world = w.into();
     let t = &mut out.telemetry;
     t.speed_m_s = v.dot(fwd_body);
     let ds = &state.drivetrain;
@@ -874,11 +919,12 @@ pub fn step(
     t.shifting = ds.shift_target.is_some();
     t.limiter = ds.limiter_cut;
     t.clutch_slipping = ds.clutch_slipping;
-    t.acceleration_body = accel_body;
+    t.acceleration_body = accel_body.into();
     t.longitudinal_transfer_n = dl_tel;
     t.lateral_transfer_n = dlat_tel;
     t.grounded_wheels = grounded_count;
     t.substeps = n_sub;
+    t.solver_iterations = max_iterations;
     t.wheels = wheel_tel;
     out
 }

@@ -1,17 +1,20 @@
 //! Spring–damper suspension found by one ray per wheel (paper §4.3).
 
 /// Spring force (N), paper eq. 4.1.4: F_s = k·Δx, Δx the compression.
+#[inline]
 pub fn spring_force(stiffness: f32, compression: f32) -> f32 {
     stiffness * compression
 }
 
 /// Damper force (N), paper eq. 4.1.5: F_d = c·(V_point · U_point). `v_up` is the velocity of the
 /// hard point along the suspension axis relative to the ground, positive when extending.
+#[inline]
 pub fn damper_force(damping: f32, v_up: f32) -> f32 {
     damping * v_up
 }
 
 /// Suspension force (N, pushing the body up), paper eq. 4.1.6: F = F_s − F_d.
+#[inline]
 pub fn suspension_force(spring: f32, damper: f32) -> f32 {
     spring - damper
 }

@@ -10,8 +10,9 @@ use crate::spec::TyreModel;
 /// of V + ω × r, and the result equals δ·sgn(V) − atan(V_left,wheel / |V_fwd,wheel|) for small
 /// angles. Low-speed fix (ERRATA 2): the divisor never drops below `min_speed`, so the angle
 /// stays finite at rest, when creeping and when yawing on the spot.
+#[inline]
 pub fn slip_angle(v_forward: f32, v_left: f32, min_speed: f32) -> f32 {
-    -(v_left / v_forward.abs().max(min_speed)).atan()
+    -crate::fastmath::atan(v_left / v_forward.abs().max(min_speed))
 }
 
 /// The four slip angles (FL, FR, RL, RR) of a car in planar motion (rad), paper eq. 3.1.1 in
@@ -62,14 +63,16 @@ pub fn slip_angles(
 
 /// Lateral friction coefficient from slip angle, paper eq. 3.1.2 clamped at max grip:
 /// clamp(α·C_cs, −μ, μ).
+#[inline]
 pub fn lateral_mu_linear(alpha: f32, cornering_stiffness: f32, max_grip: f32) -> f32 {
     (alpha * cornering_stiffness).clamp(-max_grip, max_grip)
 }
 
 /// Lateral friction coefficient of the Magic-Formula shape μ·sin(C·atan(B·α)) (B·C·μ = C_cs, so
 /// its initial slope equals the linear model's).
+#[inline]
 pub fn lateral_mu_magic(alpha: f32, b: f32, c: f32, max_grip: f32) -> f32 {
-    max_grip * (c * (b * alpha).atan()).sin()
+    max_grip * (c * crate::fastmath::atan(b * alpha)).sin()
 }
 
 /// Lateral force of a wheel (N, positive left), paper eq. 3.1.3: μ_wheel·W_wheel.
@@ -78,6 +81,7 @@ pub fn lateral_force(mu_wheel: f32, load: f32) -> f32 {
 }
 
 /// μ_wheel for a tyre model; the Magic Formula's B is set so its initial slope is `cs`.
+#[inline]
 pub(crate) fn lateral_mu(model: TyreModel, alpha: f32, cs: f32, mu: f32, mf_c: f32) -> f32 {
     match model {
         TyreModel::Linear => lateral_mu_linear(alpha, cs, mu),

@@ -40,12 +40,6 @@ pub fn project_on_plane(v: Vec3, normal: Vec3) -> Vec3 {
     v - n * v.dot(n)
 }
 
-/// Hermite smoothstep from 0 at `lo` to 1 at `hi`.
-pub(crate) fn smoothstep(lo: f32, hi: f32, x: f32) -> f32 {
-    let t = ((x - lo) / (hi - lo)).clamp(0.0, 1.0);
-    t * t * (3.0 - 2.0 * t)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -34,8 +34,12 @@ pub const RAD_S_PER_RPM: f32 = std::f32::consts::PI / 30.0;
 pub struct ValidCarSpec {
     pub(crate) spec: CarSpec,
     pub(crate) mass: f32,
+    /// 1 / mass.
+    pub(crate) inv_mass: f32,
     /// Principal moments in the body frame: x = pitch, y = yaw, z = roll (kg·m²).
     pub(crate) inertia: Vec3,
+    /// 1 / inertia, per axis (the step multiplies by it).
+    pub(crate) inv_inertia: Vec3,
     pub(crate) b: f32,
     pub(crate) c: f32,
     pub(crate) cg_height: f32,
@@ -58,6 +62,8 @@ pub struct ValidCarSpec {
 pub(crate) struct AxleModel {
     pub track: f32,
     pub radius: f32,
+    /// 1 / radius (the step multiplies by it).
+    pub inv_radius: f32,
     pub max_steer: f32,
     pub ackermann: f32,
     pub static_load: f32,
@@ -88,6 +94,7 @@ pub(crate) struct TyreModelParams {
 
 impl TyreModelParams {
     /// Peak μ at a load W (N): μ·(W/W₀)^s, before the surface factor.
+    #[inline]
     pub fn mu_at(&self, load: f32) -> f32 {
         if self.load_sensitivity == 0.0 {
             return self.mu;
@@ -130,6 +137,8 @@ pub(crate) struct SimModel {
     pub max_substep: f32,
     pub static_speed: f32,
     pub slip_speed: f32,
+    /// 1 / (slip_speed − static_speed): the static-to-sliding blend's scale.
+    pub inv_blend_band: f32,
     pub iterations: u32,
 }
 
@@ -280,7 +289,9 @@ impl CarSpec {
         Ok(ValidCarSpec {
             spec: s.clone(),
             mass,
+            inv_mass: 1.0 / mass,
             inertia,
+            inv_inertia: inertia.recip(),
             b,
             c,
             cg_height,
@@ -485,6 +496,7 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
     Ok(AxleModel {
         track,
         radius,
+        inv_radius: 1.0 / radius,
         max_steer,
         ackermann,
         static_load: wheel_load,
@@ -789,6 +801,7 @@ fn sim_model(s: &CarSpec) -> Result<SimModel, SpecError> {
         max_substep,
         static_speed,
         slip_speed,
+        inv_blend_band: 1.0 / (slip_speed - static_speed),
         iterations: m.solver_iterations,
     })
 }

@@ -17,6 +17,7 @@ pub fn static_wheel_loads(weight: f32, b: f32, c: f32) -> [f32; 2] {
 /// `a_forward` is the forward acceleration (m/s²). Accelerating forward (positive) moves load to
 /// the rear: each front wheel loses ΔW/2 and each rear wheel gains ΔW/2 (the paper's equation
 /// has these signs garbled; ERRATA 6).
+#[inline]
 pub fn longitudinal_transfer(h: f32, wheelbase: f32, mass: f32, a_forward: f32, max: f32) -> f32 {
     (h / wheelbase * mass * a_forward).clamp(-max, max)
 }
@@ -28,6 +29,7 @@ pub fn longitudinal_transfer(h: f32, wheelbase: f32, mass: f32, a_forward: f32, 
 /// load W_1+W_2 after longitudinal transfer, `track` this axle's own track (ERRATA 3). A positive
 /// result moves load from the right wheel to the left one: in a right-hand turn the acceleration
 /// points right and the left (outer) wheels are loaded.
+#[inline]
 pub fn lateral_transfer(
     a_right: f32,
     gravity: f32,
