@@ -59,7 +59,7 @@ enum Command {
     /// Cost per car per step of gripline and of Rapier's DynamicRayCastVehicleController, side by side.
     Bench {
         /// Car counts, comma-separated.
-        #[arg(long, default_value = "1,10,100,1000")]
+        #[arg(long, default_value = "1,10,100,1000,10000")]
         cars: String,
         /// flat, heightfield, or both.
         #[arg(long, default_value = "both")]
@@ -76,6 +76,9 @@ enum Command {
         /// Print one JSON object instead of the table.
         #[arg(long)]
         json: bool,
+        /// Also draw the cost per car against the number of cars into this PNG.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
 }
 
@@ -252,6 +255,7 @@ fn cmd_bench(
     steps: usize,
     reps: usize,
     as_json: bool,
+    plot_path: Option<PathBuf>,
 ) -> Result<(), String> {
     use gripline_cli::bench::{row, Ground};
     let spec = load(&car)?;
@@ -290,6 +294,16 @@ fn cmd_bench(
         }
     }
     progress.done();
+    if let Some(path) = &plot_path {
+        let title = format!(
+            "{}: cost per car per step, {} ({} threads)",
+            spec.name(),
+            gripline_cli::bench::machine(),
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        );
+        plot::write_bench_png(&rows, &title, path)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+    }
     if as_json {
         let v: Vec<Value> = rows
             .iter()
@@ -299,8 +313,9 @@ fn cmd_bench(
         println!("{}", json!({"rows": v}));
     } else {
         println!(
-            "ns per car per step, median of {reps} x {steps} steps (spread min-max), {}",
-            spec.name()
+            "ns per car per step, median of {reps} x {steps} steps (spread min-max), {}, on {}",
+            spec.name(),
+            gripline_cli::bench::machine()
         );
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
         let par = rows.iter().any(|r| r.full_parallel_ns.is_some());
@@ -356,7 +371,8 @@ fn main() -> ExitCode {
             steps,
             reps,
             json,
-        } => cmd_bench(cars, ground, car, steps, reps, json),
+            plot,
+        } => cmd_bench(cars, ground, car, steps, reps, json, plot),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

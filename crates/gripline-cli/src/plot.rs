@@ -154,3 +154,97 @@ pub fn write_png(outcome: &Outcome, car: &str, path: &Path) -> Result<(), String
     }
     root.present().map_err(|e| e.to_string())
 }
+
+/// Draws the bench's cost per car per step against the number of cars (both axes logarithmic),
+/// one panel per ground, one line per measured series.
+pub fn write_bench_png(rows: &[crate::bench::Row], title: &str, path: &Path) -> Result<(), String> {
+    use crate::bench::Ground;
+    register_font();
+    let root = BitMapBackend::new(path, (1000, 480)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let root = root
+        .titled(title, ("sans-serif", 20))
+        .map_err(|e| e.to_string())?;
+    let err = |e: plotters::drawing::DrawingAreaErrorKind<_>| e.to_string();
+    let grounds: Vec<Ground> = [Ground::Flat, Ground::Heightfield]
+        .into_iter()
+        .filter(|g| rows.iter().any(|r| r.ground == *g))
+        .collect();
+    if grounds.is_empty() {
+        return Err("no bench rows to plot".into());
+    }
+    let panels = root.split_evenly((1, grounds.len()));
+    let max_cars = rows.iter().map(|r| r.cars).max().unwrap_or(1) as f32;
+    let values = |r: &crate::bench::Row| {
+        [
+            r.core_ns,
+            r.full_ns,
+            r.full_parallel_ns.unwrap_or(r.full_ns),
+            r.rapier_controller_ns,
+            r.rapier_world_ns,
+        ]
+    };
+    let (lo, hi) = rows
+        .iter()
+        .flat_map(values)
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = if lo > hi {
+        (1.0, 10.0)
+    } else {
+        // Headroom above the lines for the legend.
+        ((lo * 0.7) as f32, (hi * 4.0) as f32)
+    };
+    type Pick = fn(&crate::bench::Row) -> Option<f64>;
+    let series: [(&str, RGBColor, Pick); 5] = [
+        ("gripline core step", BLUE, |r| Some(r.core_ns)),
+        ("gripline full update", RED, |r| Some(r.full_ns)),
+        ("gripline full, threads", MAGENTA, |r| r.full_parallel_ns),
+        ("Rapier vehicle controller", BLACK, |r| {
+            Some(r.rapier_controller_ns)
+        }),
+        ("Rapier world step", RGBColor(120, 120, 120), |r| {
+            Some(r.rapier_world_ns)
+        }),
+    ];
+    for (panel, ground) in panels.iter().zip(&grounds) {
+        let mut c = ChartBuilder::on(panel)
+            .margin(12)
+            .x_label_area_size(35)
+            .y_label_area_size(55)
+            .caption(
+                format!("{} ground: ns per car per step", ground.name()),
+                ("sans-serif", 15),
+            )
+            .build_cartesian_2d((0.8f32..max_cars * 1.25).log_scale(), (lo..hi).log_scale())
+            .map_err(err)?;
+        c.configure_mesh()
+            .x_desc("cars")
+            .x_label_formatter(&|x| format!("{}", x.round() as u64))
+            .y_label_formatter(&|y| format!("{}", y.round() as u64))
+            .draw()
+            .map_err(err)?;
+        for (name, colour, pick) in series {
+            let pts: Vec<(f32, f32)> = rows
+                .iter()
+                .filter(|r| r.ground == *ground)
+                .filter_map(|r| pick(r).map(|v| (r.cars as f32, v as f32)))
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            c.draw_series(LineSeries::new(pts, colour.stroke_width(2)))
+                .map_err(err)?
+                .label(name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
+        }
+        c.configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 12))
+            .draw()
+            .map_err(err)?;
+    }
+    root.present().map_err(|e| e.to_string())
+}

@@ -11,8 +11,11 @@ use crate::car::{CarOptions, RapierCar};
 pub struct CarId(pub usize);
 
 /// With the `parallel` feature, [`World::step`] updates the cars on rayon's threads from this
-/// many cars on (below it the threads' start-up costs more than they save).
-pub const PARALLEL_MIN_CARS: usize = 64;
+/// many cars on, unless [`World::parallel_min_cars`] says otherwise. Measured on a 2-core
+/// virtual Xeon (README, Performance), the threads lost below a few thousand cars: each car
+/// reads bodies the world step just wrote on the main thread, and moving those cache lines to
+/// the other core cost more than the second core gave; at 10 000 cars they won by 1.3×.
+pub const PARALLEL_MIN_CARS: usize = 4096;
 
 /// A Rapier [`PhysicsWorld`] with gripline cars in it.
 pub struct World {
@@ -22,6 +25,9 @@ pub struct World {
     pub physics: PhysicsWorld,
     cars: Vec<RapierCar>,
     queries_dirty: bool,
+    /// With the `parallel` feature: [`World::step`] updates the cars in parallel from this many
+    /// cars on (default [`PARALLEL_MIN_CARS`]; measure on the target machine).
+    pub parallel_min_cars: usize,
 }
 
 impl Default for World {
@@ -39,6 +45,7 @@ impl World {
             physics,
             cars: Vec::new(),
             queries_dirty: false,
+            parallel_min_cars: PARALLEL_MIN_CARS,
         }
     }
 
@@ -158,14 +165,14 @@ impl World {
 
     /// One step: every car senses, steps and applies ([`update_cars`](Self::update_cars)), then
     /// Rapier steps ([`step_physics`](Self::step_physics)). With the `parallel` feature and at
-    /// least [`PARALLEL_MIN_CARS`] cars, the cars are updated on rayon's threads
+    /// least [`World::parallel_min_cars`] cars, the cars are updated on rayon's threads
     /// ([`update_cars_parallel`](Self::update_cars_parallel)); the result is the same.
     pub fn step(&mut self, dt: f32) {
         if !(dt > 0.0 && dt.is_finite()) {
             return;
         }
         #[cfg(feature = "parallel")]
-        if self.cars.len() >= PARALLEL_MIN_CARS {
+        if self.cars.len() >= self.parallel_min_cars {
             self.update_cars_parallel(dt);
             self.step_physics(dt);
             return;

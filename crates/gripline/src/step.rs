@@ -326,31 +326,39 @@ impl Car {
 struct Row {
     dir: Vec3A,
     ang: Vec3A,
+    /// dir / mass: the linear velocity change per unit impulse.
+    lin: Vec3A,
+    /// I⁻¹·(r × dir): the angular velocity change per unit impulse.
     inv_ang: Vec3A,
     /// Inverse effective mass along the row (1/kg).
     k: f32,
     /// Effective mass along the row (kg).
     inv_k: f32,
+    /// The row's target velocity, ground motion included: the row drives dir·v + ang·ω to it.
+    bias: f32,
 }
 
 impl Row {
-    fn new(dir: Vec3A, r: Vec3A, inv_mass: f32, inv_i: &Mat3A) -> Self {
+    fn new(dir: Vec3A, r: Vec3A, inv_mass: f32, inv_i: &Mat3A, ground: Vec3A) -> Self {
         let ang = r.cross(dir);
         let inv_ang = *inv_i * ang;
         let k = inv_mass + ang.dot(inv_ang);
         Self {
             dir,
             ang,
+            lin: dir * inv_mass,
             inv_ang,
             k,
             inv_k: if k > 0.0 { 1.0 / k } else { 0.0 },
+            bias: dir.dot(ground),
         }
     }
-    fn velocity(&self, v: Vec3A, w: Vec3A, ground: Vec3A) -> f32 {
-        self.dir.dot(v - ground) + self.ang.dot(w)
+    /// Velocity along the row relative to its target.
+    fn velocity(&self, v: Vec3A, w: Vec3A) -> f32 {
+        self.dir.dot(v) + self.ang.dot(w) - self.bias
     }
-    fn apply(&self, j: f32, inv_mass: f32, v: &mut Vec3A, w: &mut Vec3A) {
-        *v += self.dir * (j * inv_mass);
+    fn apply(&self, j: f32, v: &mut Vec3A, w: &mut Vec3A) {
+        *v += self.lin * j;
         *w += self.inv_ang * j;
     }
 }
@@ -441,12 +449,14 @@ pub fn step(
     let g_mag = gravity.length();
 
     let rot = ch.rotation.normalize();
-    let up = rot * Vec3A::from(UP);
-    let fwd_body = rot * Vec3A::from(FORWARD);
-    let right_body = rot * Vec3A::from(RIGHT);
+    // The rotation as a matrix: its columns are the body axes in the world (x right, y up, z
+    // back), and rotating a vector by it is cheaper than by the quaternion.
+    let r_mat = Mat3A::from_quat(rot);
+    let up = r_mat * Vec3A::from(UP);
+    let fwd_body = r_mat * Vec3A::from(FORWARD);
+    let right_body = r_mat * Vec3A::from(RIGHT);
     let m = spec.mass;
     let inv_m = spec.inv_mass;
-    let r_mat = Mat3A::from_quat(rot);
     let inv_i = r_mat * Mat3A::from_diagonal(spec.inv_inertia) * r_mat.transpose();
     let cog = Vec3A::from(ch.position_world);
 
@@ -458,7 +468,7 @@ pub fn step(
     let mut frames = [WheelFrame::default(); 4];
     for corner in Corner::ALL {
         let i = corner.index();
-        let r_hp = rot * Vec3A::from(spec.hardpoints[i]);
+        let r_hp = r_mat * Vec3A::from(spec.hardpoints[i]);
         let mut f = WheelFrame {
             r_hp,
             steer: steer[i],
@@ -666,9 +676,9 @@ pub fn step(
             speeds[i] = speed;
             drive_imp[i] =
                 (drive.wheel_torque * spec.drive_share[i] * inv_r * h).clamp(-limit[i], limit[i]);
-            long_rows[i] = Row::new(fr.fwd, fr.r_app, inv_m, &inv_i);
-            lat_rows[i] = Row::new(fr.left, fr.r_app, inv_m, &inv_i);
-            long_rows[i].apply(drive_imp[i], inv_m, &mut vp, &mut wp);
+            long_rows[i] = Row::new(fr.fwd, fr.r_app, inv_m, &inv_i, fr.ground_v);
+            lat_rows[i] = Row::new(fr.left, fr.r_app, inv_m, &inv_i, fr.ground_v);
+            long_rows[i].apply(drive_imp[i], &mut vp, &mut wp);
         }
         // Static anchor (§5.4 at the position level): once every grounded tyre stands still on
         // still ground, the rows aim to bring the car back to that pose.
@@ -714,6 +724,10 @@ pub fn step(
                 rotation: rot,
             });
         }
+        for i in 0..4 {
+            long_rows[i].bias += target_long[i];
+            lat_rows[i].bias += target_lat[i];
+        }
         // Warm start: the last substep's forces, inside this substep's bounds. A steady car
         // then converges in one iteration instead of two or three.
         for i in 0..4 {
@@ -731,8 +745,8 @@ pub fn step(
                 t *= s;
             }
             if l.is_finite() && t.is_finite() {
-                long_rows[i].apply(l, inv_m, &mut vp, &mut wp);
-                lat_rows[i].apply(t, inv_m, &mut vp, &mut wp);
+                long_rows[i].apply(l, &mut vp, &mut wp);
+                lat_rows[i].apply(t, &mut vp, &mut wp);
                 acc_long[i] = l;
                 acc_lat[i] = t;
             }
@@ -745,28 +759,30 @@ pub fn step(
                 if !grounded[i] {
                     continue;
                 }
-                let g = frames[i].ground_v;
                 let (lr, tr) = (&long_rows[i], &lat_rows[i]);
                 let (before_long, before_lat) = (acc_long[i], acc_lat[i]);
-                let vel = lr.velocity(vp, wp, g) - target_long[i];
+                let vel = lr.velocity(vp, wp);
                 let new = (acc_long[i] - vel * lr.inv_k).clamp(-resist[i], resist[i]);
-                lr.apply(new - acc_long[i], inv_m, &mut vp, &mut wp);
+                lr.apply(new - acc_long[i], &mut vp, &mut wp);
                 acc_long[i] = new;
-                let vel = tr.velocity(vp, wp, g) - target_lat[i];
+                let vel = tr.velocity(vp, wp);
                 let new = (acc_lat[i] - vel * tr.inv_k).clamp(-lat_bound[i], lat_bound[i]);
-                tr.apply(new - acc_lat[i], inv_m, &mut vp, &mut wp);
+                tr.apply(new - acc_lat[i], &mut vp, &mut wp);
                 acc_lat[i] = new;
                 // Friction circle: |traction + resistance, lateral| ≤ μ·W.
+                // (|a| + |b| ≤ limit already means √(a² + b²) ≤ limit: no square root then.)
                 let tot_long = drive_imp[i] + acc_long[i];
-                let mag = (tot_long * tot_long + acc_lat[i] * acc_lat[i]).sqrt();
-                if mag > limit[i] && mag > 0.0 {
-                    let s = limit[i] / mag;
-                    let nl = tot_long * s - drive_imp[i];
-                    let nt = acc_lat[i] * s;
-                    lr.apply(nl - acc_long[i], inv_m, &mut vp, &mut wp);
-                    tr.apply(nt - acc_lat[i], inv_m, &mut vp, &mut wp);
-                    acc_long[i] = nl;
-                    acc_lat[i] = nt;
+                if tot_long.abs() + acc_lat[i].abs() > limit[i] {
+                    let mag = (tot_long * tot_long + acc_lat[i] * acc_lat[i]).sqrt();
+                    if mag > limit[i] && mag > 0.0 {
+                        let s = limit[i] / mag;
+                        let nl = tot_long * s - drive_imp[i];
+                        let nt = acc_lat[i] * s;
+                        lr.apply(nl - acc_long[i], &mut vp, &mut wp);
+                        tr.apply(nt - acc_lat[i], &mut vp, &mut wp);
+                        acc_long[i] = nl;
+                        acc_lat[i] = nt;
+                    }
                 }
                 // Convergence: the velocity change this wheel's impulses made over the whole
                 // iteration (a sliding tyre pushed back onto its friction circle every time
@@ -806,7 +822,7 @@ pub fn step(
             wheel_tel[i].sliding = jl * jl + jt * jt >= edge * edge && limit[i] > 0.0;
         }
         let a_vec = (tyre_force + drag) * inv_m;
-        accel_body = rot.inverse() * a_vec;
+        accel_body = r_mat.transpose() * a_vec;
         if grounded_count > 0 {
             let a_fwd = tyre_force.dot(fwd_body) * inv_m;
             let a_right = tyre_force.dot(right_body) * inv_m;

@@ -612,3 +612,49 @@ fn grip_falls_with_load_as_the_load_sensitivity_says() {
     let paper = paper.validate().unwrap();
     assert_eq!(paper.grip_at_load(Corner::FrontLeft, 8000.0), mu0);
 }
+
+#[test]
+fn a_car_cornering_at_the_limit_converges_instead_of_running_the_solver_to_its_cap() {
+    // Regression: the tyre solver's convergence test counted the push of a sliding tyre's rows
+    // that the friction circle takes back every iteration, so at the limit it never converged
+    // and ran all `solver_iterations` (8) every step. It must now settle in a few.
+    let spec = car("mustang-gt-2015");
+    let cap = spec.spec().simulation.solver_iterations;
+    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let dt = 1.0 / 60.0;
+    for _ in 0..(8.0 / dt) as usize {
+        sim.step(
+            &DriverInput {
+                throttle: 0.6,
+                ..Default::default()
+            },
+            dt,
+        );
+    }
+    let (mut at_cap, mut sliding, mut steps, mut total) = (0, 0, 0, 0);
+    for _ in 0..(6.0 / dt) as usize {
+        sim.step(
+            &DriverInput {
+                throttle: 0.3,
+                steer: 0.15,
+                ..Default::default()
+            },
+            dt,
+        );
+        let t = sim.telemetry();
+        steps += 1;
+        total += t.solver_iterations;
+        at_cap += (t.solver_iterations >= cap) as u32;
+        sliding += t.wheels.iter().any(|w| w.sliding) as u32;
+    }
+    assert!(
+        sliding > steps / 2,
+        "the turn must be at the limit: {sliding}/{steps} sliding"
+    );
+    assert!(
+        at_cap * 20 < steps,
+        "{at_cap} of {steps} steps ran the solver to its cap"
+    );
+    let mean = total as f32 / steps as f32;
+    assert!(mean <= 3.0, "mean solver iterations {mean}");
+}

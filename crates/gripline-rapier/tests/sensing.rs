@@ -1,0 +1,239 @@
+//! The wheel casts share one broad-phase query per car: they must find exactly what four
+//! separate world casts find, on every kind of ground, with dynamic props under the wheels and
+//! in clutter (where sensing falls back to world casts); and the parallel update must give the
+//! same bits as the sequential one.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use glam::{Quat, Vec3};
+use gripline::{load_car_file, Corner, DriverInput, ValidCarSpec};
+use gripline_rapier::rapier3d::prelude::*;
+use gripline_rapier::{sense_wheels, CarId, CarOptions, World};
+
+const DT: f32 = 1.0 / 60.0;
+
+fn car(name: &str) -> ValidCarSpec {
+    load_car_file(format!(
+        "{}/../../cars/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+}
+
+/// What four independent world ray casts find for a car: (collider, distance, normal) per wheel.
+fn reference(w: &World, id: CarId) -> [Option<(ColliderHandle, f32, Vec3)>; 4] {
+    let p = &w.physics;
+    let c = w.car(id);
+    let spec = c.car().spec();
+    let rb = &p.bodies[c.body()];
+    let rot: Quat = *rb.rotation();
+    let q = p
+        .broad_phase
+        .as_query_pipeline(
+            p.narrow_phase.query_dispatcher(),
+            &p.bodies,
+            &p.colliders,
+            QueryFilter::default(),
+        )
+        .with_filter(
+            QueryFilter::default()
+                .exclude_rigid_body(c.body())
+                .exclude_sensors(),
+        );
+    Corner::ALL.map(|corner| {
+        let origin = rb.translation() + rot * spec.hardpoint(corner);
+        let ray = Ray::new(origin, rot * Vec3::NEG_Y);
+        q.cast_ray_and_get_normal(&ray, spec.ray_length(corner), true)
+            .map(|(h, hit)| (h, hit.time_of_impact, hit.normal))
+    })
+}
+
+fn sensed(w: &World, id: CarId) -> [Option<(ColliderHandle, f32, Vec3)>; 4] {
+    let p = &w.physics;
+    let c = w.car(id);
+    let q = p.broad_phase.as_query_pipeline(
+        p.narrow_phase.query_dispatcher(),
+        &p.bodies,
+        &p.colliders,
+        QueryFilter::default(),
+    );
+    let (_, hits) = sense_wheels(
+        c.car().spec(),
+        c.body(),
+        c.options(),
+        &p.bodies,
+        &p.colliders,
+        &q,
+        p.gravity,
+    );
+    hits.map(|h| h.map(|h| (h.collider, h.contact.distance_m, h.contact.normal_world)))
+}
+
+fn assert_same(w: &World, id: CarId, what: &str) {
+    let (a, b) = (sensed(w, id), reference(w, id));
+    for i in 0..4 {
+        match (a[i], b[i]) {
+            (None, None) => {}
+            (Some(x), Some(y)) => {
+                assert_eq!(x.0, y.0, "{what}: wheel {i} hit another collider");
+                assert!(
+                    (x.1 - y.1).abs() < 1e-6,
+                    "{what}: wheel {i} {} vs {}",
+                    x.1,
+                    y.1
+                );
+                assert!((x.2 - y.2).length() < 1e-6, "{what}: wheel {i} normal");
+            }
+            _ => panic!(
+                "{what}: wheel {i}: shared query {:?}, world casts {:?}",
+                a[i], b[i]
+            ),
+        }
+    }
+}
+
+#[test]
+fn the_shared_query_finds_what_four_world_casts_find() {
+    let mut w = World::new();
+    w.add_ground_cuboid(400.0, 400.0, 2.0);
+    // A heightfield patch, a dynamic plank under one wheel and a sensor that must be ignored.
+    let n = 33;
+    let h: Vec<f32> = (0..n * n)
+        .map(|i| 0.3 * ((i % n) as f32 * 0.4).sin() * ((i / n) as f32 * 0.3).cos() + 0.35)
+        .collect();
+    w.add_fixed(
+        ColliderBuilder::heightfield(
+            gripline_rapier::rapier3d::parry::utils::Array2::new(n, n, h),
+            Vec3::new(40.0, 1.0, 40.0),
+        )
+        .translation(Vec3::new(60.0, 0.0, 0.0)),
+    );
+    let plank = w.add_dynamic_box(
+        Vec3::new(-40.0, 0.05, -1.3),
+        Vec3::new(1.0, 0.05, 0.6),
+        30.0,
+    );
+    w.add_fixed(
+        ColliderBuilder::cuboid(3.0, 1.0, 3.0)
+            .sensor(true)
+            .translation(Vec3::new(0.0, 0.3, 40.0)),
+    );
+    let spec = car("mustang-gt-2015");
+    let ids = [
+        w.spawn_car(spec.clone(), Vec3::ZERO, 0.0, CarOptions::default()),
+        w.spawn_car(
+            spec.clone(),
+            Vec3::new(60.0, 0.7, 0.0),
+            0.4,
+            CarOptions::default(),
+        ),
+        w.spawn_car(
+            spec.clone(),
+            Vec3::new(-40.0, 0.1, 0.0),
+            0.0,
+            CarOptions::default(),
+        ),
+        w.spawn_car(
+            spec.clone(),
+            Vec3::new(0.0, 0.0, 40.0),
+            0.0,
+            CarOptions::default(),
+        ),
+    ];
+    w.settle(1.0, DT);
+    let on_plank = sensed(&w, ids[2])
+        .iter()
+        .flatten()
+        .filter(|h| w.physics.colliders[h.0].parent() == Some(plank))
+        .count();
+    assert_eq!(on_plank, 2, "the front wheels stand on the plank");
+    for (k, &id) in ids.iter().enumerate() {
+        assert_same(&w, id, &format!("car {k} at rest"));
+        w.set_input(
+            id,
+            DriverInput {
+                throttle: 0.4,
+                steer: 0.3,
+                ..Default::default()
+            },
+        );
+    }
+    for step in 0..240 {
+        w.step(DT);
+        if step % 20 == 0 {
+            for (k, &id) in ids.iter().enumerate() {
+                assert_same(&w, id, &format!("car {k}, step {step}"));
+            }
+        }
+    }
+}
+
+#[test]
+fn in_clutter_sensing_falls_back_to_world_casts_and_still_agrees() {
+    let mut w = World::new();
+    w.add_ground_cuboid(200.0, 200.0, 2.0);
+    // Eighty thin fixed tiles under and around the car: more candidates than one query holds.
+    for i in 0..80 {
+        let (x, z) = ((i % 10) as f32 * 0.2 - 1.0, (i / 10) as f32 * 0.5 - 2.0);
+        w.add_fixed(ColliderBuilder::cuboid(0.09, 0.01, 0.24).translation(Vec3::new(x, 0.01, z)));
+    }
+    let id = w.spawn_car(
+        car("boxster-s-2004"),
+        Vec3::new(0.0, 0.02, 0.0),
+        0.0,
+        CarOptions::default(),
+    );
+    w.settle(1.0, DT);
+    // The region the wheels reach holds more colliders than the shared query keeps.
+    let p = &w.physics;
+    let q = p.broad_phase.as_query_pipeline(
+        p.narrow_phase.query_dispatcher(),
+        &p.bodies,
+        &p.colliders,
+        QueryFilter::default().exclude_rigid_body(w.car(id).body()),
+    );
+    let region = Aabb::new(Vec3::new(-0.7, -0.5, -1.2), Vec3::new(0.7, 0.4, 1.2));
+    assert!(q.intersect_aabb_conservative(region).count() > 16);
+    assert_same(&w, id, "cluttered");
+    assert_eq!(w.car(id).telemetry().grounded_wheels, 4);
+}
+
+#[cfg(feature = "parallel")]
+#[test]
+fn the_parallel_update_is_bit_identical_to_the_sequential_one() {
+    let build = || {
+        let mut w = World::new();
+        w.add_ground_cuboid(400.0, 400.0, 2.0);
+        let spec = car("boxster-s-2004");
+        for i in 0..40 {
+            let id = w.spawn_car(
+                spec.clone(),
+                Vec3::new((i % 8) as f32 * 8.0, 0.0, (i / 8) as f32 * 8.0),
+                0.0,
+                CarOptions::default(),
+            );
+            w.set_input(
+                id,
+                DriverInput {
+                    throttle: 0.6,
+                    steer: 0.05 * (i % 5) as f32,
+                    ..Default::default()
+                },
+            );
+        }
+        w
+    };
+    let (mut a, mut b) = (build(), build());
+    for _ in 0..120 {
+        a.update_cars(DT);
+        a.step_physics(DT);
+        b.update_cars_parallel(DT);
+        b.step_physics(DT);
+    }
+    for (ca, cb) in a.cars().iter().zip(b.cars()) {
+        let (pa, pb) = (&a.physics.bodies[ca.body()], &b.physics.bodies[cb.body()]);
+        assert_eq!(pa.translation(), pb.translation());
+        assert_eq!(pa.linvel(), pb.linvel());
+        assert_eq!(ca.car().state(), cb.car().state());
+    }
+}

@@ -1,0 +1,87 @@
+//! Criterion benches of the core's hot functions: the whole step of one car (cruising, and
+//! cornering at the limit where the tyre solver works hardest), and the per-wheel functions it
+//! calls. `cargo bench -p gripline`. Compare with `gripline bench`, which times the step inside
+//! a Rapier world next to Rapier's own vehicle controller.
+
+#![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use gripline::sandbox::{FlatGround, Sandbox};
+use gripline::{load_car_file, Corner, DriverInput, ValidCarSpec};
+use std::hint::black_box;
+
+fn car() -> ValidCarSpec {
+    load_car_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../cars/mustang-gt-2015.toml"
+    ))
+    .unwrap()
+}
+
+/// A car driven for `seconds` with `input` on flat ground, and what it senses then.
+fn driven(input: DriverInput, seconds: f32) -> (gripline::Car, gripline::Sensed) {
+    let mut sim = Sandbox::new(car(), FlatGround::default());
+    for _ in 0..(seconds * 60.0) as usize {
+        sim.step(&input, 1.0 / 60.0);
+    }
+    (sim.car().clone(), sim.sense())
+}
+
+fn step(c: &mut Criterion) {
+    let cases = [
+        (
+            "step/cruise 100 km/h",
+            DriverInput {
+                throttle: 0.35,
+                ..Default::default()
+            },
+        ),
+        (
+            "step/cornering at the limit",
+            DriverInput {
+                throttle: 0.3,
+                steer: 0.15,
+                ..Default::default()
+            },
+        ),
+        (
+            "step/parked, handbrake",
+            DriverInput {
+                handbrake: 1.0,
+                ..Default::default()
+            },
+        ),
+    ];
+    for (name, input) in cases {
+        let (car, sensed) = driven(input, 8.0);
+        c.bench_function(name, |b| {
+            let mut car = car.clone();
+            b.iter(|| black_box(car.step(&input, black_box(&sensed), 1.0 / 60.0)));
+        });
+    }
+}
+
+fn per_wheel(c: &mut Criterion) {
+    let spec = car();
+    c.bench_function("tyre/slip_angle", |b| {
+        b.iter(|| gripline::tyre::slip_angle(black_box(24.0), black_box(-0.7), 0.5))
+    });
+    c.bench_function("tyre/lateral_mu_magic", |b| {
+        b.iter(|| gripline::tyre::lateral_mu_magic(black_box(0.05), 11.0, 1.35, 1.0))
+    });
+    c.bench_function("tyre/grip_at_load (load sensitivity)", |b| {
+        b.iter(|| spec.grip_at_load(Corner::FrontLeft, black_box(4650.0)))
+    });
+    c.bench_function("fastmath/atan", |b| {
+        b.iter(|| gripline::fastmath::atan(black_box(0.37)))
+    });
+    c.bench_function("libm/atan (for comparison)", |b| {
+        b.iter(|| black_box(0.37f32).atan())
+    });
+    c.bench_function("fastmath/sin_cos", |b| {
+        b.iter(|| gripline::fastmath::sin_cos(black_box(0.21)))
+    });
+}
+
+criterion_group!(benches, step, per_wheel);
+criterion_main!(benches);
