@@ -456,8 +456,12 @@ fn skidpad(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outco
         input.steer = pursue(&r, target);
         input.selector = Selector::Drive;
         r.step(input);
-        let on_line = (radius - SKIDPAD_RADIUS).abs() < 0.5;
-        window.push_back((r.t, v * v / (SKIDPAD_RADIUS * G), on_line));
+        // Lateral acceleration of the circle actually driven, v²/r with r the distance from the
+        // pad's centre (the driver wanders ±1 m about the painted line as the speed ramps up;
+        // dividing by the painted radius instead made the figure depend on where in that slow
+        // wander the car met its limit, by up to 3.6 % between time steps).
+        let on_line = (radius - SKIDPAD_RADIUS).abs() < 1.5;
+        window.push_back((r.t, v * v / (radius.max(1.0) * G), on_line));
         while window.front().is_some_and(|f| r.t - f.0 > 2.0) {
             window.pop_front();
         }

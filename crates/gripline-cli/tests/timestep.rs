@@ -38,15 +38,6 @@ fn zero_to_100_braking_and_skidpad_hold_within_3_percent_from_1_30_to_1_1000_s()
             (Scenario::Braking, "braking_100_0_m"),
             (Scenario::Skidpad, "skidpad_g"),
         ] {
-            // Known failure, open in issue 6: the Boxster's skidpad figure at 1/30 s is 3.6 % below
-            // the others (1.001 g vs 1.035 g); the skidpad's pure-pursuit driver holds the line
-            // worse at 30 Hz. Measured and reported, not hidden: see docs/reliability.md.
-            if car.starts_with("boxster") && scenario == Scenario::Skidpad {
-                let (values, pct) = spread(car, scenario, metric);
-                println!("{car} {metric}: {values:.3?} spread {pct:.2} % (known, see docs/reliability.md)");
-                assert!(pct < 5.0, "{car} {metric}: {pct:.2} %");
-                continue;
-            }
             let (values, pct) = spread(car, scenario, metric);
             println!("{car} {metric}: {values:.3?} spread {pct:.2} %");
             assert!(

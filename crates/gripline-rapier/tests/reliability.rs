@@ -184,167 +184,301 @@ fn braking_to_a_standstill_ends_at_rest_without_creeping_back() {
     }
 }
 
-fn mustang() -> ValidCarSpec {
-    load_car_file(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../cars/mustang-gt-2015.toml"
-    ))
-    .unwrap()
+/// Time steps the extremes run at: a slow frame rate, the usual one and a fast one.
+const EXTREME_STEPS: [f32; 3] = [1.0 / 30.0, 1.0 / 60.0, 1.0 / 120.0];
+
+/// Every car at every extreme time step.
+fn every_car_and_step() -> Vec<(String, ValidCarSpec, f32)> {
+    cars()
+        .into_iter()
+        .flat_map(|(n, s)| EXTREME_STEPS.map(|dt| (n.clone(), s.clone(), dt)))
+        .collect()
 }
 
 #[test]
 fn at_250_kmh_small_steering_corrections_stay_stable() {
-    let mut w = World::new();
-    w.add_fixed(
-        ColliderBuilder::cuboid(100.0, 1.0, 2500.0)
-            .translation(Vec3::new(0.0, -1.0, -2300.0))
-            .friction(1.0),
-    );
-    let id = w.spawn_car(mustang(), Vec3::ZERO, 0.0, CarOptions::default());
-    run(&mut w, 1.0, 1.0 / 60.0);
-    let body = w.car(id).body();
-    w.physics.bodies[body].set_linvel(Vec3::NEG_Z * (250.0 / 3.6), true);
-    // Eight seconds of weaving by ±0.7° of road-wheel angle, then hands off for two.
-    let mut max_slip = 0.0f32;
-    let mut slip = 0.0f32;
-    for i in 0..600 {
-        let t = i as f32 / 60.0;
-        let steer = if t < 8.0 { 0.02 * (t * 2.0).sin() } else { 0.0 };
-        w.set_input(
-            id,
-            DriverInput {
-                throttle: 1.0,
-                steer,
-                selector: Selector::Manual(6),
-                ..Default::default()
-            },
+    for (name, spec, dt) in every_car_and_step() {
+        let mut w = World::new();
+        w.add_fixed(
+            ColliderBuilder::cuboid(100.0, 1.0, 2500.0)
+                .translation(Vec3::new(0.0, -1.0, -2300.0))
+                .friction(1.0),
         );
-        w.step(1.0 / 60.0);
+        let id = w.spawn_car(spec, Vec3::ZERO, 0.0, CarOptions::default());
+        run(&mut w, 1.0, dt);
+        let body = w.car(id).body();
+        w.physics.bodies[body].set_linvel(Vec3::NEG_Z * (250.0 / 3.6), true);
+        // Eight seconds of weaving by ±0.7° of road-wheel angle, then hands off for two.
+        let mut max_slip = 0.0f32;
+        let mut slip = 0.0f32;
+        for i in 0..(10.0 / dt).round() as usize {
+            let t = i as f32 * dt;
+            let steer = if t < 8.0 { 0.02 * (t * 2.0).sin() } else { 0.0 };
+            w.set_input(
+                id,
+                DriverInput {
+                    throttle: 1.0,
+                    steer,
+                    selector: Selector::Manual(6),
+                    ..Default::default()
+                },
+            );
+            w.step(dt);
+            let b = w.body(id);
+            let local = b.rotation().inverse() * b.linvel();
+            slip = (local.x / -local.z).atan().abs();
+            max_slip = max_slip.max(slip);
+        }
         let b = w.body(id);
-        let local = b.rotation().inverse() * b.linvel();
-        slip = (local.x / -local.z).atan().abs();
-        max_slip = max_slip.max(slip);
+        let what = format!("{name} at 1/{:.0} s", 1.0 / dt);
+        // Stable: the weave never turns into a slide, and the car settles straight once the
+        // wheel is let go, still at speed (every car here tops 250 km/h).
+        assert!(
+            max_slip.to_degrees() < 5.0,
+            "{what}: body slip reached {}°",
+            max_slip.to_degrees()
+        );
+        assert!(
+            slip.to_degrees() < 0.5,
+            "{what}: still sliding {}° after letting go",
+            slip.to_degrees()
+        );
+        assert!(b.angvel().length() < 0.05, "{what}: {:?}", b.angvel());
+        assert!(
+            b.linvel().length() > 60.0,
+            "{what}: slowed to {}",
+            b.linvel().length()
+        );
     }
-    let b = w.body(id);
-    // Stable: the weave never turns into a slide, and the car settles straight once the wheel is let go.
-    assert!(
-        max_slip.to_degrees() < 5.0,
-        "body slip reached {}°",
-        max_slip.to_degrees()
-    );
-    assert!(
-        slip.to_degrees() < 0.5,
-        "still sliding {}° after letting go",
-        slip.to_degrees()
-    );
-    assert!(b.angvel().length() < 0.05, "{:?}", b.angvel());
-    assert!(b.linvel().length() > 60.0);
 }
 
 #[test]
 fn a_2_m_drop_lands_on_its_wheels_without_bouncing_away() {
-    let mut w = World::new();
-    w.add_ground_cuboid(100.0, 100.0, 2.0);
-    let id = w.spawn_car(
-        mustang(),
-        Vec3::new(0.0, 2.0, 0.0),
-        0.0,
-        CarOptions::default(),
-    );
-    let h = mustang().cg_height();
-    let mut landed = false;
-    let mut rebound = 0.0f32;
-    for _ in 0..(4.0 * 60.0) as usize {
-        w.step(1.0 / 60.0);
-        let y = w.body(id).translation().y;
-        assert!(y > 0.15, "went through the ground: {y}");
-        if w.car(id).telemetry().grounded_wheels == 4 {
-            landed = true;
+    for (name, spec, dt) in every_car_and_step() {
+        let what = format!("{name} at 1/{:.0} s", 1.0 / dt);
+        let mut w = World::new();
+        w.add_ground_cuboid(100.0, 100.0, 2.0);
+        let h = spec.cg_height();
+        let id = w.spawn_car(spec, Vec3::new(0.0, 2.0, 0.0), 0.0, CarOptions::default());
+        let mut landed = false;
+        let mut rebound = 0.0f32;
+        for _ in 0..(4.0 / dt).round() as usize {
+            w.step(dt);
+            let y = w.body(id).translation().y;
+            assert!(y > 0.15, "{what}: went through the ground: {y}");
+            if w.car(id).telemetry().grounded_wheels == 4 {
+                landed = true;
+            }
+            if landed {
+                rebound = rebound.max(y - h);
+            }
         }
-        if landed {
-            rebound = rebound.max(y - h);
-        }
+        assert!(landed, "{what}");
+        assert!(
+            rebound < 0.5,
+            "{what}: bounced {rebound} m above ride height after landing"
+        );
+        assert!((w.body(id).translation().y - h).abs() < 0.01, "{what}");
+        assert!((*w.body(id).rotation() * Vec3::Y).y > 0.999, "{what}");
     }
-    assert!(landed);
-    assert!(
-        rebound < 0.5,
-        "bounced {rebound} m above ride height after landing"
-    );
-    assert!((w.body(id).translation().y - h).abs() < 0.01);
-    assert!((*w.body(id).rotation() * Vec3::Y).y > 0.999);
+}
+
+/// A ramp 8 m long rising `height` to a lip at z = −60, then a drop to the flat ground.
+fn ramp(w: &mut World, height: f32) {
+    let (z0, z1) = (-52.0f32, -60.0f32);
+    let v = vec![
+        Vec3::new(-4.0, 0.0, z0),
+        Vec3::new(4.0, 0.0, z0),
+        Vec3::new(-4.0, height, z1),
+        Vec3::new(4.0, height, z1),
+        Vec3::new(-4.0, 0.0, z1),
+        Vec3::new(4.0, 0.0, z1),
+    ];
+    let idx = vec![
+        [0, 1, 2],
+        [1, 3, 2],
+        [2, 3, 4],
+        [3, 5, 4],
+        [0, 4, 1],
+        [1, 4, 5],
+    ];
+    w.add_fixed(ColliderBuilder::trimesh(v, idx).unwrap().friction(1.0));
+}
+
+#[test]
+fn a_ramp_jump_at_80_kmh_lands_without_tunnelling_or_bouncing_away() {
+    for (name, spec, dt) in every_car_and_step() {
+        let what = format!("{name} at 1/{:.0} s", 1.0 / dt);
+        let mut w = World::new();
+        w.add_ground_cuboid(60.0, 600.0, 2.0);
+        ramp(&mut w, 1.2);
+        let h = spec.cg_height();
+        let id = w.spawn_car(spec, Vec3::ZERO, 0.0, CarOptions::default());
+        run(&mut w, 1.0, dt);
+        let body = w.car(id).body();
+        w.physics.bodies[body].set_linvel(Vec3::NEG_Z * (80.0 / 3.6), true);
+        // Hold 80 km/h with the throttle up the ramp; off the lip the wheels are in the air.
+        let (mut airborne, mut touchdown, mut on_four) = (0.0f32, None, None);
+        let (mut apex, mut after) = (0.0f32, 0.0f32);
+        let mut t = 0.0f32;
+        while t < 6.0 {
+            let v = -w.body(id).linvel().z;
+            w.set_input(
+                id,
+                DriverInput {
+                    throttle: if v < 80.0 / 3.6 { 0.6 } else { 0.0 },
+                    ..Default::default()
+                },
+            );
+            w.step(dt);
+            t += dt;
+            let b = w.body(id);
+            let (p, z) = (b.translation(), b.translation().z);
+            // Never below the ground (nor inside the ramp).
+            let floor = if (-60.0..=-52.0).contains(&z) {
+                1.2 * (-52.0 - z) / 8.0
+            } else {
+                0.0
+            };
+            assert!(
+                p.y > floor + 0.1,
+                "{what}: CoG {} m at z = {z}, ground at {floor}",
+                p.y
+            );
+            assert!(b.linvel().is_finite() && b.angvel().is_finite(), "{what}");
+            let grounded = w.car(id).telemetry().grounded_wheels;
+            if z < -60.0 && touchdown.is_none() {
+                if grounded == 0 {
+                    airborne += dt;
+                    apex = apex.max(p.y - h);
+                } else if airborne > 0.0 {
+                    touchdown = Some(t);
+                }
+            }
+            if let Some(td) = touchdown {
+                after = after.max(p.y - h);
+                if grounded == 4 && on_four.is_none() {
+                    on_four = Some(t - td);
+                }
+            }
+        }
+        let b = w.body(id);
+        println!(
+            "{what}: airborne {airborne:.2} s, apex {apex:.2} m, after touchdown up to {after:.2} m, on four wheels {on_four:.2?} s after"
+        );
+        // It flew (v² sin 2θ / g ≈ 9 m for 8.5° at 80 km/h: about half a second in the air,
+        // longer as the rear suspension throws the car up off the lip).
+        assert!(airborne > 0.3, "{what}: airborne only {airborne} s");
+        assert!(apex < 3.0, "{what}: thrown to {apex} m");
+        assert!(touchdown.is_some(), "{what}: never came down");
+        // Landed and stayed down: after touchdown the car never rises anywhere near its flight
+        // again, is on all four wheels within 1.5 s, and ends upright, level and driving on.
+        assert!(
+            after < 0.35,
+            "{what}: bounced {after} m above ride height after touching down"
+        );
+        let four = on_four.unwrap_or_else(|| panic!("{what}: never back on four wheels"));
+        assert!(four < 1.5, "{what}: {four} s to get back on four wheels");
+        assert_eq!(w.car(id).telemetry().grounded_wheels, 4, "{what}");
+        assert!((*b.rotation() * Vec3::Y).y > 0.995, "{what}: not upright");
+        assert!(
+            b.linvel().y.abs() < 0.2,
+            "{what}: still heaving {}",
+            b.linvel().y
+        );
+        assert!(-b.linvel().z > 15.0, "{what}: speed {}", -b.linvel().z);
+    }
 }
 
 #[test]
 fn a_100_kmh_wall_hit_does_not_tunnel() {
-    let mut w = World::new();
-    w.add_ground_cuboid(200.0, 400.0, 2.0);
-    w.add_fixed(ColliderBuilder::cuboid(20.0, 2.0, 0.25).translation(Vec3::new(0.0, 2.0, -40.0)));
-    let id = w.spawn_car(mustang(), Vec3::ZERO, 0.0, CarOptions::default());
-    run(&mut w, 1.0, 1.0 / 60.0);
-    let body = w.car(id).body();
-    w.physics.bodies[body].set_linvel(Vec3::NEG_Z * (100.0 / 3.6), true);
-    let half = 4.783 / 2.0;
-    for _ in 0..180 {
-        w.step(1.0 / 60.0);
-        let z = w.body(id).translation().z;
-        assert!(z - half > -40.5, "tunnelled: the nose reached {}", z - half);
-        assert!(w.body(id).linvel().is_finite());
+    for (name, spec, dt) in every_car_and_step() {
+        let what = format!("{name} at 1/{:.0} s", 1.0 / dt);
+        let mut w = World::new();
+        w.add_ground_cuboid(200.0, 400.0, 2.0);
+        w.add_fixed(
+            ColliderBuilder::cuboid(20.0, 2.0, 0.25).translation(Vec3::new(0.0, 2.0, -40.0)),
+        );
+        let (half, _) = gripline_rapier::chassis_box(&spec, CarOptions::default().ground_clearance);
+        let (half, centre) = (half.z, gripline_rapier::chassis_box(&spec, 0.13).1.z);
+        let id = w.spawn_car(spec, Vec3::ZERO, 0.0, CarOptions::default());
+        run(&mut w, 1.0, dt);
+        let body = w.car(id).body();
+        w.physics.bodies[body].set_linvel(Vec3::NEG_Z * (100.0 / 3.6), true);
+        for _ in 0..(3.0 / dt).round() as usize {
+            w.step(dt);
+            let nose = w.body(id).translation().z + centre - half;
+            assert!(nose > -40.5, "{what}: tunnelled: the nose reached {nose}");
+            assert!(w.body(id).linvel().is_finite(), "{what}");
+        }
     }
 }
 
 #[test]
 fn an_upside_down_car_can_be_reset_onto_its_wheels() {
-    let mut w = World::new();
-    w.add_ground_cuboid(100.0, 100.0, 2.0);
-    let id = w.spawn_car_oriented(
-        mustang(),
-        Vec3::new(0.0, 1.0, 0.0),
-        Quat::from_rotation_z(std::f32::consts::PI),
-        CarOptions::default(),
-    );
-    run(&mut w, 2.0, 1.0 / 60.0);
-    assert!(
-        (*w.body(id).rotation() * Vec3::Y).y < -0.9,
-        "lies on its roof"
-    );
-    assert_eq!(w.car(id).telemetry().grounded_wheels, 0);
-    w.reset_car(id, Vec3::ZERO, 0.0);
-    run(&mut w, 2.0, 1.0 / 60.0);
-    assert_eq!(w.car(id).telemetry().grounded_wheels, 4);
-    assert!((*w.body(id).rotation() * Vec3::Y).y > 0.999);
+    for (name, spec, dt) in every_car_and_step() {
+        let what = format!("{name} at 1/{:.0} s", 1.0 / dt);
+        let mut w = World::new();
+        w.add_ground_cuboid(100.0, 100.0, 2.0);
+        let id = w.spawn_car_oriented(
+            spec,
+            Vec3::new(0.0, 1.0, 0.0),
+            Quat::from_rotation_z(std::f32::consts::PI),
+            CarOptions::default(),
+        );
+        run(&mut w, 2.0, dt);
+        assert!(
+            (*w.body(id).rotation() * Vec3::Y).y < -0.9,
+            "{what}: lies on its roof"
+        );
+        assert_eq!(w.car(id).telemetry().grounded_wheels, 0, "{what}");
+        w.reset_car(id, Vec3::ZERO, 0.0);
+        run(&mut w, 2.0, dt);
+        assert_eq!(w.car(id).telemetry().grounded_wheels, 4, "{what}");
+        assert!((*w.body(id).rotation() * Vec3::Y).y > 0.999, "{what}");
+    }
 }
 
 #[test]
 fn a_wheel_off_a_ledge_does_not_spin_up() {
-    let mut w = World::new();
-    // The ground ends at x = 0.6: the right wheels (x = +0.79) hang over the ledge.
-    w.add_fixed(
-        ColliderBuilder::cuboid(50.0, 1.0, 50.0)
-            .translation(Vec3::new(-49.4, -1.0, 0.0))
-            .friction(1.0),
-    );
-    let id = w.spawn_car(mustang(), Vec3::ZERO, 0.0, CarOptions::default());
-    w.set_input(
-        id,
-        DriverInput {
-            throttle: 0.6,
-            ..Default::default()
-        },
-    );
-    for _ in 0..60 {
-        w.step(1.0 / 60.0);
-        let wheels = w.car(id).telemetry().wheels;
-        let grounded = wheels
-            .iter()
-            .filter(|x| x.grounded)
-            .map(|x| x.spin_rad_s.abs())
-            .fold(0.0f32, f32::max);
-        for x in wheels.iter().filter(|x| !x.grounded) {
-            assert!(
-                x.spin_rad_s.abs() <= grounded + 1.0,
-                "a hanging wheel spins at {} rad/s",
-                x.spin_rad_s
-            );
+    for (name, spec, dt) in every_car_and_step() {
+        let what = format!("{name} at 1/{:.0} s", 1.0 / dt);
+        let mut w = World::new();
+        // The ground ends 0.2 m inside the right wheels: they hang over the ledge.
+        let edge = spec.hardpoint(gripline::Corner::FrontRight).x - 0.2;
+        w.add_fixed(
+            ColliderBuilder::cuboid(50.0, 1.0, 50.0)
+                .translation(Vec3::new(edge - 50.0, -1.0, 0.0))
+                .friction(1.0),
+        );
+        let id = w.spawn_car(spec, Vec3::ZERO, 0.0, CarOptions::default());
+        w.set_input(
+            id,
+            DriverInput {
+                throttle: 0.6,
+                ..Default::default()
+            },
+        );
+        for _ in 0..(1.0 / dt).round() as usize {
+            w.step(dt);
+            let wheels = w.car(id).telemetry().wheels;
+            let grounded = wheels
+                .iter()
+                .filter(|x| x.grounded)
+                .map(|x| x.spin_rad_s.abs())
+                .fold(0.0f32, f32::max);
+            for x in wheels.iter().filter(|x| !x.grounded) {
+                assert!(
+                    x.spin_rad_s.abs() <= grounded + 1.0,
+                    "{what}: a hanging wheel spins at {} rad/s",
+                    x.spin_rad_s
+                );
+            }
         }
+        // The hanging side really hung.
+        assert!(
+            w.car(id).telemetry().wheels.iter().any(|x| !x.grounded),
+            "{what}"
+        );
     }
 }

@@ -234,6 +234,8 @@ pub struct Telemetry {
 /// The tyre solver stops when no wheel's impulses changed the contact velocity by more than
 /// this in an iteration (m/s): 0.01 mm/s, far below anything a car or a player can notice.
 const SOLVER_TOLERANCE: f32 = 1.0e-5;
+/// Fastest a bump stop pushes an overlap back out (m/s).
+const BUMP_STOP_SPEED: f32 = 0.5;
 /// Time constant of the static-friction anchor (s).
 const ANCHOR_TIME: f32 = 0.1;
 /// A tyre slower than this (m/s) on still ground takes an anchor.
@@ -545,6 +547,7 @@ pub fn step(
         let mut susp_force = Vec3A::ZERO;
         let mut susp_torque = Vec3A::ZERO;
         let mut ext_rate = [0.0f32; 4];
+        let mut lengths = [f32::MAX; 4];
         let mut grounded = [false; 4];
         grounded_count = 0;
         for corner in Corner::ALL {
@@ -562,12 +565,11 @@ pub fn step(
             // Rate of change of the length along the ray: (n·v)/(n·up), positive extending.
             let rate = fr.normal.dot(v_hp) / fr.up_dot_n;
             ext_rate[i] = rate;
+            lengths[i] = length;
             let compression = a.rest_length - length;
-            let mut spring = a.static_load + crate::suspension::spring_force(a.spring, compression);
-            let min_len = a.rest_length - a.bump_travel;
-            if length < min_len {
-                spring += a.bump_stop * (min_len - length);
-            }
+            // Past full bump the bump stop below takes over; the spring stops growing there.
+            let spring = a.static_load
+                + crate::suspension::spring_force(a.spring, compression.min(a.bump_travel));
             let c = if rate > 0.0 {
                 a.rebound_damping
             } else {
@@ -603,6 +605,70 @@ pub fn step(
             let tau = (-up * spec.airborne_drop).cross(gravity * m);
             wp += inv_i * tau * h;
             imp_torque += tau * h;
+        }
+
+        // Bump stops: at full bump a wheel's suspension is a rigid, inelastic stop, solved as a
+        // push-only contact along the ground normal at the hard point. A wheel that would pass
+        // full bump this substep is stopped there (whatever its speed: a 2 m drop at 30 Hz
+        // lands like one at 1000 Hz, it does not fire the car back up), and an overlap past
+        // it is pushed back out by the bump-stop stiffness, at most at BUMP_STOP_SPEED.
+        let mut stops = [Row::default(); 4];
+        let mut stop_imp = [0.0f32; 4];
+        let mut any_stop = false;
+        for corner in Corner::ALL {
+            let i = corner.index();
+            let a = &spec.axles[corner.axle().index()];
+            let min_len = a.rest_length - a.bump_travel;
+            let fr = &frames[i];
+            // Speed at which the hard point approaches the stop, from the prediction.
+            let rate = if lengths[i] < f32::MAX {
+                fr.normal.dot(vp + wp.cross(fr.r_hp) - fr.ground_v) / fr.up_dot_n
+            } else {
+                continue;
+            };
+            if lengths[i] + rate * h >= min_len {
+                continue;
+            }
+            let mut row = Row::new(fr.normal, fr.r_hp, inv_m, &inv_i, fr.ground_v);
+            let overlap = min_len - lengths[i];
+            // Target separation speed along the normal (m/s): close the gap exactly, or push
+            // an overlap out as the stop's spring would in this substep, capped.
+            row.bias += if overlap > 0.0 {
+                (a.bump_stop * overlap * h * row.k).min(BUMP_STOP_SPEED) * fr.up_dot_n
+            } else {
+                -(-overlap / h) * fr.up_dot_n
+            };
+            stops[i] = row;
+            any_stop = true;
+        }
+        if any_stop {
+            for _ in 0..spec.sim.iterations {
+                let mut change = 0.0f32;
+                for i in 0..4 {
+                    let row = &stops[i];
+                    if row.k == 0.0 {
+                        continue;
+                    }
+                    let new = (stop_imp[i] - row.velocity(vp, wp) * row.inv_k).max(0.0);
+                    let d = new - stop_imp[i];
+                    row.apply(d, &mut vp, &mut wp);
+                    stop_imp[i] = new;
+                    change = change.max((d * row.k).abs());
+                }
+                if change < SOLVER_TOLERANCE {
+                    break;
+                }
+            }
+            for i in 0..4 {
+                if stop_imp[i] > 0.0 {
+                    load[i] += stop_imp[i] * inv_h;
+                    imp_hp[i] += frames[i].normal * stop_imp[i];
+                    if !grounded[i] {
+                        grounded[i] = true;
+                        grounded_count += 1;
+                    }
+                }
+            }
         }
 
         // 2. Drivetrain.
@@ -875,7 +941,10 @@ pub fn step(
             if grounded[i] {
                 let vc = vp + wp.cross(fr.r_app) - fr.ground_v;
                 ws.spin = fr.fwd.dot(vc) * spec.axles[corner.axle().index()].inv_radius;
-                length_offset[i] += ext_rate[i] * h;
+                // The length moves with the hard point's speed at the end of the substep
+                // (after springs, stops and tyres: semi-implicit, as the body moves).
+                let rate = fr.normal.dot(vp + wp.cross(fr.r_hp) - fr.ground_v) / fr.up_dot_n;
+                length_offset[i] += rate * h;
             } else {
                 ws.spin *= exp(-h / 2.0);
             }

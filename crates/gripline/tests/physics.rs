@@ -658,3 +658,45 @@ fn a_car_cornering_at_the_limit_converges_instead_of_running_the_solver_to_its_c
     let mean = total as f32 / steps as f32;
     assert!(mean <= 3.0, "mean solver iterations {mean}");
 }
+
+#[test]
+fn a_hard_landing_stops_at_the_bump_stop_without_firing_the_car_back_up() {
+    // Regression: the bump stop was a stiff spring, and a wheel that went from the air to far
+    // past full bump within one 1/30 s step (a 2 m drop lands at 6.3 m/s) was fired back up by
+    // a 100 kN push: the Boxster jumped 1.06 m. Now the stop is an inelastic contact.
+    for dt in [1.0 / 30.0, 1.0 / 60.0, 1.0 / 240.0] {
+        let spec = car("boxster-s-2004");
+        let ride = spec.cg_height();
+        let mut sim = Sandbox::new(spec, FlatGround::default());
+        sim.chassis_mut().position_world.y = ride + 2.0;
+        let (mut touched, mut rebound, mut lowest) = (false, 0.0f32, f32::MAX);
+        for _ in 0..(3.0 / dt) as usize {
+            sim.step(&DriverInput::default(), dt);
+            let y = sim.chassis().position_world.y;
+            touched |= sim.telemetry().grounded_wheels > 0;
+            if touched {
+                lowest = lowest.min(y);
+                rebound = rebound.max(y - ride);
+            }
+        }
+        let y = sim.chassis().position_world.y;
+        assert!(touched, "dt {dt}");
+        assert!(
+            rebound < 0.1,
+            "dt {dt}: rose {rebound} m above ride height after landing"
+        );
+        // It stopped at full bump, not lower (the sandbox has no chassis collider to catch it).
+        let bump = spec_bump_travel("boxster-s-2004");
+        assert!(
+            ride - lowest < bump + 0.02,
+            "dt {dt}: sank {} m, bump travel {bump}",
+            ride - lowest
+        );
+        assert!((y - ride).abs() < 0.01, "dt {dt}: rests at {y}");
+    }
+}
+
+fn spec_bump_travel(name: &str) -> f32 {
+    let s = car(name);
+    s.rest_length(Corner::FrontLeft) - s.min_length(Corner::FrontLeft)
+}
