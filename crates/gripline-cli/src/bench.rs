@@ -10,6 +10,9 @@ use gripline_rapier::rapier3d::control::{DynamicRayCastVehicleController, WheelT
 use gripline_rapier::rapier3d::prelude::*;
 use gripline_rapier::{CarOptions, World};
 
+/// The query reuse the bench's extra column runs with.
+pub const REUSE_STEPS: u32 = 4;
+
 /// Ground of a bench world.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Ground {
@@ -47,6 +50,8 @@ pub struct Row {
     /// gripline's full car update spread over rayon's threads (`World::update_cars_parallel`);
     /// `None` when built without the `parallel` feature.
     pub full_parallel_ns: Option<f64>,
+    /// gripline's full car update with `CarOptions::query_reuse_steps` = [`REUSE_STEPS`].
+    pub full_reuse_ns: f64,
     /// full / Rapier controller.
     pub ratio: f64,
     /// (min, max) of full_ns over the repetitions.
@@ -180,6 +185,22 @@ pub fn row(spec: &ValidCarSpec, ground: Ground, cars: usize, steps: usize, reps:
         #[cfg(feature = "parallel")]
         parallel.push(tp * per);
     }
+    // The same cars with temporal coherence of their broad-phase query.
+    for &id in &ids {
+        w.car_mut(id).set_query_reuse_steps(REUSE_STEPS);
+    }
+    let mut reuse = Vec::new();
+    for _ in 0..reps {
+        let mut t = 0.0f64;
+        for _ in 0..steps {
+            let t0 = Instant::now();
+            w.update_cars(dt);
+            t += t0.elapsed().as_secs_f64();
+            w.step_physics(dt);
+        }
+        reuse.push(t * 1e9 / (steps * cars) as f64);
+    }
+    let full_reuse_ns = median(&mut reuse);
     #[cfg(feature = "parallel")]
     let full_parallel_ns = Some(median(&mut parallel));
     #[cfg(not(feature = "parallel"))]
@@ -274,6 +295,7 @@ pub fn row(spec: &ValidCarSpec, ground: Ground, cars: usize, steps: usize, reps:
         rapier_controller_ns: rapier_ns,
         rapier_world_ns: world_ns,
         full_parallel_ns,
+        full_reuse_ns,
         ratio: full_ns / rapier_ns,
         full_spread: fs,
         rapier_spread: rs,

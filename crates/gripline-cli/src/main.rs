@@ -324,9 +324,9 @@ fn cmd_bench(
         } else {
             String::new()
         };
-        println!("| ground | cars | gripline core | gripline full |{par_head} Rapier controller | Rapier world step | full / controller |");
+        println!("| ground | cars | gripline core | gripline full | full, query reuse {} |{par_head} Rapier controller | Rapier world step | full / controller |", gripline_cli::bench::REUSE_STEPS);
         println!(
-            "|---|---|---|---|{}---|---|---|",
+            "|---|---|---|---|---|{}---|---|---|",
             if par { "---|" } else { "" }
         );
         for r in &rows {
@@ -334,13 +334,14 @@ fn cmd_bench(
                 .full_parallel_ns
                 .map_or(String::new(), |p| format!(" {p:.0} |"));
             println!(
-                "| {} | {} | {:.0} | {:.0} ({:.0}-{:.0}) |{par_cell} {:.0} ({:.0}-{:.0}) | {:.0} | {:.2} |",
+                "| {} | {} | {:.0} | {:.0} ({:.0}-{:.0}) | {:.0} |{par_cell} {:.0} ({:.0}-{:.0}) | {:.0} | {:.2} |",
                 r.ground.name(),
                 r.cars,
                 r.core_ns,
                 r.full_ns,
                 r.full_spread.0,
                 r.full_spread.1,
+                r.full_reuse_ns,
                 r.rapier_controller_ns,
                 r.rapier_spread.0,
                 r.rapier_spread.1,

@@ -196,9 +196,12 @@ pub fn write_bench_png(rows: &[crate::bench::Row], title: &str, path: &Path) -> 
         ((lo * 0.7) as f32, (hi * 4.0) as f32)
     };
     type Pick = fn(&crate::bench::Row) -> Option<f64>;
-    let series: [(&str, RGBColor, Pick); 5] = [
+    let series: [(&str, RGBColor, Pick); 6] = [
         ("gripline core step", BLUE, |r| Some(r.core_ns)),
         ("gripline full update", RED, |r| Some(r.full_ns)),
+        ("gripline full, query reuse", RGBColor(230, 140, 0), |r| {
+            Some(r.full_reuse_ns)
+        }),
         ("gripline full, threads", MAGENTA, |r| r.full_parallel_ns),
         ("Rapier vehicle controller", BLACK, |r| {
             Some(r.rapier_controller_ns)

@@ -53,6 +53,14 @@ pub struct CarOptions {
     pub groups: InteractionGroups,
     /// Tyre width for [`WheelCast::Cylinder`] (m).
     pub tyre_width: f32,
+    /// Temporal coherence of the wheel casts' broad-phase query (PhysX-style): 0 (the default)
+    /// queries every step and is exact. N > 0 keeps the colliders found around the car in a
+    /// region a little larger than the wheels need and reuses them for up to N steps while the
+    /// wheels stay inside it and every one of them is fixed (ground, kerbs, static props); a
+    /// dynamic or kinematic collider nearby makes it query every step. The price: a collider
+    /// that appears under a wheel (spawned, or a dynamic body rolling in) is felt up to N steps
+    /// late. Saves about a third of the sensing on a single ground (README, Performance).
+    pub query_reuse_steps: u32,
 }
 
 impl Default for CarOptions {
@@ -65,7 +73,27 @@ impl Default for CarOptions {
             ccd: true,
             groups: InteractionGroups::all(),
             tyre_width: 0.22,
+            query_reuse_steps: 0,
         }
+    }
+}
+
+/// The fixed colliders around a car kept by [`CarOptions::query_reuse_steps`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct QueryCache {
+    /// World region the colliders were gathered in; `None` when nothing is kept.
+    region: Option<Aabb>,
+    handles: [Option<ColliderHandle>; MAX_CANDIDATES],
+    len: usize,
+    /// Steps the kept colliders have been reused.
+    age: u32,
+}
+
+impl QueryCache {
+    /// Forgets the kept colliders: the next sense queries the world (call after moving fixed
+    /// colliders or teleporting the car).
+    pub fn clear(&mut self) {
+        *self = Self::default();
     }
 }
 
@@ -91,6 +119,7 @@ pub struct RapierCar {
     hits: WheelHits,
     input: DriverInput,
     last: StepOutput,
+    cache: QueryCache,
 }
 
 /// The chassis collider's half extents and centre (body frame) for a spec.
@@ -147,6 +176,7 @@ impl RapierCar {
             hits: [None; 4],
             input: DriverInput::default(),
             last: StepOutput::default(),
+            cache: QueryCache::default(),
         }
     }
 
@@ -173,6 +203,12 @@ impl RapierCar {
     /// Changes the wheel cast shape.
     pub fn set_wheel_cast(&mut self, cast: WheelCast) {
         self.options.wheel_cast = cast;
+        self.cache.clear();
+    }
+    /// Changes [`CarOptions::query_reuse_steps`].
+    pub fn set_query_reuse_steps(&mut self, steps: u32) {
+        self.options.query_reuse_steps = steps;
+        self.cache.clear();
     }
     /// Sets the driver input used by [`update`](Self::update).
     pub fn set_input(&mut self, input: DriverInput) {
@@ -208,7 +244,7 @@ impl RapierCar {
         query: &QueryPipeline,
         gravity: Vec3,
     ) -> Sensed {
-        let (sensed, hits) = sense_wheels(
+        let (sensed, hits) = sense_wheels_cached(
             self.car.spec(),
             self.body,
             &self.options,
@@ -216,6 +252,7 @@ impl RapierCar {
             colliders,
             query,
             gravity,
+            &mut self.cache,
         );
         self.hits = hits;
         sensed
@@ -257,6 +294,7 @@ impl RapierCar {
             rb.set_angvel(Vec3::ZERO, true);
         }
         self.car.reset();
+        self.cache.clear();
     }
 }
 
@@ -311,6 +349,19 @@ impl<'a> Candidates<'a> {
             }
             c.list[c.len] = Some((h, co));
             c.len += 1;
+        }
+        Some(c)
+    }
+
+    /// The kept colliders of a cache, or `None` if one of them is gone.
+    fn from_cache(cache: &QueryCache, colliders: &'a ColliderSet) -> Option<Self> {
+        let mut c = Self {
+            list: [None; MAX_CANDIDATES],
+            len: cache.len,
+        };
+        for (slot, h) in c.list.iter_mut().zip(&cache.handles[..cache.len]) {
+            let h = (*h)?;
+            *slot = Some((h, colliders.get(h)?));
         }
         Some(c)
     }
@@ -396,6 +447,35 @@ pub fn sense_wheels(
     query: &QueryPipeline,
     gravity: Vec3,
 ) -> (Sensed, WheelHits) {
+    let exact = CarOptions {
+        query_reuse_steps: 0,
+        ..options.clone()
+    };
+    sense_wheels_cached(
+        spec,
+        body,
+        &exact,
+        bodies,
+        colliders,
+        query,
+        gravity,
+        &mut QueryCache::default(),
+    )
+}
+
+/// [`sense_wheels`] with the temporal coherence of [`CarOptions::query_reuse_steps`]: `cache`
+/// keeps the fixed colliders around the car between calls (one cache per car).
+#[allow(clippy::too_many_arguments)]
+pub fn sense_wheels_cached(
+    spec: &ValidCarSpec,
+    body: RigidBodyHandle,
+    options: &CarOptions,
+    bodies: &RigidBodySet,
+    colliders: &ColliderSet,
+    query: &QueryPipeline,
+    gravity: Vec3,
+    cache: &mut QueryCache,
+) -> (Sensed, WheelHits) {
     let chassis = chassis_state(bodies, body);
     let mut hits: WheelHits = [None; 4];
     let rot = chassis.rotation;
@@ -429,10 +509,47 @@ pub fn sense_wheels(
         lo = lo.min(o.min(end) - pad);
         hi = hi.max(o.max(end) + pad);
     }
-    let candidates = if lo.is_finite() && hi.is_finite() {
-        Candidates::gather(&q, Aabb::new(lo, hi))
-    } else {
+    let candidates = if !(lo.is_finite() && hi.is_finite()) {
+        cache.clear();
         None
+    } else {
+        let needed = Aabb::new(lo, hi);
+        let reuse = options.query_reuse_steps;
+        let kept = match cache.region {
+            Some(r) if reuse > 0 && cache.age < reuse && r.contains(&needed) => {
+                Candidates::from_cache(cache, colliders)
+            }
+            _ => None,
+        };
+        match kept {
+            Some(c) => {
+                cache.age += 1;
+                Some(c)
+            }
+            None if reuse > 0 => {
+                // Gather in a region the car will not leave for a while at this speed.
+                let margin = 0.5 + chassis.linear_velocity_world.length() * reuse as f32 / 60.0;
+                let region = needed.loosened(margin.min(50.0));
+                let found = Candidates::gather(&q, region);
+                cache.clear();
+                if let Some(c) = &found {
+                    let fixed = c.iter().all(|(_, co)| {
+                        co.parent()
+                            .and_then(|p| bodies.get(p))
+                            .is_none_or(|b| b.is_fixed())
+                    });
+                    if fixed {
+                        cache.region = Some(region);
+                        cache.len = c.len;
+                        for (slot, (h, _)) in cache.handles.iter_mut().zip(c.iter()) {
+                            *slot = Some(h);
+                        }
+                    }
+                }
+                found
+            }
+            None => Candidates::gather(&q, needed),
+        }
     };
 
     let mut contacts = [None; 4];

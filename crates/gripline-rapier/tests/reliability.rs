@@ -231,6 +231,12 @@ fn at_250_kmh_small_steering_corrections_stay_stable() {
         }
         let b = w.body(id);
         let what = format!("{name} at 1/{:.0} s", 1.0 / dt);
+        println!(
+            "{what}: max body slip {:.2}°, {:.2}° after letting go, {:.1} km/h",
+            max_slip.to_degrees(),
+            slip.to_degrees(),
+            b.linvel().length() * 3.6
+        );
         // Stable: the weave never turns into a slide, and the car settles straight once the
         // wheel is let go, still at speed (every car here tops 250 km/h).
         assert!(
@@ -274,6 +280,7 @@ fn a_2_m_drop_lands_on_its_wheels_without_bouncing_away() {
             }
         }
         assert!(landed, "{what}");
+        println!("{what}: rebound {rebound:.3} m above ride height");
         assert!(
             rebound < 0.5,
             "{what}: bounced {rebound} m above ride height after landing"

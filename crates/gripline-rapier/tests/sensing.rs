@@ -237,3 +237,85 @@ fn the_parallel_update_is_bit_identical_to_the_sequential_one() {
         assert_eq!(ca.car().state(), cb.car().state());
     }
 }
+
+#[test]
+fn query_reuse_on_fixed_ground_gives_the_same_drive_bit_for_bit() {
+    let build = |reuse: u32| {
+        let mut w = World::new();
+        w.add_ground_cuboid(600.0, 600.0, 2.0);
+        let id = w.spawn_car(
+            car("mustang-gt-2015"),
+            Vec3::ZERO,
+            0.0,
+            CarOptions {
+                query_reuse_steps: reuse,
+                ..Default::default()
+            },
+        );
+        w.set_input(
+            id,
+            DriverInput {
+                throttle: 0.7,
+                steer: 0.2,
+                ..Default::default()
+            },
+        );
+        (w, id)
+    };
+    let ((mut a, ia), (mut b, ib)) = (build(0), build(8));
+    for _ in 0..600 {
+        a.step(DT);
+        b.step(DT);
+    }
+    assert_eq!(a.body(ia).translation(), b.body(ib).translation());
+    assert_eq!(a.car(ia).car().state(), b.car(ib).car().state());
+    assert!(a.car(ia).telemetry().speed_m_s > 5.0, "the car drove");
+}
+
+#[test]
+fn with_query_reuse_a_collider_appearing_under_a_wheel_is_felt_within_the_reuse_steps() {
+    const REUSE: u32 = 4;
+    let mut w = World::new();
+    w.add_ground_cuboid(200.0, 200.0, 2.0);
+    let spec = car("mustang-gt-2015");
+    let fl = spec.hardpoint(Corner::FrontLeft);
+    let id = w.spawn_car(
+        spec,
+        Vec3::ZERO,
+        0.0,
+        CarOptions {
+            query_reuse_steps: REUSE,
+            ..Default::default()
+        },
+    );
+    w.settle(1.0, DT);
+    // A fixed plate 3 cm thick appears under the front-left wheel.
+    let plate = w.add_fixed(
+        ColliderBuilder::cuboid(0.3, 0.015, 0.3).translation(Vec3::new(fl.x, 0.015, fl.z)),
+    );
+    let mut felt = None;
+    for step in 1..=(REUSE + 2) {
+        w.step(DT);
+        if w.car(id).hits()[0].is_some_and(|h| h.collider == plate) {
+            felt = Some(step);
+            break;
+        }
+    }
+    let felt = felt.expect("the plate was never felt");
+    assert!(felt <= REUSE + 1, "felt after {felt} steps");
+    // And the exact default feels it at the first step.
+    let mut w = World::new();
+    w.add_ground_cuboid(200.0, 200.0, 2.0);
+    let id = w.spawn_car(
+        car("mustang-gt-2015"),
+        Vec3::ZERO,
+        0.0,
+        CarOptions::default(),
+    );
+    w.settle(1.0, DT);
+    let plate = w.add_fixed(
+        ColliderBuilder::cuboid(0.3, 0.015, 0.3).translation(Vec3::new(fl.x, 0.015, fl.z)),
+    );
+    w.step(DT);
+    assert!(w.car(id).hits()[0].is_some_and(|h| h.collider == plate));
+}

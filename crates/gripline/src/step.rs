@@ -6,16 +6,18 @@
 //! The host senses (chassis pose and velocities, one optional [`WheelContact`] per wheel). The
 //! step splits `dt` into substeps of at most `simulation.max_substep_s` and in each:
 //!
-//! 1. **Suspension** (paper §4.3): spring + damper + bump stop, measured along the body's up axis
-//!    and pushing along the ground normal at each hard point. Its push is the wheel's load W.
+//! 1. **Suspension** (paper §4.3): spring + damper, measured along the body's up axis and pushing
+//!    along the ground normal at each hard point; at full bump a rigid, inelastic bump stop (a
+//!    push-only contact row). Their push is the wheel's load W.
 //! 2. **Drivetrain** (§4.1–4.2): engine speed from the driven wheels, launch, limiter, gearbox,
 //!    torque curve, wheel torque (eq. 4.1.3) split by the layout.
 //! 3. **Tyres** (§2.1–2.3, §3.1–3.2, §5.4): per wheel a longitudinal row (drive force T/r, plus
 //!    brake and rolling resistance as a resistance that can stop the wheel but never reverse it)
 //!    and a lateral row (the slip-angle force of eq. 3.1.2–3.1.3, blended to static friction
 //!    below walking speed), solved as velocity constraints against the velocity the car would
-//!    have after gravity, springs and drag this substep, inside a friction circle of μ·W.
-//!    This is the paper's low-speed friction intent made independent of the time step.
+//!    have after gravity, springs and drag this substep, inside a friction circle of μ·W, starting
+//!    from the last substep's forces. This is the paper's low-speed friction intent made
+//!    independent of the time step.
 //! 4. **Weight transfer** (§4.4): the tyre forces act at the centre of gravity's height; the
 //!    moment they would have had at the ground is applied as the clamped load transfer of eqs.
 //!    4.1.8–4.1.9, a couple of vertical forces at the hard points, so the body squats, dives
@@ -471,30 +473,33 @@ pub fn step(
     for corner in Corner::ALL {
         let i = corner.index();
         let r_hp = r_mat * Vec3A::from(spec.hardpoints[i]);
-        let mut f = WheelFrame {
-            r_hp,
-            steer: steer[i],
-            ..Default::default()
-        };
-        if let Some(c) = sensed.contacts[i] {
-            let ok = finite3(c.point_world)
-                && finite3(c.normal_world)
-                && c.distance_m.is_finite()
-                && finite3(c.ground_velocity_world)
-                && c.friction.is_finite();
+        let f = &mut frames[i];
+        f.r_hp = r_hp;
+        f.steer = steer[i];
+        if let Some(c) = &sensed.contacts[i] {
+            let normal = Vec3A::from(c.normal_world);
+            let ground_v = Vec3A::from(c.ground_velocity_world);
+            let ok = Vec3A::from(c.point_world).is_finite()
+                && normal.is_finite()
+                && ground_v.is_finite()
+                && (c.distance_m + c.friction).is_finite();
             let n = if !ok {
                 Vec3A::ZERO
-            } else if (c.normal_world.length_squared() - 1.0).abs() < 1e-6 {
+            } else if (normal.length_squared() - 1.0).abs() < 1e-6 {
                 // Already unit (what ray casts return): spare the square root and division.
-                Vec3A::from(c.normal_world)
+                normal
             } else {
-                Vec3A::from(c.normal_world.normalize_or_zero())
+                normal.normalize_or_zero()
             };
             let up_dot_n = n.dot(up);
             if n == Vec3A::ZERO || up_dot_n < 0.05 {
                 out.telemetry.faults.contact |= !ok || n == Vec3A::ZERO;
             } else {
-                let (s, co) = sin_cos(f.steer);
+                let (s, co) = if f.steer == 0.0 {
+                    (0.0, 1.0)
+                } else {
+                    sin_cos(f.steer)
+                };
                 // Heading turned left by δ: forward·cos δ − right·sin δ.
                 let heading = fwd_body * co - right_body * s;
                 let fwd = (heading - n * heading.dot(n)).normalize_or_zero();
@@ -509,7 +514,7 @@ pub fn step(
                     // Tyre forces act there, so a rocking body neither drags its tyres nor
                     // moves its static anchors.
                     f.r_app = r_c - n * r_c.dot(n);
-                    f.ground_v = Vec3A::from(c.ground_velocity_world);
+                    f.ground_v = ground_v;
                     f.friction = c.friction.clamp(0.0, 10.0);
                     f.base_length =
                         (c.distance_m.max(0.0)) - spec.axles[corner.axle().index()].radius;
@@ -517,7 +522,6 @@ pub fn step(
                 }
             }
         }
-        frames[i] = f;
     }
 
     let n_sub = ((dt / spec.sim.max_substep).ceil() as u32).clamp(1, 64);

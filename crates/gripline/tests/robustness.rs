@@ -257,7 +257,7 @@ fn scripted_drive() -> u64 {
 
 /// Golden hash of the scripted 20 s drive. Valid for x86_64 Linux with Rust 1.95 and the current
 /// physics; a deliberate physics change updates it (and says why in the commit).
-const GOLDEN: u64 = 0x323a_11f9_e824_21e8;
+const GOLDEN: u64 = 0x225e_5789_4c13_9036;
 
 #[test]
 fn the_same_drive_twice_is_bit_identical_and_matches_the_golden_hash() {
