@@ -147,9 +147,17 @@ pub fn row(spec: &ValidCarSpec, ground: Ground, cars: usize, steps: usize, reps:
         w.step(dt);
     }
     let (mut core, mut full, mut world) = (Vec::new(), Vec::new(), Vec::new());
+    let mut reuse = Vec::new();
     #[cfg(feature = "parallel")]
     let mut parallel = Vec::new();
-    for _ in 0..reps {
+    // Repetitions alternate between the default (an exact broad-phase query every step) and
+    // the query reuse of the extra column, so both see the same phase of the drive.
+    for rep in 0..2 * reps {
+        let reusing = rep % 2 == 1;
+        for &id in &ids {
+            w.car_mut(id)
+                .set_query_reuse_steps(if reusing { REUSE_STEPS } else { 0 });
+        }
         let (mut tc, mut tf, mut tw) = (0.0f64, 0.0f64, 0.0f64);
         #[cfg(feature = "parallel")]
         let mut tp = 0.0f64;
@@ -179,26 +187,15 @@ pub fn row(spec: &ValidCarSpec, ground: Ground, cars: usize, steps: usize, reps:
             }
         }
         let per = 1e9 / (steps * cars) as f64;
+        if reusing {
+            reuse.push(tf * per);
+            continue;
+        }
         core.push(tc * per);
         full.push(tf * per);
         world.push(tw * per);
         #[cfg(feature = "parallel")]
         parallel.push(tp * per);
-    }
-    // The same cars with temporal coherence of their broad-phase query.
-    for &id in &ids {
-        w.car_mut(id).set_query_reuse_steps(REUSE_STEPS);
-    }
-    let mut reuse = Vec::new();
-    for _ in 0..reps {
-        let mut t = 0.0f64;
-        for _ in 0..steps {
-            let t0 = Instant::now();
-            w.update_cars(dt);
-            t += t0.elapsed().as_secs_f64();
-            w.step_physics(dt);
-        }
-        reuse.push(t * 1e9 / (steps * cars) as f64);
     }
     let full_reuse_ns = median(&mut reuse);
     #[cfg(feature = "parallel")]

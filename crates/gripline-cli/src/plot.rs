@@ -175,11 +175,13 @@ pub fn write_bench_png(rows: &[crate::bench::Row], title: &str, path: &Path) -> 
     }
     let panels = root.split_evenly((1, grounds.len()));
     let max_cars = rows.iter().map(|r| r.cars).max().unwrap_or(1) as f32;
+    // The scale follows the single-thread series; the threaded line (thread start-up makes it
+    // spike at small car counts) is clipped at the top.
     let values = |r: &crate::bench::Row| {
         [
             r.core_ns,
             r.full_ns,
-            r.full_parallel_ns.unwrap_or(r.full_ns),
+            r.full_reuse_ns,
             r.rapier_controller_ns,
             r.rapier_world_ns,
         ]
@@ -190,10 +192,10 @@ pub fn write_bench_png(rows: &[crate::bench::Row], title: &str, path: &Path) -> 
         .filter(|v| v.is_finite() && *v > 0.0)
         .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
     let (lo, hi) = if lo > hi {
-        (1.0, 10.0)
+        (0.0, 10.0)
     } else {
         // Headroom above the lines for the legend.
-        ((lo * 0.7) as f32, (hi * 4.0) as f32)
+        (0.0, (hi * 1.6) as f32)
     };
     type Pick = fn(&crate::bench::Row) -> Option<f64>;
     let series: [(&str, RGBColor, Pick); 6] = [
@@ -219,10 +221,11 @@ pub fn write_bench_png(rows: &[crate::bench::Row], title: &str, path: &Path) -> 
                 format!("{} ground: ns per car per step", ground.name()),
                 ("sans-serif", 15),
             )
-            .build_cartesian_2d((0.8f32..max_cars * 1.25).log_scale(), (lo..hi).log_scale())
+            .build_cartesian_2d((0.8f32..max_cars * 1.25).log_scale(), lo..hi)
             .map_err(err)?;
         c.configure_mesh()
             .x_desc("cars")
+            .y_labels(8)
             .x_label_formatter(&|x| format!("{}", x.round() as u64))
             .y_label_formatter(&|y| format!("{}", y.round() as u64))
             .draw()

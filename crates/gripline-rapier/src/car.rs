@@ -437,7 +437,7 @@ impl<'a> Candidates<'a> {
 ///
 /// The four wheels share one broad-phase query: the colliders whose boxes touch the region the
 /// wheels sweep are gathered once, and each wheel is cast against those alone. The result is
-/// the same as four world casts (same boxes, same shapes) at about a third of the cost.
+/// the same as four world casts (same boxes, same shapes) at about half the cost.
 pub fn sense_wheels(
     spec: &ValidCarSpec,
     body: RigidBodyHandle,
@@ -447,20 +447,7 @@ pub fn sense_wheels(
     query: &QueryPipeline,
     gravity: Vec3,
 ) -> (Sensed, WheelHits) {
-    let exact = CarOptions {
-        query_reuse_steps: 0,
-        ..options.clone()
-    };
-    sense_wheels_cached(
-        spec,
-        body,
-        &exact,
-        bodies,
-        colliders,
-        query,
-        gravity,
-        &mut QueryCache::default(),
-    )
+    sense(spec, body, options, bodies, colliders, query, gravity, None)
 }
 
 /// [`sense_wheels`] with the temporal coherence of [`CarOptions::query_reuse_steps`]: `cache`
@@ -475,6 +462,30 @@ pub fn sense_wheels_cached(
     query: &QueryPipeline,
     gravity: Vec3,
     cache: &mut QueryCache,
+) -> (Sensed, WheelHits) {
+    sense(
+        spec,
+        body,
+        options,
+        bodies,
+        colliders,
+        query,
+        gravity,
+        Some(cache),
+    )
+}
+
+/// Sensing with or without a query cache (`None`: exact, whatever the options say).
+#[allow(clippy::too_many_arguments)]
+fn sense(
+    spec: &ValidCarSpec,
+    body: RigidBodyHandle,
+    options: &CarOptions,
+    bodies: &RigidBodySet,
+    colliders: &ColliderSet,
+    query: &QueryPipeline,
+    gravity: Vec3,
+    cache: Option<&mut QueryCache>,
 ) -> (Sensed, WheelHits) {
     let chassis = chassis_state(bodies, body);
     let mut hits: WheelHits = [None; 4];
@@ -509,12 +520,16 @@ pub fn sense_wheels_cached(
         lo = lo.min(o.min(end) - pad);
         hi = hi.max(o.max(end) + pad);
     }
+    let mut no_cache = QueryCache::default();
+    let (cache, reuse) = match cache {
+        Some(c) => (c, options.query_reuse_steps),
+        None => (&mut no_cache, 0),
+    };
     let candidates = if !(lo.is_finite() && hi.is_finite()) {
         cache.clear();
         None
     } else {
         let needed = Aabb::new(lo, hi);
-        let reuse = options.query_reuse_steps;
         let kept = match cache.region {
             Some(r) if reuse > 0 && cache.age < reuse && r.contains(&needed) => {
                 Candidates::from_cache(cache, colliders)
