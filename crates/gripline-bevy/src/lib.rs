@@ -49,7 +49,9 @@ use bevy_rapier3d::prelude::{
     Group, MassProperties, RapierRigidBodyHandle, RigidBody, Sleeping, Velocity,
 };
 use gripline::{Car, Corner, DriverInput, Sensed, StepOutput, Telemetry, ValidCarSpec};
-use gripline_rapier::{apply_output, chassis_box, sense_wheels, CarOptions, WheelHits};
+use gripline_rapier::{
+    apply_output, chassis_box, sense_wheels_cached, CarOptions, QueryCache, WheelHits,
+};
 
 pub use gripline;
 pub use gripline_rapier;
@@ -200,6 +202,7 @@ pub struct GriplineCar {
     hits: WheelHits,
     sensed: Option<Sensed>,
     last: StepOutput,
+    cache: QueryCache,
 }
 
 impl GriplineCar {
@@ -219,6 +222,7 @@ impl GriplineCar {
             hits: [None; 4],
             sensed: None,
             last: StepOutput::default(),
+            cache: QueryCache::default(),
         }
     }
     /// With build options (wheel cast, surfaces, ...).
@@ -241,6 +245,7 @@ impl GriplineCar {
         if let Some(c) = &mut self.core {
             c.reset();
         }
+        self.cache.clear();
     }
     /// The last step's output (forces at points, velocities, telemetry).
     pub fn output(&self) -> &StepOutput {
@@ -354,7 +359,7 @@ fn sense(
     for (mut car, handle) in &mut cars {
         let car = &mut *car;
         let Some(core) = &car.core else { continue };
-        let (sensed, hits) = sense_wheels(
+        let (sensed, hits) = sense_wheels_cached(
             core.spec(),
             handle.0,
             &car.options,
@@ -362,6 +367,7 @@ fn sense(
             colliders,
             &q,
             gravity,
+            &mut car.cache,
         );
         car.sensed = Some(sensed);
         car.hits = hits;

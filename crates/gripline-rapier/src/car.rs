@@ -59,7 +59,7 @@ pub struct CarOptions {
     /// wheels stay inside it and every one of them is fixed (ground, kerbs, static props); a
     /// dynamic or kinematic collider nearby makes it query every step. The price: a collider
     /// that appears under a wheel (spawned, or a dynamic body rolling in) is felt up to N steps
-    /// late. Saves about a third of the sensing on a single ground (README, Performance).
+    /// late. Saves about a third of the sensing on a single ground (README, Speed).
     pub query_reuse_steps: u32,
 }
 

@@ -12,7 +12,7 @@ pub struct CarId(pub usize);
 
 /// With the `parallel` feature, [`World::step`] updates the cars on rayon's threads from this
 /// many cars on, unless [`World::parallel_min_cars`] says otherwise. Measured on a 2-core
-/// virtual Xeon (README, Performance), the threads lost below a few thousand cars: each car
+/// virtual Xeon (README, Speed), the threads lost below a few thousand cars: each car
 /// reads bodies the world step just wrote on the main thread, and moving those cache lines to
 /// the other core cost more than the second core gave; at 10 000 cars they won by 1.3×.
 pub const PARALLEL_MIN_CARS: usize = 4096;

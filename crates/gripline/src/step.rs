@@ -482,6 +482,8 @@ pub fn step(
             let ok = Vec3A::from(c.point_world).is_finite()
                 && normal.is_finite()
                 && ground_v.is_finite()
+                // One test for both scalars: the sum is finite only if both are (and not
+                // absurdly large, which is as broken).
                 && (c.distance_m + c.friction).is_finite();
             let n = if !ok {
                 Vec3A::ZERO
