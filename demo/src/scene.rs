@@ -200,15 +200,7 @@ pub fn build(
 
     // The road ribbon, banked in the corners, as mesh and trimesh collider.
     let (verts, idx) = ribbon(&road);
-    let mut mesh = Mesh::new(
-        PrimitiveTopology::TriangleList,
-        RenderAssetUsages::default(),
-    );
-    mesh.insert_attribute(
-        Mesh::ATTRIBUTE_POSITION,
-        verts.iter().map(|v| v.to_array()).collect::<Vec<_>>(),
-    );
-    mesh.insert_indices(Indices::U32(idx.iter().flatten().copied().collect()));
+    let mut mesh = triangle_mesh(&verts, &idx);
     mesh.compute_smooth_normals();
     let collider = Collider::trimesh(verts.clone(), idx.clone());
     let mut e = commands.spawn((
@@ -342,6 +334,20 @@ fn grid_mesh(heights: &[f32], n: usize, cell: f32) -> Mesh {
     mesh
 }
 
+/// A render mesh of the triangles a trimesh collider is built from (normals left to the caller).
+fn triangle_mesh(verts: &[Vec3], idx: &[[u32; 3]]) -> Mesh {
+    let mut mesh = Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::default(),
+    );
+    mesh.insert_attribute(
+        Mesh::ATTRIBUTE_POSITION,
+        verts.iter().map(|v| v.to_array()).collect::<Vec<_>>(),
+    );
+    mesh.insert_indices(Indices::U32(idx.iter().flatten().copied().collect()));
+    mesh
+}
+
 /// The road ribbon's vertices and triangles, banked by up to 6° in corners.
 fn ribbon(road: &[Vec3]) -> (Vec<Vec3>, Vec<[u32; 3]>) {
     let mut v = Vec::with_capacity(road.len() * 2);
@@ -453,16 +459,8 @@ fn test_area(
         ));
     }
     // A ramp to jump.
-    let (verts, idx) = wedge(START + Vec3::new(-45.0, 0.0, -20.0), 6.0, 10.0, 1.2);
-    let mut mesh = Mesh::new(
-        PrimitiveTopology::TriangleList,
-        RenderAssetUsages::default(),
-    );
-    mesh.insert_attribute(
-        Mesh::ATTRIBUTE_POSITION,
-        verts.iter().map(|v| v.to_array()).collect::<Vec<_>>(),
-    );
-    mesh.insert_indices(Indices::U32(idx.iter().flatten().copied().collect()));
+    let (verts, idx) = gripline_rapier::wedge(START + Vec3::new(-45.0, 0.0, -20.0), 6.0, 10.0, 1.2);
+    let mut mesh = triangle_mesh(&verts, &idx);
     mesh.duplicate_vertices();
     mesh.compute_flat_normals();
     let mut e = commands.spawn((
@@ -476,26 +474,4 @@ fn test_area(
     if let Ok(c) = Collider::trimesh(verts, idx) {
         e.insert(c);
     }
-}
-
-/// A ramp rising toward −Z from `at`, `width` wide, `length` long, `height` high.
-fn wedge(at: Vec3, width: f32, length: f32, height: f32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-    let w = width / 2.0;
-    let v = vec![
-        at + Vec3::new(-w, 0.0, 0.0),
-        at + Vec3::new(w, 0.0, 0.0),
-        at + Vec3::new(-w, height, -length),
-        at + Vec3::new(w, height, -length),
-        at + Vec3::new(-w, 0.0, -length),
-        at + Vec3::new(w, 0.0, -length),
-    ];
-    let idx = vec![
-        [0, 1, 2],
-        [1, 3, 2],
-        [2, 3, 4],
-        [3, 5, 4],
-        [0, 2, 4],
-        [1, 5, 3],
-    ];
-    (v, idx)
 }

@@ -49,9 +49,7 @@ use bevy_rapier3d::prelude::{
     Group, MassProperties, RapierRigidBodyHandle, RigidBody, Sleeping, Velocity,
 };
 use gripline::{Car, Corner, DriverInput, Sensed, StepOutput, Telemetry, ValidCarSpec};
-use gripline_rapier::{
-    apply_output, chassis_box, sense_wheels_cached, CarOptions, QueryCache, WheelHits,
-};
+use gripline_rapier::{apply_output, chassis_box, sense_wheels, CarOptions, QueryCache, WheelHits};
 
 pub use gripline;
 pub use gripline_rapier;
@@ -359,7 +357,7 @@ fn sense(
     for (mut car, handle) in &mut cars {
         let car = &mut *car;
         let Some(core) = &car.core else { continue };
-        let (sensed, hits) = sense_wheels_cached(
+        let (sensed, hits) = sense_wheels(
             core.spec(),
             handle.0,
             &car.options,
@@ -367,7 +365,7 @@ fn sense(
             colliders,
             &q,
             gravity,
-            &mut car.cache,
+            Some(&mut car.cache),
         );
         car.sensed = Some(sensed);
         car.hits = hits;

@@ -45,6 +45,19 @@ fn workspace() -> String {
     format!("{}/../..", env!("CARGO_MANIFEST_DIR"))
 }
 
+/// Loads a car file through the asset server and spawns a car from it at the origin.
+fn spawn_car(app: &mut App, path: &str) -> (Handle<gripline_bevy::CarAsset>, Entity) {
+    let handle = app.world().resource::<AssetServer>().load(path.to_string());
+    let car = app
+        .world_mut()
+        .spawn((
+            GriplineCar::from_asset(handle.clone()),
+            Transform::default(),
+        ))
+        .id();
+    (handle, car)
+}
+
 fn run(app: &mut App, frames: usize) {
     for _ in 0..frames {
         app.update();
@@ -63,14 +76,7 @@ fn car_state(app: &mut App, e: Entity) -> (Transform, CarTelemetry) {
 fn a_car_from_a_car_file_settles_accelerates_and_turns() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
-    let handle = app
-        .world()
-        .resource::<AssetServer>()
-        .load("cars/mustang-gt-2015.toml");
-    let car = app
-        .world_mut()
-        .spawn((GriplineCar::from_asset(handle), Transform::default()))
-        .id();
+    let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
     let wheel = app
         .world_mut()
         .spawn((
@@ -172,14 +178,7 @@ fn a_bad_car_file_is_logged_with_its_field_and_builds_nothing() {
     )
     .unwrap();
     let mut app = app(dir.to_str().unwrap());
-    let handle = app.world().resource::<AssetServer>().load("cars/bad.toml");
-    let car = app
-        .world_mut()
-        .spawn((
-            GriplineCar::from_asset(handle.clone()),
-            Transform::default(),
-        ))
-        .id();
+    let (handle, car) = spawn_car(&mut app, "cars/bad.toml");
     run(&mut app, 60);
     match app.world().resource::<AssetServer>().load_state(&handle) {
         LoadState::Failed(err) => {
@@ -210,17 +209,7 @@ fn a_bad_car_file_is_logged_with_its_field_and_builds_nothing() {
 fn an_edited_car_file_is_re_applied_to_the_running_car() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
-    let handle = app
-        .world()
-        .resource::<AssetServer>()
-        .load("cars/mustang-gt-2015.toml");
-    let car = app
-        .world_mut()
-        .spawn((
-            GriplineCar::from_asset(handle.clone()),
-            Transform::default(),
-        ))
-        .id();
+    let (handle, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
     run(&mut app, 30);
     let mass = |app: &App| {
         app.world()

@@ -83,13 +83,7 @@ fn add_ground(w: &mut PhysicsWorld, ground: Ground, size: f32) {
 /// Car positions on an 8 m grid, each on the ground (found by a ray down the world's query).
 fn grid(w: &World, n: usize) -> Vec<Vec3> {
     let side = (n as f32).sqrt().ceil() as usize;
-    let p = &w.physics;
-    let q = p.broad_phase.as_query_pipeline(
-        p.narrow_phase.query_dispatcher(),
-        &p.bodies,
-        &p.colliders,
-        QueryFilter::default(),
-    );
+    let q = w.query_pipeline();
     (0..n)
         .map(|i| {
             let (x, z) = (

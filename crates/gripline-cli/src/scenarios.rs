@@ -584,26 +584,7 @@ fn bumps(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome
         );
     }
     // A ramp rising 0.8 m over 8 m, ending in a drop.
-    let (z0, z1, hgt) = (-100.0f32, -108.0f32, 0.8f32);
-    let v = vec![
-        Vec3::new(-4.0, 0.0, z0),
-        Vec3::new(4.0, 0.0, z0),
-        Vec3::new(-4.0, hgt, z1),
-        Vec3::new(4.0, hgt, z1),
-        Vec3::new(-4.0, 0.0, z1),
-        Vec3::new(4.0, 0.0, z1),
-    ];
-    let idx = vec![
-        [0, 1, 2],
-        [1, 3, 2],
-        [2, 3, 4],
-        [3, 5, 4],
-        [0, 4, 1],
-        [1, 4, 5],
-    ];
-    if let Ok(b) = ColliderBuilder::trimesh(v, idx) {
-        w.add_fixed(b.friction(1.0));
-    }
+    w.add_ramp(Vec3::new(0.0, 0.0, -100.0), 8.0, 8.0, 0.8);
     let id = w.spawn_car(spec.clone(), Vec3::ZERO, 0.0, CarOptions::default());
     w.settle(1.0, dt);
     let mut r = Run::new(w, id, dt, 14.0, progress);

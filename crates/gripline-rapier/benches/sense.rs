@@ -52,12 +52,7 @@ fn sense(c: &mut Criterion) {
     for cast in [WheelCast::Ray, WheelCast::Sphere] {
         let w = world(cast);
         let p = &w.physics;
-        let q = p.broad_phase.as_query_pipeline(
-            p.narrow_phase.query_dispatcher(),
-            &p.bodies,
-            &p.colliders,
-            QueryFilter::default(),
-        );
+        let q = w.query_pipeline();
         let car = &w.cars()[500];
         c.bench_function(&format!("sense_wheels/{cast:?}, 1000 cars"), |b| {
             b.iter(|| {
@@ -69,6 +64,7 @@ fn sense(c: &mut Criterion) {
                     &p.colliders,
                     &q,
                     p.gravity,
+                    None,
                 ))
             })
         });

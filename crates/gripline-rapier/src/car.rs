@@ -244,7 +244,7 @@ impl RapierCar {
         query: &QueryPipeline,
         gravity: Vec3,
     ) -> Sensed {
-        let (sensed, hits) = sense_wheels_cached(
+        let (sensed, hits) = sense_wheels(
             self.car.spec(),
             self.body,
             &self.options,
@@ -252,7 +252,7 @@ impl RapierCar {
             colliders,
             query,
             gravity,
-            &mut self.cache,
+            Some(&mut self.cache),
         );
         self.hits = hits;
         sensed
@@ -438,46 +438,12 @@ impl<'a> Candidates<'a> {
 /// The four wheels share one broad-phase query: the colliders whose boxes touch the region the
 /// wheels sweep are gathered once, and each wheel is cast against those alone. The result is
 /// the same as four world casts (same boxes, same shapes) at about half the cost.
+///
+/// `cache` is the car's [`QueryCache`] for the temporal coherence of
+/// [`CarOptions::query_reuse_steps`] (one per car, kept between calls); with `None` sensing is
+/// exact whatever the options say.
+#[allow(clippy::too_many_arguments)]
 pub fn sense_wheels(
-    spec: &ValidCarSpec,
-    body: RigidBodyHandle,
-    options: &CarOptions,
-    bodies: &RigidBodySet,
-    colliders: &ColliderSet,
-    query: &QueryPipeline,
-    gravity: Vec3,
-) -> (Sensed, WheelHits) {
-    sense(spec, body, options, bodies, colliders, query, gravity, None)
-}
-
-/// [`sense_wheels`] with the temporal coherence of [`CarOptions::query_reuse_steps`]: `cache`
-/// keeps the fixed colliders around the car between calls (one cache per car).
-#[allow(clippy::too_many_arguments)]
-pub fn sense_wheels_cached(
-    spec: &ValidCarSpec,
-    body: RigidBodyHandle,
-    options: &CarOptions,
-    bodies: &RigidBodySet,
-    colliders: &ColliderSet,
-    query: &QueryPipeline,
-    gravity: Vec3,
-    cache: &mut QueryCache,
-) -> (Sensed, WheelHits) {
-    sense(
-        spec,
-        body,
-        options,
-        bodies,
-        colliders,
-        query,
-        gravity,
-        Some(cache),
-    )
-}
-
-/// Sensing with or without a query cache (`None`: exact, whatever the options say).
-#[allow(clippy::too_many_arguments)]
-fn sense(
     spec: &ValidCarSpec,
     body: RigidBodyHandle,
     options: &CarOptions,

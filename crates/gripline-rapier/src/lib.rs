@@ -27,8 +27,8 @@ mod car;
 mod world;
 
 pub use car::{
-    apply_output, chassis_box, chassis_state, sense_wheels, sense_wheels_cached, CarOptions,
-    QueryCache, RapierCar, SurfaceFriction, WheelCast, WheelHit, WheelHits,
+    apply_output, chassis_box, chassis_state, sense_wheels, CarOptions, QueryCache, RapierCar,
+    SurfaceFriction, WheelCast, WheelHit, WheelHits,
 };
 pub use rapier3d;
-pub use world::{CarId, World, PARALLEL_MIN_CARS};
+pub use world::{wedge, CarId, World, PARALLEL_MIN_CARS};

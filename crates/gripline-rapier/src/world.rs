@@ -70,6 +70,20 @@ impl World {
         self.physics.insert_collider(collider, None)
     }
 
+    /// A fixed ramp ([`wedge`]) with friction 1, for jumps: rising toward −Z from `at`. `None`
+    /// if Rapier refuses the mesh (a degenerate size).
+    pub fn add_ramp(
+        &mut self,
+        at: Vec3,
+        width: f32,
+        length: f32,
+        height: f32,
+    ) -> Option<ColliderHandle> {
+        let (v, idx) = wedge(at, width, length, height);
+        let c = ColliderBuilder::trimesh(v, idx).ok()?;
+        Some(self.add_fixed(c.friction(1.0)))
+    }
+
     /// A dynamic box of half extents `half` and mass `mass` at `position`.
     pub fn add_dynamic_box(&mut self, position: Vec3, half: Vec3, mass: f32) -> RigidBodyHandle {
         let body = self
@@ -190,34 +204,46 @@ impl World {
         self.physics.step();
     }
 
+    /// A query pipeline over the world's colliders as the last world step (or
+    /// [`refresh_queries`](Self::refresh_queries)) left them, without a filter.
+    pub fn query_pipeline(&self) -> QueryPipeline<'_> {
+        query_pipeline(&self.physics)
+    }
+
+    /// Whether an update can run (a positive finite `dt`), with the queries brought up to date.
+    fn begin_update(&mut self, dt: f32) -> bool {
+        if !(dt > 0.0 && dt.is_finite()) {
+            return false;
+        }
+        if self.queries_dirty {
+            self.refresh_queries();
+        }
+        true
+    }
+
+    /// Every car's forces onto its body (after all cars have sensed and stepped).
+    fn apply_all(&mut self, dt: f32) {
+        let w = &mut self.physics;
+        for car in &self.cars {
+            car.apply(&mut w.bodies, &w.colliders, dt);
+        }
+    }
+
     /// Sense, step and apply every car (before the world step), on this thread.
     ///
     /// Every car senses the world as the last world step left it, so the order of the cars
     /// does not matter: all cars are sensed and stepped first, then all apply their forces.
     pub fn update_cars(&mut self, dt: f32) {
-        if !(dt > 0.0 && dt.is_finite()) {
+        if !self.begin_update(dt) {
             return;
         }
-        if self.queries_dirty {
-            self.refresh_queries();
+        let w = &self.physics;
+        let q = query_pipeline(w);
+        for car in &mut self.cars {
+            let sensed = car.sense(&w.bodies, &w.colliders, &q, w.gravity);
+            car.step(&sensed, dt);
         }
-        let w = &mut self.physics;
-        let gravity = w.gravity;
-        {
-            let q = w.broad_phase.as_query_pipeline(
-                w.narrow_phase.query_dispatcher(),
-                &w.bodies,
-                &w.colliders,
-                QueryFilter::default(),
-            );
-            for car in &mut self.cars {
-                let sensed = car.sense(&w.bodies, &w.colliders, &q, gravity);
-                car.step(&sensed, dt);
-            }
-        }
-        for car in &self.cars {
-            car.apply(&mut w.bodies, &w.colliders, dt);
-        }
+        self.apply_all(dt);
     }
 
     /// [`update_cars`](Self::update_cars) with the sensing and stepping spread over rayon's
@@ -226,32 +252,17 @@ impl World {
     #[cfg(feature = "parallel")]
     pub fn update_cars_parallel(&mut self, dt: f32) {
         use rayon::prelude::*;
-        if !(dt > 0.0 && dt.is_finite()) {
+        if !self.begin_update(dt) {
             return;
         }
-        if self.queries_dirty {
-            self.refresh_queries();
-        }
-        let w = &mut self.physics;
-        let gravity = w.gravity;
-        {
-            let (bodies, colliders) = (&w.bodies, &w.colliders);
-            let (broad_phase, dispatcher) = (&w.broad_phase, w.narrow_phase.query_dispatcher());
-            self.cars.par_iter_mut().with_min_len(16).for_each(|car| {
-                // A query filter may hold a closure that is not `Sync`: one pipeline per car.
-                let q = broad_phase.as_query_pipeline(
-                    dispatcher,
-                    bodies,
-                    colliders,
-                    QueryFilter::default(),
-                );
-                let sensed = car.sense(bodies, colliders, &q, gravity);
-                car.step(&sensed, dt);
-            });
-        }
-        for car in &self.cars {
-            car.apply(&mut w.bodies, &w.colliders, dt);
-        }
+        let w = &self.physics;
+        self.cars.par_iter_mut().with_min_len(16).for_each(|car| {
+            // A query filter may hold a closure that is not `Sync`: one pipeline per car.
+            let q = query_pipeline(w);
+            let sensed = car.sense(&w.bodies, &w.colliders, &q, w.gravity);
+            car.step(&sensed, dt);
+        });
+        self.apply_all(dt);
     }
 
     /// Senses every car and returns what each sensed (for timing the core step alone).
@@ -260,16 +271,10 @@ impl World {
             self.refresh_queries();
         }
         let w = &self.physics;
-        let q = w.broad_phase.as_query_pipeline(
-            w.narrow_phase.query_dispatcher(),
-            &w.bodies,
-            &w.colliders,
-            QueryFilter::default(),
-        );
-        let gravity = w.gravity;
+        let q = query_pipeline(w);
         self.cars
             .iter_mut()
-            .map(|c| c.sense(&w.bodies, &w.colliders, &q, gravity))
+            .map(|c| c.sense(&w.bodies, &w.colliders, &q, w.gravity))
             .collect()
     }
 
@@ -286,4 +291,40 @@ impl World {
             c.set_input(i);
         }
     }
+}
+
+/// A query pipeline over a Rapier world's colliders, without a filter.
+fn query_pipeline(w: &PhysicsWorld) -> QueryPipeline<'_> {
+    w.broad_phase.as_query_pipeline(
+        w.narrow_phase.query_dispatcher(),
+        &w.bodies,
+        &w.colliders,
+        QueryFilter::default(),
+    )
+}
+
+/// A ramp's triangles: rising toward −Z from the ground edge at `at` to a lip `height` up,
+/// `length` farther, `width` wide, closed by its back, sides and bottom. World-space vertices
+/// and triangle indices, for a trimesh collider (and the same mesh to draw).
+pub fn wedge(at: Vec3, width: f32, length: f32, height: f32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let w = width / 2.0;
+    let v = vec![
+        at + Vec3::new(-w, 0.0, 0.0),
+        at + Vec3::new(w, 0.0, 0.0),
+        at + Vec3::new(-w, height, -length),
+        at + Vec3::new(w, height, -length),
+        at + Vec3::new(-w, 0.0, -length),
+        at + Vec3::new(w, 0.0, -length),
+    ];
+    let idx = vec![
+        [0, 1, 2],
+        [1, 3, 2],
+        [2, 3, 4],
+        [3, 5, 4],
+        [0, 2, 4],
+        [1, 5, 3],
+        [0, 4, 1],
+        [1, 4, 5],
+    ];
+    (v, idx)
 }

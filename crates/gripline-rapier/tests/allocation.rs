@@ -6,18 +6,16 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use glam::Vec3;
-use gripline::{load_car_file, DriverInput};
+use gripline::DriverInput;
+
+mod common;
 use gripline_rapier::{CarOptions, WheelCast, World};
 
 #[test]
 fn updating_cars_allocates_nothing() {
     for cast in [WheelCast::Ray, WheelCast::Sphere] {
         for reuse in [0, 4] {
-            let spec = load_car_file(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../cars/mustang-gt-2015.toml"
-            ))
-            .unwrap();
+            let spec = common::car("mustang-gt-2015");
             let mut w = World::new();
             w.add_ground_cuboid(400.0, 400.0, 2.0);
             for i in 0..20 {
@@ -50,16 +48,11 @@ fn updating_cars_allocates_nothing() {
                 let mut caches = vec![gripline_rapier::QueryCache::default(); 20];
                 let info = allocation_counter::measure(|| {
                     let p = &w.physics;
-                    let q = p.broad_phase.as_query_pipeline(
-                        p.narrow_phase.query_dispatcher(),
-                        &p.bodies,
-                        &p.colliders,
-                        gripline_rapier::rapier3d::prelude::QueryFilter::default(),
-                    );
+                    let q = w.query_pipeline();
                     let (bodies, colliders, g) = (&p.bodies, &p.colliders, p.gravity);
                     for i in 0..20 {
                         let car = &w.cars()[i];
-                        let (sensed, _) = gripline_rapier::sense_wheels_cached(
+                        let (sensed, _) = gripline_rapier::sense_wheels(
                             car.car().spec(),
                             car.body(),
                             car.options(),
@@ -67,7 +60,7 @@ fn updating_cars_allocates_nothing() {
                             colliders,
                             &q,
                             g,
-                            &mut caches[i],
+                            Some(&mut caches[i]),
                         );
                         std::hint::black_box(cores[i].step(&car.input(), &sensed, 1.0 / 60.0));
                     }
@@ -76,7 +69,7 @@ fn updating_cars_allocates_nothing() {
                 // The whole update: only Rapier's modification list, log2(20) + 1 = 5 at most.
                 let info = allocation_counter::measure(|| w.update_cars(1.0 / 60.0));
                 assert!(info.count_total <= 5, "{cast:?}, reuse {reuse}: {info:?}");
-                w.step_physics(1.0 / 60.0);
+                w.step_physics(common::DT);
             }
         }
     }

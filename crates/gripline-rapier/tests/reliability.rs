@@ -5,9 +5,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use glam::{Quat, Vec3};
-use gripline::{load_car_file, DriverInput, Selector, ValidCarSpec};
+use gripline::{DriverInput, Selector, ValidCarSpec};
+
+mod common;
+use common::{cars, slope_world};
 use gripline_rapier::rapier3d::prelude::*;
-use gripline_rapier::{CarId, CarOptions, World};
+use gripline_rapier::{CarOptions, World};
 
 const STEPS: [f32; 5] = [
     1.0 / 30.0,
@@ -16,41 +19,6 @@ const STEPS: [f32; 5] = [
     1.0 / 240.0,
     1.0 / 1000.0,
 ];
-
-fn cars() -> Vec<(String, ValidCarSpec)> {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../cars");
-    let mut v: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .map(|p| {
-            (
-                p.file_name().unwrap().to_string_lossy().into_owned(),
-                load_car_file(&p).unwrap(),
-            )
-        })
-        .collect();
-    v.sort_by(|a, b| a.0.cmp(&b.0));
-    v
-}
-
-fn slope_world(spec: &ValidCarSpec, yaw: f32) -> (World, CarId) {
-    let mut w = World::new();
-    let rot = Quat::from_rotation_x(0.3f32.atan());
-    w.add_fixed(
-        ColliderBuilder::cuboid(150.0, 1.0, 150.0)
-            .rotation(rot.to_scaled_axis())
-            .translation(rot * Vec3::new(0.0, -1.0, 0.0))
-            .friction(1.0),
-    );
-    let id = w.spawn_car_oriented(
-        spec.clone(),
-        Vec3::ZERO,
-        rot * Quat::from_rotation_y(yaw),
-        CarOptions::default(),
-    );
-    (w, id)
-}
 
 fn run(w: &mut World, seconds: f32, dt: f32) {
     for _ in 0..(seconds / dt).round() as usize {
@@ -88,7 +56,7 @@ fn parked_on_a_30_percent_grade_no_car_creeps_1_cm_in_60_s_at_any_time_step() {
         for dt in STEPS {
             for (hold, input) in holds {
                 for (facing, yaw) in [("uphill", 0.0), ("downhill", std::f32::consts::PI)] {
-                    let (mut w, id) = slope_world(&spec, yaw);
+                    let (mut w, id) = slope_world(&spec, yaw, CarOptions::default());
                     w.set_input(id, input);
                     run(&mut w, 2.0, dt);
                     let start = w.body(id).translation();
@@ -290,35 +258,15 @@ fn a_2_m_drop_lands_on_its_wheels_without_bouncing_away() {
     }
 }
 
-/// A ramp 8 m long rising `height` to a lip at z = −60, then a drop to the flat ground.
-fn ramp(w: &mut World, height: f32) {
-    let (z0, z1) = (-52.0f32, -60.0f32);
-    let v = vec![
-        Vec3::new(-4.0, 0.0, z0),
-        Vec3::new(4.0, 0.0, z0),
-        Vec3::new(-4.0, height, z1),
-        Vec3::new(4.0, height, z1),
-        Vec3::new(-4.0, 0.0, z1),
-        Vec3::new(4.0, 0.0, z1),
-    ];
-    let idx = vec![
-        [0, 1, 2],
-        [1, 3, 2],
-        [2, 3, 4],
-        [3, 5, 4],
-        [0, 4, 1],
-        [1, 4, 5],
-    ];
-    w.add_fixed(ColliderBuilder::trimesh(v, idx).unwrap().friction(1.0));
-}
-
 #[test]
 fn a_ramp_jump_at_80_kmh_lands_without_tunnelling_or_bouncing_away() {
     for (name, spec, dt) in every_car_and_step() {
         let what = format!("{name} at 1/{:.0} s", 1.0 / dt);
         let mut w = World::new();
         w.add_ground_cuboid(60.0, 600.0, 2.0);
-        ramp(&mut w, 1.2);
+        // 8 m long, rising 1.2 m to a lip at z = −60, then a drop to the flat ground.
+        w.add_ramp(Vec3::new(0.0, 0.0, -52.0), 8.0, 8.0, 1.2)
+            .unwrap();
         let h = spec.cg_height();
         let id = w.spawn_car(spec, Vec3::ZERO, 0.0, CarOptions::default());
         run(&mut w, 1.0, dt);

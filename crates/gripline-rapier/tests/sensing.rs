@@ -6,19 +6,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use glam::{Quat, Vec3};
-use gripline::{load_car_file, Corner, DriverInput, ValidCarSpec};
+use gripline::{Corner, DriverInput};
+
+mod common;
+use common::{car, DT};
 use gripline_rapier::rapier3d::prelude::*;
 use gripline_rapier::{sense_wheels, CarId, CarOptions, World};
-
-const DT: f32 = 1.0 / 60.0;
-
-fn car(name: &str) -> ValidCarSpec {
-    load_car_file(format!(
-        "{}/../../cars/{name}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap()
-}
 
 /// What four independent world ray casts find for a car: (collider, distance, normal) per wheel.
 fn reference(w: &World, id: CarId) -> [Option<(ColliderHandle, f32, Vec3)>; 4] {
@@ -27,19 +20,11 @@ fn reference(w: &World, id: CarId) -> [Option<(ColliderHandle, f32, Vec3)>; 4] {
     let spec = c.car().spec();
     let rb = &p.bodies[c.body()];
     let rot: Quat = *rb.rotation();
-    let q = p
-        .broad_phase
-        .as_query_pipeline(
-            p.narrow_phase.query_dispatcher(),
-            &p.bodies,
-            &p.colliders,
-            QueryFilter::default(),
-        )
-        .with_filter(
-            QueryFilter::default()
-                .exclude_rigid_body(c.body())
-                .exclude_sensors(),
-        );
+    let q = w.query_pipeline().with_filter(
+        QueryFilter::default()
+            .exclude_rigid_body(c.body())
+            .exclude_sensors(),
+    );
     Corner::ALL.map(|corner| {
         let origin = rb.translation() + rot * spec.hardpoint(corner);
         let ray = Ray::new(origin, rot * Vec3::NEG_Y);
@@ -51,12 +36,7 @@ fn reference(w: &World, id: CarId) -> [Option<(ColliderHandle, f32, Vec3)>; 4] {
 fn sensed(w: &World, id: CarId) -> [Option<(ColliderHandle, f32, Vec3)>; 4] {
     let p = &w.physics;
     let c = w.car(id);
-    let q = p.broad_phase.as_query_pipeline(
-        p.narrow_phase.query_dispatcher(),
-        &p.bodies,
-        &p.colliders,
-        QueryFilter::default(),
-    );
+    let q = w.query_pipeline();
     let (_, hits) = sense_wheels(
         c.car().spec(),
         c.body(),
@@ -65,6 +45,7 @@ fn sensed(w: &World, id: CarId) -> [Option<(ColliderHandle, f32, Vec3)>; 4] {
         &p.colliders,
         &q,
         p.gravity,
+        None,
     );
     hits.map(|h| h.map(|h| (h.collider, h.contact.distance_m, h.contact.normal_world)))
 }
@@ -185,13 +166,9 @@ fn in_clutter_sensing_falls_back_to_world_casts_and_still_agrees() {
     );
     w.settle(1.0, DT);
     // The region the wheels reach holds more colliders than the shared query keeps.
-    let p = &w.physics;
-    let q = p.broad_phase.as_query_pipeline(
-        p.narrow_phase.query_dispatcher(),
-        &p.bodies,
-        &p.colliders,
-        QueryFilter::default().exclude_rigid_body(w.car(id).body()),
-    );
+    let q = w
+        .query_pipeline()
+        .with_filter(QueryFilter::default().exclude_rigid_body(w.car(id).body()));
     let region = Aabb::new(Vec3::new(-0.7, -0.5, -1.2), Vec3::new(0.7, 0.4, 1.2));
     assert!(q.intersect_aabb_conservative(region).count() > 16);
     assert_same(&w, id, "cluttered");
@@ -273,7 +250,7 @@ fn query_reuse_on_fixed_ground_gives_the_same_drive_bit_for_bit() {
 }
 
 #[test]
-fn with_query_reuse_a_collider_appearing_under_a_wheel_is_felt_within_the_reuse_steps() {
+fn with_query_reuse_a_collider_appearing_under_a_wheel_is_felt_after_exactly_the_reuse_steps() {
     const REUSE: u32 = 4;
     let mut w = World::new();
     w.add_ground_cuboid(200.0, 200.0, 2.0);
@@ -289,20 +266,28 @@ fn with_query_reuse_a_collider_appearing_under_a_wheel_is_felt_within_the_reuse_
         },
     );
     w.settle(1.0, DT);
-    // A fixed plate 3 cm thick appears under the front-left wheel.
+    // Start the reuse afresh: this step gathers and keeps the colliders around the car.
+    w.car_mut(id).set_query_reuse_steps(REUSE);
+    w.step(DT);
+    // A fixed plate 3 cm thick appears under the front-left wheel. The kept colliders are
+    // reused for REUSE more steps (the plate unseen: the reuse really happens), and the query
+    // after them finds it (the delay is bounded).
     let plate = w.add_fixed(
         ColliderBuilder::cuboid(0.3, 0.015, 0.3).translation(Vec3::new(fl.x, 0.015, fl.z)),
     );
     let mut felt = None;
-    for step in 1..=(REUSE + 2) {
+    for step in 1..=(REUSE + 3) {
         w.step(DT);
         if w.car(id).hits()[0].is_some_and(|h| h.collider == plate) {
             felt = Some(step);
             break;
         }
     }
-    let felt = felt.expect("the plate was never felt");
-    assert!(felt <= REUSE + 1, "felt after {felt} steps");
+    assert_eq!(
+        felt,
+        Some(REUSE + 1),
+        "the plate was first felt at step {felt:?}"
+    );
     // And the exact default feels it at the first step.
     let mut w = World::new();
     w.add_ground_cuboid(200.0, 200.0, 2.0);

@@ -2,20 +2,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use glam::{Quat, Vec3};
-use gripline::{load_car_file, DriverInput, ValidCarSpec};
+use glam::Vec3;
+use gripline::DriverInput;
+
+mod common;
+use common::{car, DT};
 use gripline_rapier::rapier3d::prelude::*;
 use gripline_rapier::{CarId, CarOptions, WheelCast, World};
-
-const DT: f32 = 1.0 / 60.0;
-
-fn car(name: &str) -> ValidCarSpec {
-    load_car_file(format!(
-        "{}/../../cars/{name}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap()
-}
 
 fn flat_world(cast: WheelCast) -> (World, CarId) {
     let mut w = World::new();
@@ -269,19 +262,9 @@ fn it_climbs_a_trimesh_ramp() {
 #[test]
 fn parked_on_a_30_percent_grade_it_creeps_under_1_cm_in_60_s() {
     for cast in [WheelCast::Ray, WheelCast::Sphere] {
-        let mut w = World::new();
-        let theta = 0.3f32.atan();
-        let rot = Quat::from_rotation_x(theta); // rises toward −Z
-        w.add_fixed(
-            ColliderBuilder::cuboid(100.0, 1.0, 100.0)
-                .rotation(rot.to_scaled_axis())
-                .translation(rot * Vec3::new(0.0, -1.0, 0.0))
-                .friction(1.0),
-        );
-        let id = w.spawn_car_oriented(
-            car("mustang-gt-2015"),
-            Vec3::ZERO,
-            rot,
+        let (mut w, id) = common::slope_world(
+            &car("mustang-gt-2015"),
+            0.0,
             CarOptions {
                 wheel_cast: cast,
                 ..Default::default()

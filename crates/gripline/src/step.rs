@@ -552,8 +552,8 @@ pub fn step(
         let mut load = [0.0f32; 4];
         let mut susp_force = Vec3A::ZERO;
         let mut susp_torque = Vec3A::ZERO;
-        let mut ext_rate = [0.0f32; 4];
-        let mut lengths = [f32::MAX; 4];
+        // Suspension length of each wheel in contact this substep.
+        let mut lengths = [None; 4];
         let mut grounded = [false; 4];
         grounded_count = 0;
         for corner in Corner::ALL {
@@ -570,8 +570,7 @@ pub fn step(
             let v_hp = v + w.cross(fr.r_hp) - fr.ground_v;
             // Rate of change of the length along the ray: (n·v)/(n·up), positive extending.
             let rate = fr.normal.dot(v_hp) / fr.up_dot_n;
-            ext_rate[i] = rate;
-            lengths[i] = length;
+            lengths[i] = Some(length);
             let compression = a.rest_length - length;
             // Past full bump the bump stop below takes over; the spring stops growing there.
             let spring = a.static_load
@@ -626,17 +625,16 @@ pub fn step(
             let a = &spec.axles[corner.axle().index()];
             let min_len = a.rest_length - a.bump_travel;
             let fr = &frames[i];
-            // Speed at which the hard point approaches the stop, from the prediction.
-            let rate = if lengths[i] < f32::MAX {
-                fr.normal.dot(vp + wp.cross(fr.r_hp) - fr.ground_v) / fr.up_dot_n
-            } else {
+            let Some(length) = lengths[i] else {
                 continue;
             };
-            if lengths[i] + rate * h >= min_len {
+            // Speed at which the hard point approaches the stop, from the prediction.
+            let rate = fr.normal.dot(vp + wp.cross(fr.r_hp) - fr.ground_v) / fr.up_dot_n;
+            if length + rate * h >= min_len {
                 continue;
             }
             let mut row = Row::new(fr.normal, fr.r_hp, inv_m, &inv_i, fr.ground_v);
-            let overlap = min_len - lengths[i];
+            let overlap = min_len - length;
             // Target separation speed along the normal (m/s): close the gap exactly, or push
             // an overlap out as the stop's spring would in this substep, capped.
             row.bias += if overlap > 0.0 {
