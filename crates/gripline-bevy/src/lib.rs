@@ -476,7 +476,7 @@ fn debug_draw(cars: Query<(&GriplineCar, &GlobalTransform)>, mut gizmos: Gizmos)
                     gizmos.line(origin, end, RED);
                 }
             }
-            let f = car.last.forces[4 + i];
+            let f = car.last.forces.tyres[i];
             gizmos.arrow(
                 f.point_world,
                 f.point_world + f.force_world * 2.0e-4,

@@ -22,8 +22,10 @@ pub const SKIDPAD_RADIUS: f32 = 30.5;
 /// One of the standard tests.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Scenario {
-    /// Full throttle from standstill in Drive, straight. `zero_to_100_kmh_s` is timed from the
-    /// first step with throttle; `zero_to_60_mph_s` and `quarter_mile_s` start after the first
+    /// Full throttle from standstill in Drive, straight, the driver feathering the throttle as a
+    /// test driver does when the driven wheels spin past twice the tyre's peak slip (with
+    /// traction control the car does it). `zero_to_100_kmh_s` is timed from the first step with
+    /// throttle; `zero_to_60_mph_s` and `quarter_mile_s` start after the first
     /// foot of travel (the US magazines' 1-ft rollout). Ends at the quarter mile.
     Accel,
     /// Full throttle on a 14 km straight until the speed gains less than 0.2 km/h in 10 s.
@@ -308,8 +310,13 @@ fn accel(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome
         ..Default::default()
     };
     let (mut t100, mut t60, mut tq, mut trap, mut rollout) = (None, None, None, None, None);
+    let mut pedal = 1.0f32;
     while r.t < 60.0 && tq.is_none() {
-        r.step(full);
+        r.step(DriverInput {
+            throttle: pedal,
+            ..full
+        });
+        pedal = feathered(&r, pedal);
         let d = z0 - r.pos().z;
         let v = r.speed();
         if rollout.is_none() && d >= ROLLOUT {
@@ -337,6 +344,26 @@ fn accel(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome
             ("quarter_mile_trap_kmh", nan_if_none(trap)),
         ],
     )
+}
+
+/// A test driver's throttle at a launch: eased off while a driven wheel spins past twice the
+/// tyre's peak slip ratio, pressed back at the same rate otherwise (2.5 pedal travels per s).
+fn feathered(r: &Run<'_>, pedal: f32) -> f32 {
+    let c = r.world.car(r.car);
+    let spec = c.car().spec();
+    let tel = c.telemetry();
+    let spinning = gripline::Corner::ALL.into_iter().any(|corner| {
+        let w = &tel.wheels[corner.index()];
+        spec.drive_share()[corner.index()] > 0.0
+            && w.grounded
+            && w.slip_ratio > 2.0 * spec.peak_slip_ratio(corner, w.load_n)
+    });
+    let rate = 2.5 * r.dt;
+    if spinning {
+        (pedal - rate).max(0.2)
+    } else {
+        (pedal + rate).min(1.0)
+    }
 }
 
 fn top_speed(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {

@@ -646,7 +646,7 @@ pub fn apply_output(
         // with and a car held at rest does not drift by Rapier's substep half-steps.
         rb.reset_forces(false);
         rb.reset_torques(false);
-        for f in &out.forces {
+        for f in out.forces.iter() {
             if f.force_world != Vec3::ZERO {
                 rb.add_force_at_point(f.force_world, f.point_world, true);
             }
@@ -664,7 +664,7 @@ pub fn apply_output(
         if let Some(ground) = bodies.get_mut(parent) {
             if ground.is_dynamic() {
                 // Suspension (at the hard point) and tyre force both react at the contact.
-                let f = out.forces[i].force_world + out.forces[4 + i].force_world;
+                let f = out.forces.suspension[i].force_world + out.forces.tyres[i].force_world;
                 ground.apply_impulse_at_point(-f * dt, hit.contact.point_world, true);
             }
         }

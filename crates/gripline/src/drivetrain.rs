@@ -1,8 +1,17 @@
-//! Engine, clutch and gearbox state over time: idle and launch, rev limiter, automatic shifting
-//! with hysteresis and a shift time, reverse (paper §4.1–4.2 plus ERRATA 7).
+//! The rotating powertrain: engine speed as state, a torque-limited clutch, the gearbox with
+//! automatic shifting and a shift time, reverse and park (paper §4.1–4.2 plus ERRATA 7).
+//!
+//! The engine is a shaft with inertia. While the clutch is locked the engine turns with the
+//! driven wheels, `ω_e = G·Σ sᵢ·ωᵢ` (G the signed overall ratio, sᵢ each wheel's share of the
+//! drive), and its inertia, reflected through the gearbox as `I_e·G²`, is part of the wheels'
+//! spin dynamics in the tyre solve (see `step`). While it slips it passes its capacity torque
+//! against the slip and the engine speeds up or slows down on its own. The wheels' side of this
+//! is in the step; this module decides the gear, the clutch's state and capacity and the
+//! engine's torque, and advances the engine's speed.
 
-use crate::engine::{torque_at, wheel_torque};
-use crate::input::Selector;
+use crate::engine::torque_at;
+use crate::fastmath::exp;
+use crate::input::{DriverInput, Selector};
 use crate::valid::ValidCarSpec;
 
 /// The selected gear.
@@ -47,23 +56,49 @@ pub struct DrivetrainState {
     pub shift_target: Option<Gear>,
     /// Time left in the current shift (s).
     pub shift_remaining: f32,
+    /// Time since the last gear change (s): the automatic waits [`MIN_TIME_IN_GEAR`] between shifts.
+    pub time_in_gear: f32,
+    /// The throttle the automatic's shift map sees: the pedal low-passed over
+    /// [`SHIFT_MAP_THROTTLE_TIME`], so a driver's quick lifts do not move the shift points.
+    pub shift_throttle: f32,
     /// The rev limiter is cutting fuel.
     pub limiter_cut: bool,
-    /// The clutch is slipping (launch).
+    /// The clutch slips (or is open): the engine turns at its own speed.
     pub clutch_slipping: bool,
-    /// The engine has been started (speed initialised to idle).
+    /// The engine runs (it has been started and has not stalled or been switched off).
     pub running: bool,
+    /// The state has been initialised (engine started at idle).
+    pub started: bool,
+    /// Traction control's throttle factor (0..=1; 1 = no cut).
+    pub tcs_factor: f32,
+    /// Traction control's brakes held a driven wheel in the last substep.
+    pub tcs_braking: bool,
 }
 
-/// What the drivetrain delivers this substep.
+/// Shortest time between two automatic gear changes (s). With the low-passed shift throttle it
+/// is what keeps an automatic from hunting between two gears when the driver's throttle swings:
+/// a shift is only taken once the new gear has been held this long.
+pub const MIN_TIME_IN_GEAR: f32 = 1.0;
+/// Time constant of the shift map's throttle filter (s).
+pub const SHIFT_MAP_THROTTLE_TIME: f32 = 0.5;
+
+/// What the drivetrain asks of the wheels this substep.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub(crate) struct DriveOutput {
-    /// Total drive torque at the driven wheels (N·m, positive forward).
-    pub wheel_torque: f32,
-    /// Engine torque (N·m).
+pub(crate) struct DrivePlan {
+    /// Signed overall ratio g_k·G_0 of the engaged gear (0 in neutral or while shifting).
+    pub ratio: f32,
+    /// The clutch is locked: the engine's inertia `I_e·G²` rides on the driven wheels.
+    pub locked: bool,
+    /// Torque on each wheel's spin (N·m), from the engine or the slipping clutch, after the
+    /// drivetrain loss.
+    pub wheel_torque: [f32; 4],
+    /// Net engine torque at the crank (N·m): combustion minus friction.
     pub engine_torque: f32,
-    /// The selector holds the driven wheels (Park).
-    pub park_lock: bool,
+    /// Torque the clutch can pass now (N·m at the engine).
+    pub clutch_capacity: f32,
+    /// The driven wheels are held up to this torque each (N·m): Park, or a stopped engine in
+    /// gear holding the car on compression.
+    pub hold_torque: [f32; 4],
 }
 
 impl DrivetrainState {
@@ -85,6 +120,7 @@ impl DrivetrainState {
             return;
         }
         let t = spec.gearbox.shift_time;
+        self.time_in_gear = 0.0;
         if t <= 0.0 || self.gear == Gear::Neutral || to == Gear::Neutral {
             self.gear = to;
             self.shift_target = None;
@@ -95,26 +131,57 @@ impl DrivetrainState {
         }
     }
 
-    /// One substep of the drivetrain. `wheel_spin` is the mean spin of the driven wheels
-    /// (rad/s, positive rolling forward), `v_forward` the car's forward speed (m/s).
-    pub(crate) fn update(
+    /// The driven wheels' speed as the engine would see it in `gear` (rad/s).
+    fn at_engine(spec: &ValidCarSpec, gear: Gear, spins: &[f32; 4]) -> f32 {
+        let mut s = 0.0;
+        for (share, spin) in spec.drive_share.iter().zip(spins) {
+            s += share * spin;
+        }
+        s * Self::ratio(spec, gear)
+    }
+
+    /// Gear selection, clutch capacity and engine torque for one substep. `spins` are the
+    /// wheels' spin rates (rad/s), `road_spins` the spins they would have rolling without slip
+    /// on the ground under them, `v_forward` the car's forward speed (m/s), `throttle` the
+    /// pedal after traction control.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn plan(
         &mut self,
         spec: &ValidCarSpec,
-        selector: Selector,
+        input: &DriverInput,
         throttle: f32,
-        wheel_spin: f32,
+        spins: &[f32; 4],
+        road_spins: &[f32; 4],
         v_forward: f32,
-        dt: f32,
-    ) -> DriveOutput {
+        h: f32,
+    ) -> DrivePlan {
         let e = &spec.engine;
         let g = &spec.gearbox;
-        if !self.running || !self.engine_speed.is_finite() {
+        if !self.started || !self.engine_speed.is_finite() {
             self.engine_speed = e.idle;
             self.running = true;
+            self.started = true;
+            self.tcs_factor = 1.0;
+            self.clutch_slipping = true;
+        }
+        self.time_in_gear += h;
+        self.shift_throttle +=
+            (input.throttle - self.shift_throttle) * (1.0 - exp(-h / SHIFT_MAP_THROTTLE_TIME));
+        // Ignition: off when asked; a stalled engine restarts with the clutch pressed or in
+        // neutral (the starter), or at once with the automatic clutch.
+        if input.engine_off {
+            self.running = false;
+        } else if !self.running
+            && (e.anti_stall
+                || input.clutch > 0.9
+                || matches!(input.selector, Selector::Neutral | Selector::Park))
+        {
+            self.running = true;
+            self.engine_speed = self.engine_speed.max(e.idle);
         }
         // Finish a shift in progress.
         if let Some(target) = self.shift_target {
-            self.shift_remaining -= dt;
+            self.shift_remaining -= h;
             if self.shift_remaining <= 0.0 {
                 self.gear = target;
                 self.shift_target = None;
@@ -122,10 +189,9 @@ impl DrivetrainState {
             }
         }
         let n_gears = g.ratios.len() as u8;
-        let wheel_engine = |gear: Gear| wheel_spin * Self::ratio(spec, gear);
         // Selector and automatic shifting.
         if self.shift_target.is_none() {
-            match selector {
+            match input.selector {
                 Selector::Neutral | Selector::Park => self.start_shift(spec, Gear::Neutral),
                 Selector::Reverse => {
                     if self.gear != Gear::Reverse && v_forward < 1.0 {
@@ -138,17 +204,42 @@ impl DrivetrainState {
                 }
                 Selector::Drive => match self.gear {
                     Gear::Forward(k) if g.automatic => {
-                        let scale =
-                            g.part_throttle_scale + (1.0 - g.part_throttle_scale) * throttle;
+                        // Shift points scale with the throttle (a shift map): they rise with the
+                        // pedal at once and fall with it slowly (the low-passed throttle), so a
+                        // driver's quick lifts do not move them. A shift waits
+                        // MIN_TIME_IN_GEAR after the last one, and a downshift is taken only if
+                        // the lower gear lands below the upshift point with a margin, so the
+                        // rules together cannot alternate. The box reads its output shaft, but
+                        // not while the car stands and its wheels spin (no upshift in a burnout).
+                        let t = self.shift_throttle.max(input.throttle).clamp(0.0, 1.0);
+                        let scale = g.part_throttle_scale + (1.0 - g.part_throttle_scale) * t;
                         let up = g.upshift * scale;
                         let down = g.downshift * scale;
-                        let now = wheel_engine(Gear::Forward(k));
-                        if k < n_gears && now >= up {
-                            self.start_shift(spec, Gear::Forward(k + 1));
-                        } else if k > 1 && now < down && wheel_engine(Gear::Forward(k - 1)) < up {
-                            self.start_shift(spec, Gear::Forward(k - 1));
-                        } else if k > n_gears {
+                        let burnout = v_forward.abs() < 3.0;
+                        let lower = |gear: Gear| {
+                            let wheels = Self::at_engine(spec, gear, spins);
+                            if burnout {
+                                wheels.min(Self::at_engine(spec, gear, road_spins))
+                            } else {
+                                wheels
+                            }
+                        };
+                        let now = lower(Gear::Forward(k));
+                        let settled = self.time_in_gear >= MIN_TIME_IN_GEAR;
+                        if k > n_gears {
                             self.start_shift(spec, Gear::Forward(n_gears));
+                        } else if k < n_gears && now >= g.upshift.max(up) {
+                            // At the full-throttle point the box shifts at once (the limiter
+                            // is near); below it only once settled.
+                            self.start_shift(spec, Gear::Forward(k + 1));
+                        } else if settled && k < n_gears && now >= up {
+                            self.start_shift(spec, Gear::Forward(k + 1));
+                        } else if settled
+                            && k > 1
+                            && now < down
+                            && lower(Gear::Forward(k - 1)) < 0.9 * up
+                        {
+                            self.start_shift(spec, Gear::Forward(k - 1));
                         }
                     }
                     // A manual box in Drive holds its gear; Manual(n) changes it.
@@ -162,54 +253,151 @@ impl DrivetrainState {
             }
         }
 
-        let park_lock = selector == Selector::Park;
-        let ratio = if self.shift_target.is_some() {
+        let shifting = self.shift_target.is_some();
+        let ratio = if shifting {
             0.0
         } else {
             Self::ratio(spec, self.gear)
         };
-        self.clutch_slipping = false;
-        if ratio == 0.0 {
-            // Clutch open: the engine revs freely toward a throttle-set speed.
-            let target = e.idle + throttle * (e.redline - e.idle);
-            let rate = 1.0 - crate::fastmath::exp(-dt / 0.25);
-            self.engine_speed += (target - self.engine_speed) * rate;
-            self.update_limiter(spec);
-            return DriveOutput {
-                wheel_torque: 0.0,
-                engine_torque: 0.0,
-                park_lock,
-            };
+        // Clutch capacity: the pedal, and with anti-stall the automatic clutch that closes
+        // as the engine revs from idle to the launch speed.
+        let mut engage = 1.0 - input.clutch;
+        if e.anti_stall {
+            let band = (e.launch - e.idle).max(1.0);
+            let x = ((self.engine_speed - e.idle) / band).clamp(0.0, 1.0);
+            engage = engage.min(x * x * (3.0 - 2.0 * x));
         }
-        let from_wheels = wheel_spin * ratio;
-        // Launch (ERRATA 7): below the launch speed a slipping clutch holds the engine there and
-        // passes the engine's full torque; with the throttle closed the clutch opens at idle.
-        let launch = e.idle + throttle * (e.launch - e.idle);
-        let (speed, engaged) = if from_wheels >= launch.max(e.idle) {
-            (from_wheels, true)
-        } else if throttle > 0.0 {
-            self.clutch_slipping = true;
-            (launch.max(e.idle), false)
+        let capacity = if ratio == 0.0 {
+            0.0
         } else {
-            (e.idle, false)
+            e.clutch_torque * engage
         };
-        self.engine_speed = speed;
+        let mut hold = [0.0; 4];
+        if input.selector == Selector::Park {
+            for (h, &s) in hold.iter_mut().zip(&spec.drive_share) {
+                if s > 0.0 {
+                    *h = f32::MAX;
+                }
+            }
+        }
+        // A stopped engine in gear with the clutch in holds the wheels on compression.
+        let dead = !self.running && ratio != 0.0 && input.clutch < 0.5;
+        if dead {
+            let t = e.clutch_torque * (1.0 - input.clutch) * ratio.abs() * (1.0 - g.loss);
+            for (h, &s) in hold.iter_mut().zip(&spec.drive_share) {
+                *h = h.max(t * s);
+            }
+            self.engine_speed = 0.0;
+        }
+
         self.update_limiter(spec);
-        let fuel = if self.limiter_cut { 0.0 } else { throttle };
-        let mut engine_torque = torque_at(&e.curve, speed) * fuel;
-        if engaged {
-            // Engine braking grows with speed; it fades out as the throttle opens.
-            engine_torque -= (1.0 - fuel) * e.brake_torque * (speed / e.redline);
-        } else if !self.clutch_slipping {
-            engine_torque = 0.0;
+        let fuel = if self.limiter_cut || shifting || !self.running {
+            0.0
+        } else {
+            throttle
+        };
+        let speed = self.engine_speed.max(0.0);
+        let friction = e.brake_torque * (speed / e.redline);
+        let engine_torque = if self.running {
+            torque_at(&e.curve, speed) * fuel - (1.0 - fuel) * friction
+        } else {
+            -friction
+        };
+
+        // Locked or slipping: a locked clutch stays locked while it can carry the torque.
+        let from_wheels = Self::at_engine(spec, self.gear, spins);
+        if ratio == 0.0 || capacity <= 0.0 || dead {
+            self.clutch_slipping = true;
         }
-        // eq. 4.1.3 with the throttle already inside engine_torque (TP = 1 here).
-        let wheel = wheel_torque(engine_torque, ratio, 1.0, g.loss, 1.0);
-        DriveOutput {
-            wheel_torque: wheel,
+        let locked = !self.clutch_slipping;
+        let mut wheel_torque = [0.0; 4];
+        let eff = 1.0 - g.loss;
+        let through = if locked {
+            engine_torque
+        } else if ratio != 0.0 && !dead {
+            // Slipping: the clutch drags the slower side along with its capacity.
+            let slip = self.engine_speed - from_wheels;
+            if slip.abs() < 1e-6 {
+                0.0
+            } else {
+                capacity * slip.signum()
+            }
+        } else {
+            0.0
+        };
+        for (w, &s) in wheel_torque.iter_mut().zip(&spec.drive_share) {
+            *w = through * ratio * eff * s;
+        }
+        DrivePlan {
+            ratio,
+            locked,
+            wheel_torque,
             engine_torque,
-            park_lock,
+            clutch_capacity: capacity,
+            hold_torque: hold,
         }
+    }
+
+    /// Advances the engine after the wheels' solve: locked, it turns with the wheels (and lets
+    /// go if the clutch could not have carried the torque); slipping, it speeds up or slows
+    /// down under its own torque less the clutch's, and locks when the slip closes.
+    pub(crate) fn finish(&mut self, spec: &ValidCarSpec, plan: &DrivePlan, spins: &[f32; 4], h: f32) {
+        let e = &spec.engine;
+        let shifting = self.shift_target.is_some();
+        let from_wheels = Self::at_engine(spec, self.gear, spins);
+        if plan.locked {
+            let before = self.engine_speed;
+            let after = from_wheels;
+            // The clutch torque that turned the engine this way: T_e − I_e·dω/dt.
+            let clutch = plan.engine_torque - e.inertia * (after - before) / h;
+            self.engine_speed = after;
+            if clutch.abs() > plan.clutch_capacity * 1.001 {
+                self.clutch_slipping = true;
+            }
+        } else if shifting && self.running {
+            // The gearbox matches the engine to the new gear while the clutch is open.
+            let target = match self.shift_target {
+                Some(t) => Self::at_engine(spec, t, spins),
+                None => from_wheels,
+            };
+            let rate = 1.0 - exp(-h / (0.3 * spec.gearbox.shift_time).max(1e-3));
+            self.engine_speed += (target.max(e.idle) - self.engine_speed) * rate;
+        } else {
+            let slip_before = self.engine_speed - from_wheels;
+            let clutch = if plan.ratio != 0.0 && plan.clutch_capacity > 0.0 {
+                plan.clutch_capacity * slip_before.signum()
+            } else {
+                0.0
+            };
+            let mut w = self.engine_speed + (plan.engine_torque - clutch) * e.inv_inertia * h;
+            let slip_after = w - from_wheels;
+            if plan.ratio != 0.0
+                && plan.clutch_capacity > 0.0
+                && (slip_after * slip_before <= 0.0)
+                && self.running
+            {
+                // The slip closed within the substep: the clutch grips.
+                w = from_wheels;
+                self.clutch_slipping = false;
+            }
+            self.engine_speed = w;
+        }
+        if self.running {
+            if e.anti_stall || self.clutch_slipping {
+                // The idle governor holds idle while the engine is free to.
+                self.engine_speed = self.engine_speed.max(e.idle);
+            } else if self.engine_speed < 0.5 * e.idle {
+                // Lugged below half its idle with the clutch in: it stalls.
+                self.running = false;
+            }
+        }
+        if !self.running {
+            self.engine_speed = self.engine_speed.max(0.0);
+        }
+        if !self.engine_speed.is_finite() {
+            self.engine_speed = e.idle;
+        }
+        self.update_limiter(spec);
     }
 
     fn update_limiter(&mut self, spec: &ValidCarSpec) {

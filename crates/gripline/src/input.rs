@@ -35,6 +35,44 @@ pub struct DriverInput {
     pub handbrake: f32,
     /// Gear selector.
     pub selector: Selector,
+    /// Clutch pedal, 0..=1 (1 = pressed: the engine is disconnected). With the spec's
+    /// `anti_stall` on, the automatic clutch works as well and the pedal only opens it further.
+    pub clutch: f32,
+    /// Switch the engine off (it stops, and a stopped engine in gear holds the car up to its
+    /// clutch's torque, as a real one does on compression).
+    pub engine_off: bool,
+    /// Which of the car's assists may act this step (an assist the car does not have stays off).
+    pub assists: Assists,
+}
+
+/// Run-time switches for the assists of [`crate::spec::AssistSpec`]; all on by default.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Assists {
+    /// Anti-lock brakes allowed.
+    pub abs: bool,
+    /// Traction control allowed.
+    pub tcs: bool,
+    /// Stability control allowed.
+    pub esc: bool,
+}
+
+impl Default for Assists {
+    fn default() -> Self {
+        Self {
+            abs: true,
+            tcs: true,
+            esc: true,
+        }
+    }
+}
+
+impl Assists {
+    /// Every assist off.
+    pub const OFF: Assists = Assists {
+        abs: false,
+        tcs: false,
+        esc: false,
+    };
 }
 
 impl DriverInput {
@@ -43,7 +81,8 @@ impl DriverInput {
         let bad = !(self.throttle.is_finite()
             && self.brake.is_finite()
             && self.steer.is_finite()
-            && self.handbrake.is_finite());
+            && self.handbrake.is_finite()
+            && self.clutch.is_finite());
         let c = |v: f32, lo: f32| if v.is_finite() { v.clamp(lo, 1.0) } else { 0.0 };
         (
             DriverInput {
@@ -52,6 +91,9 @@ impl DriverInput {
                 steer: c(self.steer, -1.0),
                 handbrake: c(self.handbrake, 0.0),
                 selector: self.selector,
+                clutch: c(self.clutch, 0.0),
+                engine_off: self.engine_off,
+                assists: self.assists,
             },
             bad,
         )

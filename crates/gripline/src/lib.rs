@@ -84,11 +84,11 @@ pub mod weight;
 pub use drivetrain::{DrivetrainState, Gear};
 pub use error::{LoadError, SpecError};
 pub use frame::{Axle, Corner};
-pub use input::{DriverInput, Selector};
+pub use input::{Assists, DriverInput, Selector};
 pub use load::{load_car_file, load_car_str};
 pub use spec::CarSpec;
 pub use step::{
-    step, Anchor, Car, CarState, ChassisState, Faults, ForceAtPoint, Sensed, StepOutput, Telemetry,
-    WheelContact, WheelState, WheelTelemetry,
+    step, Anchor, Car, CarState, ChassisState, Faults, ForceAtPoint, Forces, Sensed, StepOutput,
+    Telemetry, WheelContact, WheelState, WheelTelemetry,
 };
 pub use valid::{ValidCarSpec, MAX_CAR_FILE_BYTES, RAD_S_PER_RPM, STANDARD_GRAVITY};

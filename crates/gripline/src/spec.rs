@@ -43,9 +43,12 @@ pub struct CarSpec {
     /// Brake and handbrake capacity.
     #[serde(default)]
     pub brakes: BrakeSpec,
-    /// Aerodynamic drag.
+    /// Aerodynamic drag and lift.
     #[serde(default)]
     pub aero: AeroSpec,
+    /// Driver assists the car has: ABS, traction control, stability control.
+    #[serde(default)]
+    pub assists: AssistSpec,
     /// Numerical settings of the step (substepping, low-speed friction).
     #[serde(default)]
     pub simulation: SimulationSpec,
@@ -70,6 +73,7 @@ impl Default for CarSpec {
             drivetrain: DrivetrainSpec::default(),
             brakes: BrakeSpec::default(),
             aero: AeroSpec::default(),
+            assists: AssistSpec::default(),
             simulation: SimulationSpec::default(),
             published: None,
         }
@@ -141,8 +145,9 @@ pub struct ChassisSpec {
     /// Moment of inertia about the longitudinal axis, roll (kg·m²). Default: the paper's box, eq. 3.1.7.
     #[serde(default)]
     pub roll_inertia_kg_m2: Option<f32>,
-    /// Clamp on the longitudinal weight transfer ΔW_long of eq. 4.1.8 (N). Default: the lighter
-    /// axle's static load, so no axle is ever unloaded below zero by the transfer.
+    /// Game assist: clamp on the longitudinal weight transfer ΔW_long of eq. 4.1.8 (N). Default:
+    /// none, the transfer is what the tyre forces and the centre of gravity's height make it.
+    /// Lower it for a car that pitches less than physics says.
     #[serde(default)]
     pub max_longitudinal_transfer_n: Option<f32>,
     /// While no wheel touches the ground, gravity acts as if the centre of mass were this far lower
@@ -191,6 +196,11 @@ pub struct AxleSpec {
     /// Ackermann, the inner wheel steers more). Road cars: about 0.5.
     #[serde(default)]
     pub ackermann: f32,
+    /// Spin inertia of one wheel with its tyre, brake disc and hub (kg·m²). Default
+    /// 12.5·r² (1.2 kg·m² for a 0.31 m wheel: a 25 kg wheel and tyre with its radius of gyration
+    /// at 0.7·r). Road cars 0.8–1.7. Raise it and the wheels spin up and lock more slowly.
+    #[serde(default)]
+    pub wheel_inertia_kg_m2: Option<f32>,
 }
 
 impl AxleSpec {
@@ -200,6 +210,7 @@ impl AxleSpec {
             wheel_radius_m: 0.31,
             max_steer_deg: Some(35.0),
             ackermann: 0.0,
+            wheel_inertia_kg_m2: None,
         }
     }
     fn default_rear() -> Self {
@@ -208,6 +219,7 @@ impl AxleSpec {
             wheel_radius_m: 0.31,
             max_steer_deg: Some(0.0),
             ackermann: 0.0,
+            wheel_inertia_kg_m2: None,
         }
     }
 }
@@ -249,10 +261,18 @@ pub struct SuspensionSpec {
     /// Default 0.3 when no damping is given.
     #[serde(default)]
     pub damping_ratio: Option<f32>,
-    /// Clamp on this axle's lateral weight transfer ΔW_lat of eq. 4.1.9 (N). Default: one wheel's
-    /// static load, so the inner wheel is never pushed below zero load. Lower it for less body roll.
+    /// Game assist: clamp on this axle's lateral weight transfer ΔW_lat of eq. 4.1.9 (N).
+    /// Default: none, the transfer is what the tyre forces, the centre of gravity's height and
+    /// the springs and anti-roll bars make it. One wheel's static load keeps the inner wheel
+    /// from ever lifting.
     #[serde(default)]
     pub max_lateral_transfer_n: Option<f32>,
+    /// Anti-roll bar rate at the wheel (N/m): the bar pushes the more compressed wheel of this
+    /// axle down (and the other up) by this rate times the difference in compression. 0 = no bar.
+    /// Road cars 10 000–40 000 front. More on an axle moves the car's balance away from it: a
+    /// stiffer front bar adds understeer.
+    #[serde(default)]
+    pub anti_roll_bar_n_per_m: f32,
     /// Rate of the bump stop beyond full bump (N/m). Default: 10 × the wheel rate.
     #[serde(default)]
     pub bump_stop_n_per_m: Option<f32>,
@@ -282,12 +302,13 @@ impl Default for SuspensionSpec {
             rebound_damping_n_s_per_m: None,
             damping_ratio: None,
             max_lateral_transfer_n: None,
+            anti_roll_bar_n_per_m: 0.0,
             bump_stop_n_per_m: None,
         }
     }
 }
 
-/// The lateral force curve of a tyre.
+/// The lateral force curve of a tyre (the longitudinal curve is always a Magic Formula).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum TyreModel {
@@ -320,20 +341,45 @@ pub struct TyreSpec {
     /// Shape factor C of the `magic_formula` model (1.3–1.5 for lateral force). Ignored by `linear`.
     #[serde(default = "default_shape")]
     pub shape_factor: f32,
+    /// Curvature factor E of the `magic_formula` lateral curve (−2..1; 0 = the plain sine
+    /// shape, negative moves the peak to larger slip angles and sharpens it). Ignored by `linear`.
+    #[serde(default)]
+    pub curvature: f32,
     /// Load sensitivity: μ = max_grip·(W/nominal_load)^this. Real tyres −0.1 to −0.3 (μ falls
     /// ≈13 % per doubling of load at −0.2); 0 makes grip proportional to load, as in the paper.
     #[serde(default = "default_load_sensitivity")]
     pub load_sensitivity: f32,
-    /// Load at which `max_grip` is measured (N).
-    #[serde(default = "default_nominal_load")]
-    pub nominal_load_n: f32,
+    /// Load at which `max_grip` is measured (N). Default: this axle's static wheel load, so a
+    /// light car on its own tyres gets its rated grip just as a heavy one does.
+    #[serde(default)]
+    pub nominal_load_n: Option<f32>,
+    /// Peak friction coefficient along the tyre (driving and braking). Default: 1.15 ×
+    /// `max_grip`, the mean ratio of two published passenger-tyre sets (Pacejka's MF6.1
+    /// 205/60R15: 1.19; the ADAMS-handbook set: 1.12).
+    #[serde(default)]
+    pub longitudinal_grip: Option<f32>,
+    /// Longitudinal slip stiffness per unit load C_κ/F_z: force per load per unit slip ratio.
+    /// Passenger tyres 15–25, typical 20. Raise it and the tyre reaches its peak at less slip.
+    #[serde(default = "default_long_stiffness")]
+    pub longitudinal_stiffness_per_unit_slip: f32,
+    /// Shape factor C of the longitudinal Magic Formula curve (1.0–1.9; typical 1.65). Higher
+    /// falls off more past the peak: the tyre loses more grip when it spins or locks.
+    #[serde(default = "default_long_shape")]
+    pub longitudinal_shape_factor: f32,
+    /// Curvature factor E of the longitudinal curve (−2..1; default 0).
+    #[serde(default)]
+    pub longitudinal_curvature: f32,
+}
+
+fn default_long_stiffness() -> f32 {
+    20.0
+}
+fn default_long_shape() -> f32 {
+    1.65
 }
 
 fn default_load_sensitivity() -> f32 {
     -0.2
-}
-fn default_nominal_load() -> f32 {
-    4000.0
 }
 
 fn default_grip() -> f32 {
@@ -357,8 +403,13 @@ impl Default for TyreSpec {
             pressure_bar: default_pressure(),
             model: TyreModel::Linear,
             shape_factor: default_shape(),
+            curvature: 0.0,
             load_sensitivity: default_load_sensitivity(),
-            nominal_load_n: default_nominal_load(),
+            nominal_load_n: None,
+            longitudinal_grip: None,
+            longitudinal_stiffness_per_unit_slip: default_long_stiffness(),
+            longitudinal_shape_factor: default_long_shape(),
+            longitudinal_curvature: 0.0,
         }
     }
 }
@@ -378,16 +429,34 @@ pub struct EngineSpec {
     /// Fuel comes back this far below the redline (rpm).
     #[serde(default = "default_hysteresis")]
     pub limiter_hysteresis_rpm: f32,
-    /// Engine speed a slipping clutch holds at full throttle while the car launches (rpm).
-    /// Default: the speed of peak torque. At part throttle it scales down toward idle.
+    /// Engine speed at which the automatic clutch (see `anti_stall`) is fully closed (rpm): at
+    /// a full-throttle launch the engine revs to about here while the clutch slips. Default: the
+    /// speed of peak torque.
     #[serde(default)]
     pub launch_rpm: Option<f32>,
+    /// Rotating inertia of the engine with its flywheel and clutch (kg·m²). Typical 0.1–0.3
+    /// (a light sports engine 0.1, a big V8 with a dual-mass flywheel 0.3). Sets how fast the
+    /// engine revs in neutral and how much it resists a change of wheel speed in gear.
+    #[serde(default = "default_engine_inertia")]
+    pub inertia_kg_m2: f32,
+    /// Torque the clutch passes before it slips (N·m at the engine). Default: 1.5 × peak torque.
+    #[serde(default)]
+    pub clutch_torque_nm: Option<f32>,
+    /// An automatic clutch that opens as the engine falls toward idle and closes as it revs
+    /// toward `launch_rpm`, so the engine never stalls (as an automatic's torque converter or a
+    /// game's auto-clutch). Off: the clutch pedal alone sets the clutch, and letting it out too
+    /// fast at a standstill stalls the engine (it restarts with the pedal pressed or in neutral).
+    #[serde(default = "default_true")]
+    pub anti_stall: bool,
     /// Friction torque of the engine at the redline with the throttle closed (N·m), growing
     /// linearly with speed: engine braking. 0 turns it off (as in the paper).
     #[serde(default)]
     pub engine_brake_torque_nm: f32,
 }
 
+fn default_engine_inertia() -> f32 {
+    0.2
+}
 fn default_idle() -> f32 {
     800.0
 }
@@ -409,6 +478,9 @@ impl Default for EngineSpec {
             redline_rpm: Some(6500.0),
             limiter_hysteresis_rpm: default_hysteresis(),
             launch_rpm: None,
+            inertia_kg_m2: default_engine_inertia(),
+            clutch_torque_nm: None,
+            anti_stall: true,
             engine_brake_torque_nm: 30.0,
         }
     }
@@ -491,7 +563,7 @@ pub enum Layout {
     Awd,
 }
 
-/// Drivetrain layout. Each driven axle splits its torque equally left/right (open differential, eq. 2.1.1).
+/// Drivetrain layout and differentials.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DrivetrainSpec {
@@ -501,6 +573,68 @@ pub struct DrivetrainSpec {
     /// AWD only: share of the torque sent to the front axle (0..1).
     #[serde(default = "default_front_share")]
     pub front_torque_share: f32,
+    /// The front axle's differential (used when the front is driven).
+    #[serde(default)]
+    pub front_differential: DifferentialSpec,
+    /// The rear axle's differential (used when the rear is driven).
+    #[serde(default)]
+    pub rear_differential: DifferentialSpec,
+    /// AWD only: the centre differential between the axles.
+    #[serde(default)]
+    pub centre_differential: DifferentialSpec,
+}
+
+/// How a differential lets its two outputs turn at different speeds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DifferentialKind {
+    /// Equal torque to both sides whatever their speeds (eq. 2.1.1): a wheel on ice spins and
+    /// the other gets no more torque than it.
+    #[default]
+    Open,
+    /// Clutch-pack limited slip: up to `preload_nm` + lock × input torque is passed from the
+    /// faster to the slower side before the two slip.
+    LimitedSlip,
+    /// Both sides turn together (a spool).
+    Locked,
+}
+
+/// One differential.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DifferentialSpec {
+    /// `"open"`, `"limited_slip"` or `"locked"`.
+    #[serde(default)]
+    pub kind: DifferentialKind,
+    /// `limited_slip`: locking torque with no drive torque (N·m). Typical 30–100.
+    #[serde(default)]
+    pub preload_nm: f32,
+    /// `limited_slip`: locking torque per N·m of input torque under power (0..1). Clutch packs
+    /// 0.2–0.6 (a 2:1 torque bias is 0.33).
+    #[serde(default = "default_power_lock")]
+    pub power_lock: f32,
+    /// `limited_slip`: the same while the engine brakes (0..1). A 1.5-way diff has about half
+    /// the power lock, a 1-way 0.
+    #[serde(default = "default_coast_lock")]
+    pub coast_lock: f32,
+}
+
+fn default_power_lock() -> f32 {
+    0.4
+}
+fn default_coast_lock() -> f32 {
+    0.2
+}
+
+impl Default for DifferentialSpec {
+    fn default() -> Self {
+        Self {
+            kind: DifferentialKind::Open,
+            preload_nm: 0.0,
+            power_lock: default_power_lock(),
+            coast_lock: default_coast_lock(),
+        }
+    }
 }
 
 fn default_front_share() -> f32 {
@@ -512,6 +646,9 @@ impl Default for DrivetrainSpec {
         Self {
             layout: Layout::Rwd,
             front_torque_share: default_front_share(),
+            front_differential: DifferentialSpec::default(),
+            rear_differential: DifferentialSpec::default(),
+            centre_differential: DifferentialSpec::default(),
         }
     }
 }
@@ -553,8 +690,8 @@ impl Default for BrakeSpec {
 }
 
 /// Aerodynamic drag (paper §2.4): either C_d, frontal area and air density (eq. 2.1.8) or the
-/// lumped constant C_drag (eq. 2.1.9), not both.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+/// lumped constant C_drag (eq. 2.1.9), not both; and lift (negative: downforce).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AeroSpec {
     /// Drag coefficient C_d. Default 0.30 (modern car).
@@ -569,6 +706,51 @@ pub struct AeroSpec {
     /// Lumped drag constant C_drag of eq. 2.1.9 (kg/m): F = −C_drag·v·|v|.
     #[serde(default)]
     pub drag_constant_kg_per_m: Option<f32>,
+    /// Lift coefficient C_L on the frontal area (positive lifts, negative presses the car down):
+    /// F = ½·ρ·C_L·A·v². Road cars 0 to +0.3, track cars with wings −0.4 and below. Default 0.
+    #[serde(default)]
+    pub lift_coefficient: f32,
+    /// Share of the lift (or downforce) on the front axle (0..1). Default 0.5.
+    #[serde(default = "default_half")]
+    pub lift_front_share: f32,
+}
+
+fn default_half() -> f32 {
+    0.5
+}
+
+impl Default for AeroSpec {
+    fn default() -> Self {
+        Self {
+            drag_coefficient: None,
+            frontal_area_m2: None,
+            air_density_kg_m3: None,
+            drag_constant_kg_per_m: None,
+            lift_coefficient: 0.0,
+            lift_front_share: default_half(),
+        }
+    }
+}
+
+/// Driver assists, each off unless the car has it. A game can switch each off at run time
+/// through [`DriverInput::assists`](crate::DriverInput::assists).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct AssistSpec {
+    /// Anti-lock brakes: each wheel's brake is released as far as needed to keep its slip ratio
+    /// at the tyre's peak (above walking pace).
+    #[serde(default)]
+    pub abs: bool,
+    /// Traction control: the throttle is cut while a driven wheel spins past the tyre's peak slip.
+    #[serde(default)]
+    pub tcs: bool,
+    /// Stability control: one wheel is braked against a yaw rate that departs from the one the
+    /// steering asks for (the outer front against oversteer, the inner rear against understeer).
+    #[serde(default)]
+    pub esc: bool,
+    /// Slip ratio ABS and TCS aim at. Default: the tyre's own peak at its load.
+    #[serde(default)]
+    pub target_slip: Option<f32>,
 }
 
 /// Numerical settings. The defaults hold from 1/30 s to 1/1000 s; change them only to trade accuracy for speed.

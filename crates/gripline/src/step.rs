@@ -4,37 +4,52 @@
 //! # How a step works
 //!
 //! The host senses (chassis pose and velocities, one optional [`WheelContact`] per wheel). The
-//! step splits `dt` into substeps of at most `simulation.max_substep_s` and in each:
+//! step splits `dt` into substeps of at most `simulation.max_substep_s`, and each substep runs
+//! these stages in this order:
 //!
-//! 1. **Suspension** (paper §4.3): spring + damper, measured along the body's up axis and pushing
-//!    along the ground normal at each hard point; at full bump a rigid, inelastic bump stop (a
-//!    push-only contact row). Their push is the wheel's load W.
-//! 2. **Drivetrain** (§4.1–4.2): engine speed from the driven wheels, launch, limiter, gearbox,
-//!    torque curve, wheel torque (eq. 4.1.3) split by the layout.
-//! 3. **Tyres** (§2.1–2.3, §3.1–3.2, §5.4): per wheel a longitudinal row (drive force T/r, plus
-//!    brake and rolling resistance as a resistance that can stop the wheel but never reverse it)
-//!    and a lateral row (the slip-angle force of eq. 3.1.2–3.1.3, blended to static friction
-//!    below walking speed), solved as velocity constraints against the velocity the car would
-//!    have after gravity, springs and drag this substep, inside a friction circle of μ·W, starting
-//!    from the last substep's forces. This is the paper's low-speed friction intent made
-//!    independent of the time step.
-//! 4. **Weight transfer** (§4.4): the tyre forces act at the centre of gravity's height; the
-//!    moment they would have had at the ground is applied as the clamped load transfer of eqs.
-//!    4.1.8–4.1.9, a couple of vertical forces at the hard points, so the body squats, dives
-//!    and rolls and the springs carry the transferred load.
-//! 5. **Drag** (§2.4) at the centre of gravity; gravity from the host.
+//! 1. **Suspension** ([`suspension_stage`], paper §4.3): spring + damper + anti-roll bar,
+//!    measured along the body's up axis and pushing along the ground normal at each hard point;
+//!    aerodynamic drag and lift. Their push is the wheel's load W. At full bump a rigid,
+//!    inelastic bump stop ([`bump_stop_stage`], a push-only contact row).
+//! 2. **Tyre kinematics** ([`tyre_setup`], §3.1 and the combined-slip tyre): per wheel the slip
+//!    ratio from the wheel's own spin ω and the slip angle from the contact velocity, the
+//!    combined-slip force they ask for, brake and drive capacities; traction and stability
+//!    control act on the throttle and the brakes from these slips.
+//! 3. **Drivetrain** ([`DrivetrainState::plan`], §4.1–4.2): gear, clutch capacity, engine torque,
+//!    and whether the engine's inertia rides on the driven wheels (clutch locked).
+//! 4. **Static anchor** ([`anchor_stage`], §5.4 at the position level): a car whose tyres all
+//!    stand still holds on to its pose.
+//! 5. **Solve** ([`solve_stage`]): one projected Gauss–Seidel solve of the chassis, the four
+//!    wheel spins and the differentials. Each tyre has a longitudinal row that couples the
+//!    contact patch to the rim (the wheel's inertia, and the engine's through a locked clutch,
+//!    are in the row's effective mass) and a lateral row; both are soft constraints whose
+//!    compliance is the tyre curve's secant at the substep's slip, so the force is the curve's
+//!    at the slip the solve ends on (implicit: stable at 1/30 s, no C_κ·κ applied explicitly),
+//!    inside a friction ellipse. Brakes are Coulomb friction on the wheel's spin, solved
+//!    together with the tyre row, so a braked wheel locks and a locked wheel holds the car by
+//!    static friction up to μ·W. Locked and limited-slip differentials are rows between the
+//!    wheels.
+//! 6. **Spin and engine** ([`DrivetrainState::finish`]): the wheels keep their solved spin; the
+//!    engine follows them or slips.
+//! 7. **Weight transfer** ([`transfer_stage`], §4.4): the tyre forces act at the centre of
+//!    gravity's height; the moment they would have had at the ground is applied as a couple of
+//!    vertical forces at the hard points, so the body squats, dives and rolls and the springs
+//!    (and bars) carry the transferred load. The clamps of eqs. 4.1.8–4.1.9 are an optional game
+//!    assist, off by default.
 //!
-//! The result is both the forces at points (for a host that applies forces or impulses) and
-//! the final linear and angular velocity (the paper's hand-off, §1.2 and §3.3).
+//! Gravity is the host's. The result is both the forces at points (for a host that applies
+//! forces or impulses) and the final linear and angular velocity (the paper's hand-off, §1.2
+//! and §3.3).
 
 use glam::{Mat3A, Quat, Vec3, Vec3A};
 
-use crate::drivetrain::{DrivetrainState, Gear};
+use crate::drivetrain::{DrivePlan, DrivetrainState, Gear};
 use crate::fastmath::{atan, exp, sin_cos, wrap_angle};
 use crate::forces::rolling_resistance_coefficient;
 use crate::frame::{Axle, Corner, FORWARD, RIGHT, UP};
 use crate::input::DriverInput;
-use crate::tyre::{lateral_mu, slip_angle};
+use crate::spec::DifferentialKind;
+use crate::tyre::combined_force;
 use crate::valid::ValidCarSpec;
 use crate::weight::{lateral_transfer, longitudinal_transfer};
 
@@ -114,12 +129,12 @@ pub struct ForceAtPoint {
 /// Runtime state of one wheel.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WheelState {
-    /// Spin rate (rad/s, positive rolling forward).
+    /// Spin rate ω (rad/s, positive rolling forward): integrated, not derived from the ground.
     pub spin: f32,
     /// Accumulated rotation angle for visuals (rad, wrapped to 0..2π).
     pub rotation: f32,
-    /// The tyre solver's last longitudinal resistance force (N, brake + rolling + static
-    /// hold, along the wheel's heading): where the next substep's solve starts (warm start).
+    /// The tyre solver's last longitudinal force (N, along the wheel's heading): where the
+    /// next substep's solve starts (warm start).
     pub solver_long_n: f32,
     /// The tyre solver's last lateral force (N): where the next substep's solve starts.
     pub solver_lat_n: f32,
@@ -178,22 +193,33 @@ pub struct WheelTelemetry {
     pub load_n: f32,
     /// Slip angle α (rad, positive: the wheel points left of its travel).
     pub slip_angle_rad: f32,
+    /// Slip ratio κ = (ω·r − v)/|v| (positive: the wheel turns faster than the ground moves
+    /// under it, driving; −1: locked). Below `simulation.slip_speed_m_s` the divisor is that speed.
+    pub slip_ratio: f32,
     /// Tyre force along the wheel's heading (N, positive forward).
     pub longitudinal_force_n: f32,
     /// Tyre force across the wheel (N, positive left).
     pub lateral_force_n: f32,
+    /// Share of the tyre's grip in use: the force over its friction ellipse (0..=1).
+    pub grip_used: f32,
     /// Compression from rest (m, positive = compressed).
     pub compression_m: f32,
     /// Suspension length, hard point to wheel centre (m).
     pub length_m: f32,
     /// Road-wheel angle (rad, positive left).
     pub steer_rad: f32,
-    /// Spin rate (rad/s).
+    /// Spin rate ω (rad/s).
     pub spin_rad_s: f32,
     /// Rotation angle for visuals (rad).
     pub rotation_rad: f32,
-    /// The tyre force is at the friction circle: the tyre slides.
+    /// The tyre force is at the friction ellipse: the tyre slides.
     pub sliding: bool,
+    /// The brake holds the wheel still while the car moves (locked wheel).
+    pub locked: bool,
+    /// ABS released this wheel's brake this step.
+    pub abs_active: bool,
+    /// Stability control braked this wheel this step.
+    pub esc_active: bool,
 }
 
 /// What a step reports.
@@ -203,29 +229,35 @@ pub struct Telemetry {
     pub speed_m_s: f32,
     /// Engine speed (rad/s); `engine::rpm` converts.
     pub engine_speed_rad_s: f32,
-    /// Engine torque (N·m).
+    /// Net engine torque at the crank (N·m): combustion less friction.
     pub engine_torque_nm: f32,
+    /// The engine runs.
+    pub engine_running: bool,
     /// Engaged gear.
     pub gear: Gear,
     /// A shift is in progress.
     pub shifting: bool,
     /// The rev limiter cuts fuel.
     pub limiter: bool,
-    /// The clutch slips (launch).
+    /// The clutch slips or is open (launch, shift, pedal, idle).
     pub clutch_slipping: bool,
-    /// Throttle, brake, steer and handbrake as used (after clamping).
+    /// Traction control cut the throttle this step.
+    pub tcs_active: bool,
+    /// Throttle, brake, steer, handbrake and clutch as used (after clamping).
     pub input: DriverInput,
-    /// Body-frame acceleration from tyres and drag (m/s²): x right, y up, z backward.
+    /// Body-frame acceleration from tyres and aero (m/s²): x right, y up, z backward.
     pub acceleration_body: Vec3,
     /// Longitudinal weight transfer ΔW_long (N, positive to the rear).
     pub longitudinal_transfer_n: f32,
     /// Lateral weight transfer ΔW_lat per axle (N, positive to the left).
     pub lateral_transfer_n: [f32; 2],
+    /// Aerodynamic lift on the car (N, negative: downforce).
+    pub lift_n: f32,
     /// Wheels on the ground.
     pub grounded_wheels: u8,
     /// Substeps this step used.
     pub substeps: u32,
-    /// Most tyre-solver iterations any substep needed (at most `simulation.solver_iterations`).
+    /// Most solver iterations any substep needed (at most `simulation.solver_iterations`).
     pub solver_iterations: u32,
     /// Per-wheel values, in [`Corner`] order.
     pub wheels: [WheelTelemetry; 4],
@@ -233,8 +265,19 @@ pub struct Telemetry {
     pub faults: Faults,
 }
 
-/// The tyre solver stops when no wheel's impulses changed the contact velocity by more than
-/// this in an iteration (m/s): 0.01 mm/s, far below anything a car or a player can notice.
+impl Telemetry {
+    /// ABS released some wheel's brake this step.
+    pub fn abs_active(&self) -> bool {
+        self.wheels.iter().any(|w| w.abs_active)
+    }
+    /// Stability control braked some wheel this step.
+    pub fn esc_active(&self) -> bool {
+        self.wheels.iter().any(|w| w.esc_active)
+    }
+}
+
+/// The tyre solver stops when no row's impulse changed its velocity by more than this in an
+/// iteration (m/s or rad/s·m): 0.01 mm/s, far below anything a car or a player can notice.
 const SOLVER_TOLERANCE: f32 = 1.0e-5;
 /// Fastest a bump stop pushes an overlap back out (m/s).
 const BUMP_STOP_SPEED: f32 = 0.5;
@@ -244,16 +287,50 @@ const ANCHOR_TIME: f32 = 0.1;
 const ANCHOR_SPEED: f32 = 1.0e-3;
 /// A tyre that has slid this far from its anchor lets go of it (m).
 const ANCHOR_RELEASE: f32 = 0.05;
+/// ABS and stability control act above this forward speed (m/s): walking pace.
+const ASSIST_MIN_SPEED: f32 = 2.0;
+/// Traction control's throttle cut per second while its brakes hold a spinning wheel, and the
+/// throttle's recovery per second after; the cut never goes below 20 % of the pedal.
+const TCS_CUT_RATE: f32 = 3.0;
+const TCS_RECOVER_RATE: f32 = 3.0;
+/// Stability control: yaw-rate error (rad/s) at which the braked wheel gets its full brake
+/// torque, the dead band below which it does nothing, and the characteristic speed of the
+/// reference yaw rate v·δ/(L·(1 + (v/v_ch)²)) (m/s).
+const ESC_FULL_ERROR: f32 = 0.5;
+const ESC_DEAD_BAND: f32 = 0.06;
+const ESC_CHARACTERISTIC_SPEED: f32 = 25.0;
+/// Brake impulse that stands for "holds whatever the tyre can take" (N·m·s): Park.
+const HOLD_IMPULSE: f32 = 1.0e9;
 
-/// Forces at points: suspension + weight-transfer couple at the four hard points, the four tyre
-/// forces, and drag at the centre of gravity.
-pub const FORCE_COUNT: usize = 9;
+/// The forces a step applies, by what makes them. World space; gravity excluded.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Forces {
+    /// Suspension (spring, damper, bar, bump stop) and weight-transfer couple, at the hard points.
+    pub suspension: [ForceAtPoint; 4],
+    /// Tyre forces at the contact patches (at the hard points for a wheel in the air: zero).
+    pub tyres: [ForceAtPoint; 4],
+    /// Aerodynamic drag at the centre of gravity.
+    pub drag: ForceAtPoint,
+    /// Aerodynamic lift or downforce at the front and rear axles.
+    pub lift: [ForceAtPoint; 2],
+}
+
+impl Forces {
+    /// Every force, in a fixed order (suspension, tyres, drag, lift).
+    pub fn iter(&self) -> impl Iterator<Item = &ForceAtPoint> {
+        self.suspension
+            .iter()
+            .chain(self.tyres.iter())
+            .chain(std::iter::once(&self.drag))
+            .chain(self.lift.iter())
+    }
+}
 
 /// The result of a step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepOutput {
     /// Mean forces over the step (gravity excluded; the host applies it).
-    pub forces: [ForceAtPoint; FORCE_COUNT],
+    pub forces: Forces,
     /// A pure torque besides the forces (N·m): the airborne righting torque (paper §6).
     pub torque_world: Vec3,
     /// Linear velocity after the step, gravity included (m/s): the paper's hand-off.
@@ -367,6 +444,10 @@ impl Row {
     }
 }
 
+fn finite3(v: Vec3) -> bool {
+    v.is_finite()
+}
+
 #[derive(Clone, Copy, Default)]
 struct WheelFrame {
     grounded: bool,
@@ -382,8 +463,677 @@ struct WheelFrame {
     steer: f32,
 }
 
-fn finite3(v: Vec3) -> bool {
-    v.is_finite()
+/// The chassis as the substeps see it: pose, axes and mass properties, constant over a step.
+struct Body {
+    m: f32,
+    inv_m: f32,
+    inv_i: Mat3A,
+    r_mat: Mat3A,
+    rot: Quat,
+    up: Vec3A,
+    fwd: Vec3A,
+    right: Vec3A,
+    cog: Vec3A,
+    g_mag: f32,
+}
+
+/// What the suspension stage found this substep.
+#[derive(Default)]
+struct Suspension {
+    load: [f32; 4],
+    grounded: [bool; 4],
+    /// Suspension length of each wheel in contact.
+    lengths: [Option<f32>; 4],
+    count: u8,
+    /// Sum of the suspension and aero forces on the body and their torque about the centre of gravity.
+    force: Vec3A,
+    torque: Vec3A,
+}
+
+/// One wheel's rows in the solve.
+#[derive(Clone, Copy, Default)]
+struct TyreRows {
+    /// Touches the ground: the tyre rows act.
+    active: bool,
+    long: Row,
+    lat: Row,
+    /// Compliance of each row (velocity per impulse, 1/kg): the curve's secant at this slip.
+    gamma_long: f32,
+    gamma_lat: f32,
+    /// Friction ellipse's half-axes (impulse, N·s).
+    limit_long: f32,
+    limit_lat: f32,
+    /// Accumulated impulses: tyre along and across, brake on the spin.
+    long_imp: f32,
+    lat_imp: f32,
+    brake_imp: f32,
+    /// Brake impulse bounds and the spin it holds the wheel at while it can (rad/s).
+    brake_lo: f32,
+    brake_hi: f32,
+    brake_target: f32,
+    radius: f32,
+    /// ABS sets the brake's target (and may release it).
+    abs: bool,
+    /// Traction control brakes this driven wheel at its target slip.
+    tcs: bool,
+    /// The brakes' own capacity (pedal, handbrake, rolling resistance, holds; N·m·s).
+    brake_cap: f32,
+}
+
+/// The wheels' spin mobility: Δω = W·τ for a torque impulse τ on the wheels. Diagonal 1/I_w,
+/// plus, with the clutch locked, the engine's inertia I_e·G² on the drive shares s:
+/// M = diag(I_w) + I_e·G²·s·sᵀ, inverted by Sherman–Morrison. An open differential is exactly
+/// this: equal torque to both sides, the engine's inertia only in their mean speed.
+fn mobility(spec: &ValidCarSpec, plan: &DrivePlan) -> [[f32; 4]; 4] {
+    let mut w = [[0.0f32; 4]; 4];
+    let mut q = [0.0f32; 4];
+    let mut sq = 0.0;
+    for c in Corner::ALL {
+        let i = c.index();
+        let inv = spec.axles[c.axle().index()].inv_wheel_inertia;
+        w[i][i] = inv;
+        q[i] = spec.drive_share[i] * inv;
+        sq += spec.drive_share[i] * q[i];
+    }
+    if plan.locked && plan.ratio != 0.0 {
+        let c = spec.engine.inertia * plan.ratio * plan.ratio;
+        let f = c / (1.0 + c * sq);
+        for i in 0..4 {
+            for j in 0..4 {
+                w[i][j] -= f * q[i] * q[j];
+            }
+        }
+    }
+    w
+}
+
+#[inline]
+fn apply_spin(spins: &mut [f32; 4], w: &[[f32; 4]; 4], i: usize, tau: f32) {
+    for j in 0..4 {
+        spins[j] += w[j][i] * tau;
+    }
+}
+
+fn smoothstep(x: f32) -> f32 {
+    let t = x.clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// Stage 1: springs, dampers, anti-roll bars (eqs. 4.1.4–4.1.6) and aero lift, as forces on
+/// the body; their push along the ground normal is each wheel's load.
+#[allow(clippy::too_many_arguments)]
+fn suspension_stage(
+    spec: &ValidCarSpec,
+    frames: &[WheelFrame; 4],
+    length_offset: &[f32; 4],
+    v: Vec3A,
+    w: Vec3A,
+    imp_hp: &mut [Vec3A; 4],
+    wheel_tel: &mut [WheelTelemetry; 4],
+    h: f32,
+) -> Suspension {
+    let mut s = Suspension::default();
+    let mut compression = [0.0f32; 4];
+    let mut rates = [0.0f32; 4];
+    for corner in Corner::ALL {
+        let i = corner.index();
+        let fr = &frames[i];
+        let a = &spec.axles[corner.axle().index()];
+        let length = (fr.base_length + length_offset[i]).max(0.0);
+        wheel_tel[i].steer_rad = fr.steer;
+        compression[i] = -a.droop_travel;
+        if !fr.grounded || length > a.rest_length + a.droop_travel + 1e-4 {
+            wheel_tel[i].length_m = a.rest_length + a.droop_travel;
+            wheel_tel[i].compression_m = -a.droop_travel;
+            continue;
+        }
+        let v_hp = v + w.cross(fr.r_hp) - fr.ground_v;
+        // Rate of change of the length along the ray: (n·v)/(n·up), positive extending.
+        rates[i] = fr.normal.dot(v_hp) / fr.up_dot_n;
+        s.lengths[i] = Some(length);
+        compression[i] = a.rest_length - length;
+    }
+    for corner in Corner::ALL {
+        let i = corner.index();
+        let Some(length) = s.lengths[i] else {
+            continue;
+        };
+        let fr = &frames[i];
+        let a = &spec.axles[corner.axle().index()];
+        let other = i ^ 1;
+        // Past full bump the bump stop takes over; spring and bar stop growing there.
+        let own = compression[i].min(a.bump_travel);
+        let bar = a.anti_roll * (own - compression[other].min(a.bump_travel));
+        let spring = a.static_load + crate::suspension::spring_force(a.spring, own) + bar;
+        let c = if rates[i] > 0.0 {
+            a.rebound_damping
+        } else {
+            a.bump_damping
+        };
+        let force = crate::suspension::suspension_force(
+            spring,
+            crate::suspension::damper_force(c, rates[i]),
+        )
+        .max(0.0);
+        s.load[i] = force;
+        s.grounded[i] = force > 0.0;
+        s.count += s.grounded[i] as u8;
+        // The ground pushes along its normal: a pitched or rolled body then gets no
+        // horizontal push from its own springs (which would make a free-rolling car creep).
+        let fv = fr.normal * force;
+        s.force += fv;
+        s.torque += fr.r_hp.cross(fv);
+        imp_hp[i] += fv * h;
+        wheel_tel[i].length_m = length;
+        wheel_tel[i].compression_m = compression[i];
+    }
+    s
+}
+
+/// Aerodynamic lift (negative: downforce) at the axles, along the body's up axis.
+fn lift_forces(spec: &ValidCarSpec, body: &Body, v: Vec3A) -> [(Vec3A, Vec3A); 2] {
+    let vf = v.dot(body.fwd);
+    let total = spec.lift_k * vf * vf;
+    let mid = |a: usize| {
+        (body.r_mat * Vec3A::from(spec.hardpoints[2 * a])
+            + body.r_mat * Vec3A::from(spec.hardpoints[2 * a + 1]))
+            * 0.5
+    };
+    [
+        (body.up * (total * spec.lift_front), mid(0)),
+        (body.up * (total * (1.0 - spec.lift_front)), mid(1)),
+    ]
+}
+
+/// Stage 1b: bump stops. At full bump a wheel's suspension is a rigid, inelastic stop, solved
+/// as a push-only contact along the ground normal at the hard point. A wheel that would pass
+/// full bump this substep is stopped there (whatever its speed: a 2 m drop at 30 Hz lands like
+/// one at 1000 Hz, it does not fire the car back up), and an overlap past it is pushed back out
+/// by the bump-stop stiffness, at most at BUMP_STOP_SPEED.
+#[allow(clippy::too_many_arguments)]
+fn bump_stop_stage(
+    spec: &ValidCarSpec,
+    body: &Body,
+    frames: &[WheelFrame; 4],
+    susp: &mut Suspension,
+    vp: &mut Vec3A,
+    wp: &mut Vec3A,
+    imp_hp: &mut [Vec3A; 4],
+    h: f32,
+) {
+    let inv_h = 1.0 / h;
+    let mut stops = [Row::default(); 4];
+    let mut stop_imp = [0.0f32; 4];
+    let mut any_stop = false;
+    for corner in Corner::ALL {
+        let i = corner.index();
+        let a = &spec.axles[corner.axle().index()];
+        let min_len = a.rest_length - a.bump_travel;
+        let fr = &frames[i];
+        let Some(length) = susp.lengths[i] else {
+            continue;
+        };
+        // Speed at which the hard point approaches the stop, from the prediction.
+        let rate = fr.normal.dot(*vp + wp.cross(fr.r_hp) - fr.ground_v) / fr.up_dot_n;
+        if length + rate * h >= min_len {
+            continue;
+        }
+        let mut row = Row::new(fr.normal, fr.r_hp, body.inv_m, &body.inv_i, fr.ground_v);
+        let overlap = min_len - length;
+        // Target separation speed along the normal (m/s): close the gap exactly, or push
+        // an overlap out as the stop's spring would in this substep, capped.
+        row.bias += if overlap > 0.0 {
+            (a.bump_stop * overlap * h * row.k).min(BUMP_STOP_SPEED) * fr.up_dot_n
+        } else {
+            -(-overlap / h) * fr.up_dot_n
+        };
+        stops[i] = row;
+        any_stop = true;
+    }
+    if !any_stop {
+        return;
+    }
+    for _ in 0..spec.sim.iterations {
+        let mut change = 0.0f32;
+        for i in 0..4 {
+            let row = &stops[i];
+            if row.k == 0.0 {
+                continue;
+            }
+            let new = (stop_imp[i] - row.velocity(*vp, *wp) * row.inv_k).max(0.0);
+            let d = new - stop_imp[i];
+            row.apply(d, vp, wp);
+            stop_imp[i] = new;
+            change = change.max((d * row.k).abs());
+        }
+        if change < SOLVER_TOLERANCE {
+            break;
+        }
+    }
+    for i in 0..4 {
+        if stop_imp[i] > 0.0 {
+            susp.load[i] += stop_imp[i] * inv_h;
+            imp_hp[i] += frames[i].normal * stop_imp[i];
+            if !susp.grounded[i] {
+                susp.grounded[i] = true;
+                susp.count += 1;
+            }
+        }
+    }
+}
+
+/// Slip ratio and the tangent of the slip angle of a wheel from its contact velocity (m/s,
+/// along and across) and its rim speed ω·r; the divisor never drops below `floor`.
+#[inline]
+fn slips(v_long: f32, v_lat: f32, rim: f32, floor: f32) -> (f32, f32) {
+    let inv = 1.0 / v_long.abs().max(floor);
+    ((rim - v_long) * inv, -v_lat * inv)
+}
+
+/// Stage 2: a grounded wheel's tyre rows: slips from its spin and its contact velocity, the
+/// combined-slip force they ask for, and the secant compliances that make the solve end on it.
+#[allow(clippy::too_many_arguments)]
+fn tyre_setup(
+    spec: &ValidCarSpec,
+    body: &Body,
+    fr: &WheelFrame,
+    corner: Corner,
+    load: f32,
+    spin: f32,
+    v: Vec3A,
+    w: Vec3A,
+    h: f32,
+    tel: &mut WheelTelemetry,
+) -> (TyreRows, f32) {
+    let a = &spec.axles[corner.axle().index()];
+    let tyre = &a.tyre;
+    let vc = v + w.cross(fr.r_app) - fr.ground_v;
+    let v_long = fr.fwd.dot(vc);
+    let v_lat = fr.left.dot(vc);
+    let rim = spin * a.radius;
+    let floor = spec.sim.slip_speed;
+    let (kappa, tan_a) = slips(v_long, v_lat, rim, floor);
+    tel.slip_ratio = kappa;
+    tel.slip_angle_rad = atan(tan_a);
+    let mu_lat = tyre.mu_at(load) * fr.friction;
+    let mu_long = mu_lat * tyre.long_ratio;
+    let mut rows = TyreRows {
+        active: true,
+        radius: a.radius,
+        long: Row::new(fr.fwd, fr.r_app, body.inv_m, &body.inv_i, fr.ground_v),
+        lat: Row::new(fr.left, fr.r_app, body.inv_m, &body.inv_i, fr.ground_v),
+        limit_long: mu_long * load * h,
+        limit_lat: mu_lat * load * h,
+        ..Default::default()
+    };
+    if mu_lat <= 0.0 || load <= 0.0 {
+        return (rows, 0.0);
+    }
+    let kp = tyre.longitudinal.peak_slip(mu_long, tyre.long_stiffness);
+    let ap = tyre.lateral.peak_slip(mu_lat, tyre.cornering_stiffness);
+    let (fx, fy) = combined_force(
+        &tyre.longitudinal,
+        &tyre.lateral,
+        kappa,
+        tan_a,
+        kp,
+        ap,
+        mu_long,
+        mu_lat,
+    );
+    let sx = kappa / kp;
+    let sy = tan_a / ap;
+    let rho = (sx * sx + sy * sy).sqrt();
+    // Secants (N per unit slip): force over slip at this slip, or the curve's own at ρ when a
+    // slip component is zero.
+    let sec_long = if kappa.abs() > 1e-6 {
+        fx / kappa
+    } else {
+        mu_long * tyre.longitudinal.secant(rho) / kp
+    } * load;
+    let sec_lat = if tan_a.abs() > 1e-6 {
+        fy / tan_a
+    } else {
+        mu_lat * tyre.lateral.secant(rho) / ap
+    } * load;
+    // The slip of a force F·h·V/… : a slip ratio κ = −u/V under force F = sec·κ takes an
+    // impulse λ = −sec·h·u/V, a compliance V/(sec·h). Below walking pace both rows stiffen
+    // into static friction (up to the ellipse), so a standing car holds.
+    let big_v = v_long.abs().max(floor);
+    let slip_v = ((v_long - rim) * (v_long - rim) + v_lat * v_lat).sqrt();
+    let speed = (v_long * v_long + v_lat * v_lat).sqrt().max(slip_v);
+    let blend = smoothstep((speed - spec.sim.static_speed) * spec.sim.inv_blend_band);
+    rows.gamma_long = blend * big_v / (sec_long.max(1e-3) * h);
+    rows.gamma_lat = blend * big_v / (sec_lat.max(1e-3) * h);
+    (rows, kp)
+}
+
+/// Stage 4: the static anchor. Once every grounded tyre stands still on still ground, the rows
+/// aim to bring the car back to that pose; a tyre that slides ANCHOR_RELEASE away lets go.
+#[allow(clippy::too_many_arguments)]
+fn anchor_stage(
+    spec: &ValidCarSpec,
+    state: &mut CarState,
+    body: &Body,
+    frames: &[WheelFrame; 4],
+    rows: &mut [TyreRows; 4],
+    cog_now: Vec3A,
+    v: Vec3A,
+    w: Vec3A,
+    anchor_rate: f32,
+    inv_h: f32,
+) {
+    let mut any = false;
+    let mut all_still = true;
+    let mut any_fast = false;
+    for i in 0..4 {
+        if !rows[i].active {
+            continue;
+        }
+        any = true;
+        let fr = &frames[i];
+        let vc = v + w.cross(fr.r_app) - fr.ground_v;
+        let speed = (fr.fwd.dot(vc).powi(2) + fr.left.dot(vc).powi(2)).sqrt();
+        all_still &= speed < ANCHOR_SPEED && fr.ground_v.length_squared() < 1e-6;
+        any_fast |= speed > spec.sim.static_speed;
+    }
+    if !any || any_fast {
+        state.anchor = None;
+        return;
+    }
+    let Some(a) = state.anchor else {
+        if all_still {
+            state.anchor = Some(Anchor {
+                position_world: cog_now.into(),
+                rotation: body.rot,
+            });
+        }
+        return;
+    };
+    let mut targets = [(0.0f32, 0.0f32); 4];
+    for i in 0..4 {
+        if !rows[i].active {
+            continue;
+        }
+        let fr = &frames[i];
+        // How far this tyre's point has slid along the ground since the anchor: the centre's
+        // drift plus the yaw about the ground normal. Pitch and roll (the body rocking on its
+        // springs) are left out: they do not slide a tyre, and counting them would make the
+        // front and rear tyres pull against each other.
+        let n = fr.normal;
+        let dq = body.rot * a.rotation.inverse();
+        let yaw = 2.0 * Vec3A::new(dq.x, dq.y, dq.z).dot(n).atan2(dq.w);
+        let e = (cog_now - Vec3A::from(a.position_world)) + n.cross(fr.r_app) * yaw;
+        if e.length() > ANCHOR_RELEASE {
+            state.anchor = None;
+            return;
+        }
+        targets[i] = (
+            -anchor_rate * inv_h * fr.fwd.dot(e),
+            -anchor_rate * inv_h * fr.left.dot(e),
+        );
+    }
+    for i in 0..4 {
+        rows[i].long.bias += targets[i].0;
+        rows[i].lat.bias += targets[i].1;
+    }
+}
+
+/// A differential row: the spin difference it resists and the most it can pass per substep.
+#[derive(Clone, Copy, Default)]
+struct DiffRow {
+    j: [f32; 4],
+    inv_k: f32,
+    k: f32,
+    cap: f32,
+    imp: f32,
+}
+
+fn diff_rows(spec: &ValidCarSpec, plan: &DrivePlan, w: &[[f32; 4]; 4], h: f32) -> ([DiffRow; 3], usize) {
+    let mut rows = [DiffRow::default(); 3];
+    let mut n = 0;
+    let driven = |a: usize| spec.drive_share[2 * a] > 0.0;
+    let mut add = |j: [f32; 4], d: &crate::valid::DiffModel, input_torque: f32, spin_dir: f32| {
+        let cap = match d.kind {
+            DifferentialKind::Open => return,
+            DifferentialKind::Locked => HOLD_IMPULSE,
+            DifferentialKind::LimitedSlip => {
+                let lock = if input_torque * spin_dir >= 0.0 {
+                    d.power_lock
+                } else {
+                    d.coast_lock
+                };
+                (d.preload + lock * input_torque.abs()) * h
+            }
+        };
+        let mut k = 0.0;
+        for a in 0..4 {
+            for b in 0..4 {
+                k += j[a] * w[a][b] * j[b];
+            }
+        }
+        if k <= 0.0 {
+            return;
+        }
+        rows[n] = DiffRow {
+            j,
+            k,
+            inv_k: 1.0 / k,
+            cap,
+            imp: 0.0,
+        };
+        n += 1;
+    };
+    let t = &plan.wheel_torque;
+    let dir = plan.ratio.signum();
+    if driven(0) {
+        add([1.0, -1.0, 0.0, 0.0], &spec.diffs[0], t[0] + t[1], dir);
+    }
+    if driven(1) {
+        add([0.0, 0.0, 1.0, -1.0], &spec.diffs[1], t[2] + t[3], dir);
+    }
+    if driven(0) && driven(1) {
+        add(
+            [0.5, 0.5, -0.5, -0.5],
+            &spec.diffs[2],
+            t[0] + t[1] + t[2] + t[3],
+            dir,
+        );
+    }
+    (rows, n)
+}
+
+/// The longitudinal row of one wheel solved together with its brake, exactly, given the rest:
+/// the tyre's soft row u + γ·λ = 0 (u the contact patch's slip velocity) and the brake as
+/// Coulomb friction on the spin toward its target. Returns the new (tyre, brake) impulses.
+#[inline]
+fn solve_long_and_brake(t: &TyreRows, spin: f32, wii: f32, v_row: f32) -> (f32, f32) {
+    let r = t.radius;
+    // The spin and the contact velocity without this wheel's own tyre and brake impulses.
+    let a = spin + wii * (r * t.long_imp + t.brake_imp);
+    if !t.active {
+        let y = ((a - t.brake_target) / wii).clamp(t.brake_lo, t.brake_hi);
+        return (0.0, y);
+    }
+    let k = t.long.k;
+    let vc0 = v_row - k * t.long_imp;
+    // The brake holds the wheel at its target...
+    let x = (r * t.brake_target - vc0) / (k + t.gamma_long);
+    let y = (a - t.brake_target) / wii - r * x;
+    if y >= t.brake_lo && y <= t.brake_hi {
+        return (x, y);
+    }
+    // ...or slips at its capacity and the wheel turns.
+    let y = y.clamp(t.brake_lo, t.brake_hi);
+    let x = (r * a - vc0 - wii * r * y) / (k + wii * r * r + t.gamma_long);
+    (x, y)
+}
+
+/// Stage 5: the projected Gauss–Seidel solve of the tyres, brakes and differentials over the
+/// chassis velocity and the wheel spins. Returns the iterations used.
+#[allow(clippy::too_many_arguments)]
+fn solve_stage(
+    spec: &ValidCarSpec,
+    rows: &mut [TyreRows; 4],
+    diffs: &mut [DiffRow; 3],
+    n_diffs: usize,
+    wm: &[[f32; 4]; 4],
+    spins: &mut [f32; 4],
+    vp: &mut Vec3A,
+    wp: &mut Vec3A,
+) -> u32 {
+    let mut iterations = 0;
+    for _ in 0..spec.sim.iterations {
+        iterations += 1;
+        let mut change = 0.0f32;
+        for i in 0..4 {
+            let t = rows[i];
+            let wii = wm[i][i];
+            // Tyre along + brake.
+            let v_row = if t.active {
+                t.long.velocity(*vp, *wp)
+            } else {
+                0.0
+            };
+            let (x, y) = solve_long_and_brake(&t, spins[i], wii, v_row);
+            let (dx, dy) = (x - t.long_imp, y - t.brake_imp);
+            if t.active {
+                t.long.apply(dx, vp, wp);
+            }
+            apply_spin(spins, wm, i, -t.radius * dx - dy);
+            let r = &mut rows[i];
+            r.long_imp = x;
+            r.brake_imp = y;
+            change = change.max((dx * (t.long.k + wii * t.radius * t.radius)).abs());
+            change = change.max((dy * wii).abs());
+            if !t.active {
+                continue;
+            }
+            // Tyre across.
+            let vel = r.lat.velocity(*vp, *wp);
+            let new = r.lat_imp - (vel + r.gamma_lat * r.lat_imp) / (r.lat.k + r.gamma_lat);
+            let d = new - r.lat_imp;
+            r.lat.apply(d, vp, wp);
+            r.lat_imp = new;
+            change = change.max((d * r.lat.k).abs());
+            // Friction ellipse: (λx/Lx)² + (λy/Ly)² ≤ 1.
+            let (lx, ly) = (r.limit_long.max(1e-12), r.limit_lat.max(1e-12));
+            let q = (r.long_imp / lx).powi(2) + (r.lat_imp / ly).powi(2);
+            if q > 1.0 {
+                let s = 1.0 / q.sqrt();
+                let (nx, ny) = (r.long_imp * s, r.lat_imp * s);
+                let (ddx, ddy) = (nx - r.long_imp, ny - r.lat_imp);
+                r.long.apply(ddx, vp, wp);
+                r.lat.apply(ddy, vp, wp);
+                apply_spin(spins, wm, i, -r.radius * ddx);
+                r.long_imp = nx;
+                r.lat_imp = ny;
+                // The brake, for the tyre impulse that is left.
+                let a = spins[i] + wii * r.brake_imp;
+                let y = ((a - r.brake_target) / wii).clamp(r.brake_lo, r.brake_hi);
+                apply_spin(spins, wm, i, -(y - r.brake_imp));
+                r.brake_imp = y;
+            }
+        }
+        for d in diffs.iter_mut().take(n_diffs) {
+            let vel: f32 = (0..4).map(|i| d.j[i] * spins[i]).sum();
+            let new = (d.imp - vel * d.inv_k).clamp(-d.cap, d.cap);
+            let dp = new - d.imp;
+            for i in 0..4 {
+                if d.j[i] != 0.0 {
+                    apply_spin(spins, wm, i, d.j[i] * dp);
+                }
+            }
+            d.imp = new;
+            change = change.max((dp * d.k).abs());
+        }
+        if change < SOLVER_TOLERANCE {
+            break;
+        }
+    }
+    iterations
+}
+
+/// Stage 7: the weight-transfer couple (eqs. 4.1.8–4.1.9) from this substep's tyre forces:
+/// the moment the forces would have at the ground, as vertical forces at the hard points.
+#[allow(clippy::too_many_arguments)]
+fn transfer_stage(
+    spec: &ValidCarSpec,
+    body: &Body,
+    frames: &[WheelFrame; 4],
+    tyre_force: Vec3A,
+    wp: &mut Vec3A,
+    imp_hp: &mut [Vec3A; 4],
+    h: f32,
+) -> (f32, [f32; 2]) {
+    let m = body.m;
+    let a_fwd = tyre_force.dot(body.fwd) / m;
+    let a_right = tyre_force.dot(body.right) / m;
+    let wl = spec.b + spec.c;
+    let dl = longitudinal_transfer(spec.cg_height, wl, m, a_fwd, spec.max_long_transfer);
+    let scale = body.g_mag * (1.0 / crate::valid::STANDARD_GRAVITY);
+    let front_axle = (2.0 * spec.axles[0].static_load * scale - dl).max(0.0);
+    let rear_axle = (2.0 * spec.axles[1].static_load * scale + dl).max(0.0);
+    let df = lateral_transfer(
+        a_right,
+        body.g_mag,
+        front_axle,
+        spec.cg_height,
+        spec.axles[0].track,
+        spec.axles[0].max_lat_transfer,
+    );
+    let dr = lateral_transfer(
+        a_right,
+        body.g_mag,
+        rear_axle,
+        spec.cg_height,
+        spec.axles[1].track,
+        spec.axles[1].max_lat_transfer,
+    );
+    // Extra load per wheel; the body is pushed down where the load grows.
+    let extra = [-dl * 0.5 + df, -dl * 0.5 - df, dl * 0.5 + dr, dl * 0.5 - dr];
+    let mut tau = Vec3A::ZERO;
+    for i in 0..4 {
+        let f = -body.up * extra[i];
+        tau += frames[i].r_hp.cross(f);
+        imp_hp[i] += f * h;
+    }
+    *wp += body.inv_i * tau * h;
+    (dl, [df, dr])
+}
+
+/// Stability control: the extra brake torque per wheel (N·m) against a yaw-rate error.
+fn esc_torques(spec: &ValidCarSpec, body: &Body, input: &DriverInput, v: Vec3A, w: Vec3A) -> [f32; 4] {
+    let mut out = [0.0; 4];
+    let vf = v.dot(body.fwd);
+    if !(spec.assists.esc && input.assists.esc) || vf < ASSIST_MIN_SPEED * 2.5 {
+        return out;
+    }
+    let l = spec.b + spec.c;
+    let delta = 0.5 * (axle_steer(spec, Axle::Front, input.steer)[0]
+        + axle_steer(spec, Axle::Front, input.steer)[1]);
+    let ratio = vf / ESC_CHARACTERISTIC_SPEED;
+    let mu = spec.axles[0].tyre.mu.min(spec.axles[1].tyre.mu);
+    let cap = 0.85 * mu * body.g_mag / vf;
+    let r_ref = (vf * delta / (l * (1.0 + ratio * ratio))).clamp(-cap, cap);
+    let r = w.dot(body.up);
+    let err = r - r_ref;
+    if err.abs() < ESC_DEAD_BAND + 0.1 * r_ref.abs() {
+        return out;
+    }
+    let over = err.signum() == r.signum() && r.abs() > r_ref.abs();
+    // Turning left (r > 0): the outer wheels are the right ones.
+    let left_turn = if over { r > 0.0 } else { r_ref > 0.0 };
+    let corner = match (over, left_turn) {
+        (true, true) => Corner::FrontRight,
+        (true, false) => Corner::FrontLeft,
+        (false, true) => Corner::RearLeft,
+        (false, false) => Corner::RearRight,
+    };
+    let i = corner.index();
+    let full = spec.brake_torque[i].max(spec.brake_torque[i ^ 2]);
+    out[i] = full * ((err.abs() - ESC_DEAD_BAND) / ESC_FULL_ERROR).clamp(0.0, 1.0);
+    out
 }
 
 /// Road-wheel angles of an axle (left, right), positive left; partial Ackermann as in the spec.
@@ -450,81 +1200,27 @@ pub fn step(
         out.telemetry.faults.gravity = true;
         Vec3A::ZERO
     };
-    let g_mag = gravity.length();
+    if !state_is_finite(state) {
+        *state = CarState::default();
+    }
 
     let rot = ch.rotation.normalize();
     // The rotation as a matrix: its columns are the body axes in the world (x right, y up, z
     // back), and rotating a vector by it is cheaper than by the quaternion.
     let r_mat = Mat3A::from_quat(rot);
-    let up = r_mat * Vec3A::from(UP);
-    let fwd_body = r_mat * Vec3A::from(FORWARD);
-    let right_body = r_mat * Vec3A::from(RIGHT);
-    let m = spec.mass;
-    let inv_m = spec.inv_mass;
-    let inv_i = r_mat * Mat3A::from_diagonal(spec.inv_inertia) * r_mat.transpose();
-    let cog = Vec3A::from(ch.position_world);
-
-    let steer_f = axle_steer(spec, Axle::Front, input.steer);
-    let steer_r = axle_steer(spec, Axle::Rear, input.steer);
-    let steer = [steer_f[0], steer_f[1], steer_r[0], steer_r[1]];
-
-    // Per-wheel geometry, constant over the step.
-    let mut frames = [WheelFrame::default(); 4];
-    for corner in Corner::ALL {
-        let i = corner.index();
-        let r_hp = r_mat * Vec3A::from(spec.hardpoints[i]);
-        let f = &mut frames[i];
-        f.r_hp = r_hp;
-        f.steer = steer[i];
-        if let Some(c) = &sensed.contacts[i] {
-            let normal = Vec3A::from(c.normal_world);
-            let ground_v = Vec3A::from(c.ground_velocity_world);
-            let ok = Vec3A::from(c.point_world).is_finite()
-                && normal.is_finite()
-                && ground_v.is_finite()
-                // One test for both scalars: the sum is finite only if both are (and not
-                // absurdly large, which is as broken).
-                && (c.distance_m + c.friction).is_finite();
-            let n = if !ok {
-                Vec3A::ZERO
-            } else if (normal.length_squared() - 1.0).abs() < 1e-6 {
-                // Already unit (what ray casts return): spare the square root and division.
-                normal
-            } else {
-                normal.normalize_or_zero()
-            };
-            let up_dot_n = n.dot(up);
-            if n == Vec3A::ZERO || up_dot_n < 0.05 {
-                out.telemetry.faults.contact |= !ok || n == Vec3A::ZERO;
-            } else {
-                let (s, co) = if f.steer == 0.0 {
-                    (0.0, 1.0)
-                } else {
-                    sin_cos(f.steer)
-                };
-                // Heading turned left by δ: forward·cos δ − right·sin δ.
-                let heading = fwd_body * co - right_body * s;
-                let fwd = (heading - n * heading.dot(n)).normalize_or_zero();
-                if fwd != Vec3A::ZERO {
-                    // The wheel's body-frame (x, z) at the centre of gravity's height, in the
-                    // ground plane: pitching and rolling do not move it along the ground.
-                    let r_c = r_hp - up * spec.hardpoints[i].y;
-                    f.grounded = true;
-                    f.normal = n;
-                    f.fwd = fwd;
-                    f.left = n.cross(fwd);
-                    // Tyre forces act there, so a rocking body neither drags its tyres nor
-                    // moves its static anchors.
-                    f.r_app = r_c - n * r_c.dot(n);
-                    f.ground_v = ground_v;
-                    f.friction = c.friction.clamp(0.0, 10.0);
-                    f.base_length =
-                        (c.distance_m.max(0.0)) - spec.axles[corner.axle().index()].radius;
-                    f.up_dot_n = up_dot_n;
-                }
-            }
-        }
-    }
+    let body = Body {
+        m: spec.mass,
+        inv_m: spec.inv_mass,
+        inv_i: r_mat * Mat3A::from_diagonal(spec.inv_inertia) * r_mat.transpose(),
+        r_mat,
+        rot,
+        up: r_mat * Vec3A::from(UP),
+        fwd: r_mat * Vec3A::from(FORWARD),
+        right: r_mat * Vec3A::from(RIGHT),
+        cog: Vec3A::from(ch.position_world),
+        g_mag: gravity.length(),
+    };
+    let frames = wheel_frames(spec, &body, &input, sensed, &mut out.telemetry.faults);
 
     let n_sub = ((dt / spec.sim.max_substep).ceil() as u32).clamp(1, 64);
     let h = dt / n_sub as f32;
@@ -534,427 +1230,225 @@ pub fn step(
     let mut imp_hp = [Vec3A::ZERO; 4];
     let mut imp_tyre = [Vec3A::ZERO; 4];
     let mut imp_drag = Vec3A::ZERO;
+    let mut imp_lift = [Vec3A::ZERO; 2];
+    let mut lift_points = [Vec3A::ZERO; 2];
     let mut imp_torque = Vec3A::ZERO;
     let mut length_offset = [0.0f32; 4];
     let mut wheel_tel = [WheelTelemetry::default(); 4];
     let mut grounded_count = 0u8;
     let mut accel_body = Vec3A::ZERO;
-    let mut dl_tel = 0.0;
-    let mut dlat_tel = [0.0; 2];
+    let mut transfer = (0.0, [0.0; 2]);
     let mut engine_torque = 0.0;
+    let mut lift_total = 0.0;
     let mut cog_offset = Vec3A::ZERO;
     let mut max_iterations = 0u32;
+    let mut abs_hits = [false; 4];
+    let mut esc_hits = [false; 4];
+    let mut tcs_hit = false;
     // Static-friction anchors pull a standing tyre back to where it stopped with this time constant.
     let anchor_rate = 1.0 - exp(-h / ANCHOR_TIME);
 
     for _ in 0..n_sub {
-        // 1. Suspension (eqs. 4.1.4–4.1.6).
-        let mut load = [0.0f32; 4];
-        let mut susp_force = Vec3A::ZERO;
-        let mut susp_torque = Vec3A::ZERO;
-        // Suspension length of each wheel in contact this substep.
-        let mut lengths = [None; 4];
-        let mut grounded = [false; 4];
-        grounded_count = 0;
-        for corner in Corner::ALL {
-            let i = corner.index();
-            let fr = &frames[i];
-            let a = &spec.axles[corner.axle().index()];
-            let length = (fr.base_length + length_offset[i]).max(0.0);
-            wheel_tel[i].steer_rad = fr.steer;
-            if !fr.grounded || length > a.rest_length + a.droop_travel + 1e-4 {
-                wheel_tel[i].length_m = a.rest_length + a.droop_travel;
-                wheel_tel[i].compression_m = -a.droop_travel;
-                continue;
-            }
-            let v_hp = v + w.cross(fr.r_hp) - fr.ground_v;
-            // Rate of change of the length along the ray: (n·v)/(n·up), positive extending.
-            let rate = fr.normal.dot(v_hp) / fr.up_dot_n;
-            lengths[i] = Some(length);
-            let compression = a.rest_length - length;
-            // Past full bump the bump stop below takes over; the spring stops growing there.
-            let spring = a.static_load
-                + crate::suspension::spring_force(a.spring, compression.min(a.bump_travel));
-            let c = if rate > 0.0 {
-                a.rebound_damping
-            } else {
-                a.bump_damping
-            };
-            let force = crate::suspension::suspension_force(
-                spring,
-                crate::suspension::damper_force(c, rate),
-            )
-            .max(0.0);
-            load[i] = force;
-            grounded[i] = force > 0.0;
-            grounded_count += grounded[i] as u8;
-            // The ground pushes along its normal: a pitched or rolled body then gets no
-            // horizontal push from its own springs (which would make a free-rolling car creep).
-            let fv = fr.normal * force;
-            susp_force += fv;
-            susp_torque += fr.r_hp.cross(fv);
-            imp_hp[i] += fv * h;
-            wheel_tel[i].length_m = length;
-            wheel_tel[i].compression_m = compression;
-        }
-
-        // 5. Drag (eq. 2.1.8/2.1.9) at the centre of gravity.
+        // 1. Suspension, bars and aero.
+        let mut susp = suspension_stage(
+            spec,
+            &frames,
+            &length_offset,
+            v,
+            w,
+            &mut imp_hp,
+            &mut wheel_tel,
+            h,
+        );
         let drag = -spec.drag_k * v * v.length();
         imp_drag += drag * h;
-
+        let lift = lift_forces(spec, &body, v);
+        let mut ext_force = susp.force + drag;
+        let mut ext_torque = susp.torque;
+        lift_total = 0.0;
+        for (k, (f, r)) in lift.iter().enumerate() {
+            ext_force += *f;
+            ext_torque += r.cross(*f);
+            imp_lift[k] += *f * h;
+            lift_points[k] = *r;
+            lift_total += f.dot(body.up);
+        }
         // Predicted motion without the tyres.
-        let mut vp = v + (gravity + (susp_force + drag) * inv_m) * h;
-        let mut wp = w + inv_i * susp_torque * h;
-        if grounded_count == 0 && spec.airborne_drop > 0.0 {
+        let mut vp = v + (gravity + ext_force * body.inv_m) * h;
+        let mut wp = w + body.inv_i * ext_torque * h;
+        if susp.count == 0 && spec.airborne_drop > 0.0 {
             // Paper §6: gravity acting at a lowered centre of mass rights the car in the air.
-            let tau = (-up * spec.airborne_drop).cross(gravity * m);
-            wp += inv_i * tau * h;
+            let tau = (-body.up * spec.airborne_drop).cross(gravity * body.m);
+            wp += body.inv_i * tau * h;
             imp_torque += tau * h;
         }
+        bump_stop_stage(spec, &body, &frames, &mut susp, &mut vp, &mut wp, &mut imp_hp, h);
+        grounded_count = susp.count;
 
-        // Bump stops: at full bump a wheel's suspension is a rigid, inelastic stop, solved as a
-        // push-only contact along the ground normal at the hard point. A wheel that would pass
-        // full bump this substep is stopped there (whatever its speed: a 2 m drop at 30 Hz
-        // lands like one at 1000 Hz, it does not fire the car back up), and an overlap past
-        // it is pushed back out by the bump-stop stiffness, at most at BUMP_STOP_SPEED.
-        let mut stops = [Row::default(); 4];
-        let mut stop_imp = [0.0f32; 4];
-        let mut any_stop = false;
+        // 2. Tyre kinematics, and the assists that read them.
+        let mut spins = [0.0f32; 4];
+        for i in 0..4 {
+            spins[i] = state.wheels[i].spin;
+        }
+        let mut rows = [TyreRows::default(); 4];
+        let mut peaks = [0.1f32; 4];
         for corner in Corner::ALL {
             let i = corner.index();
             let a = &spec.axles[corner.axle().index()];
-            let min_len = a.rest_length - a.bump_travel;
-            let fr = &frames[i];
-            let Some(length) = lengths[i] else {
-                continue;
-            };
-            // Speed at which the hard point approaches the stop, from the prediction.
-            let rate = fr.normal.dot(vp + wp.cross(fr.r_hp) - fr.ground_v) / fr.up_dot_n;
-            if length + rate * h >= min_len {
-                continue;
-            }
-            let mut row = Row::new(fr.normal, fr.r_hp, inv_m, &inv_i, fr.ground_v);
-            let overlap = min_len - length;
-            // Target separation speed along the normal (m/s): close the gap exactly, or push
-            // an overlap out as the stop's spring would in this substep, capped.
-            row.bias += if overlap > 0.0 {
-                (a.bump_stop * overlap * h * row.k).min(BUMP_STOP_SPEED) * fr.up_dot_n
+            rows[i].radius = a.radius;
+            if susp.grounded[i] {
+                let (r, kp) = tyre_setup(
+                    spec,
+                    &body,
+                    &frames[i],
+                    corner,
+                    susp.load[i],
+                    spins[i],
+                    v,
+                    w,
+                    h,
+                    &mut wheel_tel[i],
+                );
+                rows[i] = r;
+                peaks[i] = kp;
             } else {
-                -(-overlap / h) * fr.up_dot_n
-            };
-            stops[i] = row;
-            any_stop = true;
-        }
-        if any_stop {
-            for _ in 0..spec.sim.iterations {
-                let mut change = 0.0f32;
-                for i in 0..4 {
-                    let row = &stops[i];
-                    if row.k == 0.0 {
-                        continue;
-                    }
-                    let new = (stop_imp[i] - row.velocity(vp, wp) * row.inv_k).max(0.0);
-                    let d = new - stop_imp[i];
-                    row.apply(d, &mut vp, &mut wp);
-                    stop_imp[i] = new;
-                    change = change.max((d * row.k).abs());
-                }
-                if change < SOLVER_TOLERANCE {
-                    break;
-                }
-            }
-            for i in 0..4 {
-                if stop_imp[i] > 0.0 {
-                    load[i] += stop_imp[i] * inv_h;
-                    imp_hp[i] += frames[i].normal * stop_imp[i];
-                    if !grounded[i] {
-                        grounded[i] = true;
-                        grounded_count += 1;
-                    }
-                }
+                wheel_tel[i].slip_ratio = 0.0;
+                wheel_tel[i].slip_angle_rad = 0.0;
             }
         }
+        let v_forward = v.dot(body.fwd);
+        let throttle = traction_control(spec, state, &input, h);
+        let esc = esc_torques(spec, &body, &input, v, w);
 
-        // 2. Drivetrain.
-        let mut spin_sum = 0.0;
-        let mut share_sum = 0.0;
-        for i in 0..4 {
-            if spec.drive_share[i] > 0.0 {
-                spin_sum += state.wheels[i].spin * spec.drive_share[i];
-                share_sum += spec.drive_share[i];
-            }
+        // 3. Drivetrain.
+        let mut road_spins = [0.0f32; 4];
+        for corner in Corner::ALL {
+            let i = corner.index();
+            let fr = &frames[i];
+            let vc = if rows[i].active {
+                fr.fwd.dot(v + w.cross(fr.r_app) - fr.ground_v)
+            } else {
+                spins[i] * rows[i].radius
+            };
+            road_spins[i] = vc * spec.axles[corner.axle().index()].inv_radius;
         }
-        // The shares of the driven wheels sum to 1 (validation); 0 when nothing is driven.
-        let driven_spin = if share_sum > 0.0 { spin_sum } else { 0.0 };
-        let v_forward = v.dot(fwd_body);
-        let drive = state.drivetrain.update(
+        let plan = state.drivetrain.plan(
             spec,
-            input.selector,
-            input.throttle,
-            driven_spin,
+            &input,
+            throttle,
+            &spins,
+            &road_spins,
             v_forward,
             h,
         );
-        engine_torque = drive.engine_torque;
+        engine_torque = plan.engine_torque;
+        let wm = mobility(spec, &plan);
+        for i in 0..4 {
+            apply_spin(&mut spins, &wm, i, plan.wheel_torque[i] * h);
+        }
+        brakes(spec, &input, &plan, &esc, &susp, &mut rows, &peaks, &frames, v, w, h);
 
-        // 3. Tyres.
-        let mut long_rows = [Row::default(); 4];
-        let mut lat_rows = [Row::default(); 4];
-        let mut limit = [0.0f32; 4];
-        let mut resist = [0.0f32; 4];
-        let mut lat_bound = [0.0f32; 4];
-        let mut drive_imp = [0.0f32; 4];
-        let mut acc_long = [0.0f32; 4];
-        let mut acc_lat = [0.0f32; 4];
-        let mut target_long = [0.0f32; 4];
-        let mut target_lat = [0.0f32; 4];
-        let mut speeds = [f32::MAX; 4];
-        for corner in Corner::ALL {
-            let i = corner.index();
-            if !grounded[i] {
-                continue;
-            }
-            let fr = &frames[i];
-            let a = &spec.axles[corner.axle().index()];
-            let tyre = &a.tyre;
-            let inv_r = a.inv_radius;
-            let vc = v + w.cross(fr.r_app) - fr.ground_v;
-            let v_long = fr.fwd.dot(vc);
-            let v_lat = fr.left.dot(vc);
-            let alpha = slip_angle(v_long, v_lat, spec.sim.slip_speed);
-            wheel_tel[i].slip_angle_rad = alpha;
-            let w_load = load[i];
-            let mu = tyre.mu_at(w_load) * fr.friction;
-            let fmax = mu * w_load;
-            limit[i] = fmax * h;
-            let slip = lateral_mu(tyre.model, alpha, tyre.cornering_stiffness, mu, tyre.mf_c).abs()
-                * w_load;
-            let speed = (v_long * v_long + v_lat * v_lat).sqrt();
-            let blend = {
-                let t = ((speed - spec.sim.static_speed) * spec.sim.inv_blend_band).clamp(0.0, 1.0);
-                t * t * (3.0 - 2.0 * t)
-            };
-            lat_bound[i] = (fmax + (slip.min(fmax) - fmax) * blend) * h;
-            let brake_t =
-                spec.brake_torque[i] * input.brake + spec.handbrake_torque[i] * input.handbrake;
-            let rr = rolling_resistance_coefficient(tyre.pressure_pa, v_long.abs()) * w_load;
-            let mut res = brake_t * inv_r + rr;
-            if drive.park_lock && spec.drive_share[i] > 0.0 {
-                res = fmax;
-            }
-            resist[i] = res.min(fmax) * h;
-            speeds[i] = speed;
-            drive_imp[i] =
-                (drive.wheel_torque * spec.drive_share[i] * inv_r * h).clamp(-limit[i], limit[i]);
-            long_rows[i] = Row::new(fr.fwd, fr.r_app, inv_m, &inv_i, fr.ground_v);
-            lat_rows[i] = Row::new(fr.left, fr.r_app, inv_m, &inv_i, fr.ground_v);
-            long_rows[i].apply(drive_imp[i], &mut vp, &mut wp);
-        }
-        // Static anchor (§5.4 at the position level): once every grounded tyre stands still on
-        // still ground, the rows aim to bring the car back to that pose.
-        let any = grounded.iter().any(|&g| g);
-        let mut all_still = any;
-        let mut any_fast = false;
-        for i in 0..4 {
-            if grounded[i] {
-                all_still &= speeds[i] < ANCHOR_SPEED && frames[i].ground_v.length_squared() < 1e-6;
-                any_fast |= speeds[i] > spec.sim.static_speed;
-            }
-        }
-        let cog_now = cog + cog_offset;
-        if !any || any_fast {
+        // 4. Static anchor, unless the engine drives a wheel harder than its brake holds it:
+        // then the car is driven away, not parked.
+        let driven_away = (0..4).any(|i| {
+            rows[i].active
+                && plan.wheel_torque[i].abs() * h > rows[i].brake_cap
+        });
+        if driven_away {
             state.anchor = None;
-        } else if let Some(a) = state.anchor {
-            let mut release = false;
-            for i in 0..4 {
-                if !grounded[i] {
-                    continue;
-                }
-                let fr = &frames[i];
-                // How far this tyre's point has slid along the ground since the anchor: the
-                // centre's drift plus the yaw about the ground normal. Pitch and roll (the body
-                // rocking on its springs) are left out: they do not slide a tyre, and counting
-                // them would make the front and rear tyres pull against each other.
-                let n = fr.normal;
-                let dq = rot * a.rotation.inverse();
-                let yaw = 2.0 * Vec3A::new(dq.x, dq.y, dq.z).dot(n).atan2(dq.w);
-                let e = (cog_now - Vec3A::from(a.position_world)) + n.cross(fr.r_app) * yaw;
-                release |= e.length() > ANCHOR_RELEASE;
-                target_long[i] = -anchor_rate * inv_h * fr.fwd.dot(e);
-                target_lat[i] = -anchor_rate * inv_h * fr.left.dot(e);
-            }
-            if release {
-                state.anchor = None;
-                target_long = [0.0; 4];
-                target_lat = [0.0; 4];
-            }
-        } else if all_still {
-            state.anchor = Some(Anchor {
-                position_world: cog_now.into(),
-                rotation: rot,
-            });
+        } else {
+            let cog_now = body.cog + cog_offset;
+            anchor_stage(spec, state, &body, &frames, &mut rows, cog_now, v, w, anchor_rate, inv_h);
         }
+
+        // Warm start: the last substep's tyre forces, inside this substep's ellipse.
         for i in 0..4 {
-            long_rows[i].bias += target_long[i];
-            lat_rows[i].bias += target_lat[i];
-        }
-        // Warm start: the last substep's forces, inside this substep's bounds. A steady car
-        // then converges in one iteration instead of two or three.
-        for i in 0..4 {
-            if !grounded[i] {
+            let r = &mut rows[i];
+            if !r.active {
                 continue;
             }
             let ws = &state.wheels[i];
-            let mut l = (ws.solver_long_n * h).clamp(-resist[i], resist[i]);
-            let mut t = (ws.solver_lat_n * h).clamp(-lat_bound[i], lat_bound[i]);
-            let tot_long = drive_imp[i] + l;
-            let mag = (tot_long * tot_long + t * t).sqrt();
-            if mag > limit[i] && mag > 0.0 {
-                let s = limit[i] / mag;
-                l = tot_long * s - drive_imp[i];
-                t *= s;
-            }
-            if l.is_finite() && t.is_finite() {
-                long_rows[i].apply(l, &mut vp, &mut wp);
-                lat_rows[i].apply(t, &mut vp, &mut wp);
-                acc_long[i] = l;
-                acc_lat[i] = t;
+            let x = (ws.solver_long_n * h).clamp(-r.limit_long, r.limit_long);
+            let y = (ws.solver_lat_n * h).clamp(-r.limit_lat, r.limit_lat);
+            if x.is_finite() && y.is_finite() {
+                r.long.apply(x, &mut vp, &mut wp);
+                r.lat.apply(y, &mut vp, &mut wp);
+                apply_spin(&mut spins, &wm, i, -r.radius * x);
+                r.long_imp = x;
+                r.lat_imp = y;
             }
         }
-        let mut iterations = 0;
-        for _ in 0..spec.sim.iterations {
-            iterations += 1;
-            let mut change = 0.0f32;
-            for i in 0..4 {
-                if !grounded[i] {
-                    continue;
-                }
-                let (lr, tr) = (&long_rows[i], &lat_rows[i]);
-                let (before_long, before_lat) = (acc_long[i], acc_lat[i]);
-                let vel = lr.velocity(vp, wp);
-                let new = (acc_long[i] - vel * lr.inv_k).clamp(-resist[i], resist[i]);
-                lr.apply(new - acc_long[i], &mut vp, &mut wp);
-                acc_long[i] = new;
-                let vel = tr.velocity(vp, wp);
-                let new = (acc_lat[i] - vel * tr.inv_k).clamp(-lat_bound[i], lat_bound[i]);
-                tr.apply(new - acc_lat[i], &mut vp, &mut wp);
-                acc_lat[i] = new;
-                // Friction circle: |traction + resistance, lateral| ≤ μ·W.
-                // (|a| + |b| ≤ limit already means √(a² + b²) ≤ limit: no square root then.)
-                let tot_long = drive_imp[i] + acc_long[i];
-                if tot_long.abs() + acc_lat[i].abs() > limit[i] {
-                    let mag = (tot_long * tot_long + acc_lat[i] * acc_lat[i]).sqrt();
-                    if mag > limit[i] && mag > 0.0 {
-                        let s = limit[i] / mag;
-                        let nl = tot_long * s - drive_imp[i];
-                        let nt = acc_lat[i] * s;
-                        lr.apply(nl - acc_long[i], &mut vp, &mut wp);
-                        tr.apply(nt - acc_lat[i], &mut vp, &mut wp);
-                        acc_long[i] = nl;
-                        acc_lat[i] = nt;
-                    }
-                }
-                // Convergence: the velocity change this wheel's impulses made over the whole
-                // iteration (a sliding tyre pushed back onto its friction circle every time
-                // has converged even though its rows keep asking for more).
-                change = change
-                    .max(((acc_long[i] - before_long) * lr.k).abs())
-                    .max(((acc_lat[i] - before_lat) * tr.k).abs());
-            }
-            if change < SOLVER_TOLERANCE {
-                break;
-            }
-        }
+
+        // 5. Solve.
+        let (mut drows, n_diffs) = diff_rows(spec, &plan, &wm, h);
+        let iterations = solve_stage(spec, &mut rows, &mut drows, n_diffs, &wm, &mut spins, &mut vp, &mut wp);
         max_iterations = max_iterations.max(iterations);
 
-        // 4. Weight transfer couple (eqs. 4.1.8–4.1.9) from this substep's tyre forces.
+        // 6. Spins and engine.
         let mut tyre_force = Vec3A::ZERO;
-        for i in 0..4 {
-            if !grounded[i] {
-                state.wheels[i].solver_long_n = 0.0;
-                state.wheels[i].solver_lat_n = 0.0;
-                wheel_tel[i].longitudinal_force_n = 0.0;
-                wheel_tel[i].lateral_force_n = 0.0;
-                wheel_tel[i].sliding = false;
+        let mut tcs_braking = false;
+        for corner in Corner::ALL {
+            let i = corner.index();
+            let r = &rows[i];
+            let ws = &mut state.wheels[i];
+            ws.spin = if spins[i].is_finite() { spins[i] } else { 0.0 };
+            let t = &mut wheel_tel[i];
+            if !r.active {
+                ws.solver_long_n = 0.0;
+                ws.solver_lat_n = 0.0;
+                t.longitudinal_force_n = 0.0;
+                t.lateral_force_n = 0.0;
+                t.sliding = false;
+                t.grip_used = 0.0;
+                t.locked = false;
                 continue;
             }
             let fr = &frames[i];
-            let jl = drive_imp[i] + acc_long[i];
-            let jt = acc_lat[i];
-            let j = fr.fwd * jl + fr.left * jt;
-            state.wheels[i].solver_long_n = acc_long[i] * inv_h;
-            state.wheels[i].solver_lat_n = jt * inv_h;
+            let j = fr.fwd * r.long_imp + fr.left * r.lat_imp;
+            ws.solver_long_n = r.long_imp * inv_h;
+            ws.solver_lat_n = r.lat_imp * inv_h;
             imp_tyre[i] += j;
             tyre_force += j * inv_h;
-            wheel_tel[i].longitudinal_force_n = jl * inv_h;
-            wheel_tel[i].lateral_force_n = jt * inv_h;
-            let edge = limit[i] * 0.999;
-            wheel_tel[i].sliding = jl * jl + jt * jt >= edge * edge && limit[i] > 0.0;
-        }
-        let a_vec = (tyre_force + drag) * inv_m;
-        accel_body = r_mat.transpose() * a_vec;
-        if grounded_count > 0 {
-            let a_fwd = tyre_force.dot(fwd_body) * inv_m;
-            let a_right = tyre_force.dot(right_body) * inv_m;
-            let wl = spec.b + spec.c;
-            let dl = longitudinal_transfer(spec.cg_height, wl, m, a_fwd, spec.max_long_transfer);
-            let scale = if g_mag > 0.0 {
-                g_mag * (1.0 / crate::valid::STANDARD_GRAVITY)
-            } else {
-                0.0
-            };
-            let front_axle = (2.0 * spec.axles[0].static_load * scale - dl).max(0.0);
-            let rear_axle = (2.0 * spec.axles[1].static_load * scale + dl).max(0.0);
-            let df = lateral_transfer(
-                a_right,
-                g_mag,
-                front_axle,
-                spec.cg_height,
-                spec.axles[0].track,
-                spec.axles[0].max_lat_transfer,
-            );
-            let dr = lateral_transfer(
-                a_right,
-                g_mag,
-                rear_axle,
-                spec.cg_height,
-                spec.axles[1].track,
-                spec.axles[1].max_lat_transfer,
-            );
-            // Extra load per wheel; the body is pushed down where the load grows.
-            let extra = [-dl * 0.5 + df, -dl * 0.5 - df, dl * 0.5 + dr, dl * 0.5 - dr];
-            let mut tau = Vec3A::ZERO;
-            for i in 0..4 {
-                let f = -up * extra[i];
-                tau += frames[i].r_hp.cross(f);
-                imp_hp[i] += f * h;
+            t.longitudinal_force_n = r.long_imp * inv_h;
+            t.lateral_force_n = r.lat_imp * inv_h;
+            let q = (r.long_imp / r.limit_long.max(1e-12)).powi(2)
+                + (r.lat_imp / r.limit_lat.max(1e-12)).powi(2);
+            t.grip_used = q.sqrt().min(1.0);
+            t.sliding = q >= 0.998 && r.limit_long > 0.0;
+            let vc = vp + wp.cross(fr.r_app) - fr.ground_v;
+            t.locked = ws.spin.abs() < 0.05 && fr.fwd.dot(vc).abs() > 0.5;
+            abs_hits[i] |= r.abs && r.brake_imp.abs() < r.brake_hi.abs().max(r.brake_lo.abs()) * 0.98;
+            if r.tcs && r.brake_imp.abs() > 1e-6 {
+                tcs_braking = true;
             }
-            wp += inv_i * tau * h;
-            dl_tel = dl;
-            dlat_tel = [df, dr];
-        } else {
-            dl_tel = 0.0;
-            dlat_tel = [0.0; 2];
+            esc_hits[i] |= esc[i] > 0.0;
         }
+        state.drivetrain.tcs_braking = tcs_braking;
+        tcs_hit |= tcs_braking || state.drivetrain.tcs_factor < 0.999;
+        state.drivetrain.finish(spec, &plan, &spins, h);
 
-        // Wheel spin and suspension travel within the step.
-        for corner in Corner::ALL {
-            let i = corner.index();
+        // 7. Weight transfer.
+        let a_vec = (tyre_force + drag) * body.inv_m;
+        accel_body = body.r_mat.transpose() * a_vec;
+        transfer = if grounded_count > 0 {
+            transfer_stage(spec, &body, &frames, tyre_force, &mut wp, &mut imp_hp, h)
+        } else {
+            (0.0, [0.0; 2])
+        };
+
+        // Wheel rotation and suspension travel within the step.
+        for i in 0..4 {
             let fr = &frames[i];
             let ws = &mut state.wheels[i];
-            if grounded[i] {
-                let vc = vp + wp.cross(fr.r_app) - fr.ground_v;
-                ws.spin = fr.fwd.dot(vc) * spec.axles[corner.axle().index()].inv_radius;
+            if fr.grounded {
                 // The length moves with the hard point's speed at the end of the substep
                 // (after springs, stops and tyres: semi-implicit, as the body moves).
                 let rate = fr.normal.dot(vp + wp.cross(fr.r_hp) - fr.ground_v) / fr.up_dot_n;
                 length_offset[i] += rate * h;
-            } else {
-                ws.spin *= exp(-h / 2.0);
             }
             ws.rotation = wrap_angle(ws.rotation + ws.spin * h);
-            wheel_tel[i].grounded = grounded[i];
-            wheel_tel[i].load_n = load[i];
+            wheel_tel[i].grounded = susp.grounded[i];
+            wheel_tel[i].load_n = susp.load[i];
             wheel_tel[i].spin_rad_s = ws.spin;
             wheel_tel[i].rotation_rad = ws.rotation;
         }
@@ -964,24 +1458,26 @@ pub fn step(
     }
 
     // Keep everything finite whatever happened.
-    if !(v.is_finite() && w.is_finite()) {
+    if !(v.is_finite() && w.is_finite()) || !state_is_finite(state) {
         out.telemetry.faults.chassis = true;
         v = Vec3A::ZERO;
         w = Vec3A::ZERO;
         imp_hp = [Vec3A::ZERO; 4];
         imp_tyre = [Vec3A::ZERO; 4];
         imp_drag = Vec3A::ZERO;
+        imp_lift = [Vec3A::ZERO; 2];
         imp_torque = Vec3A::ZERO;
         *state = CarState::default();
     }
 
     let inv_dt = 1.0 / dt;
+    let cog = body.cog;
     for i in 0..4 {
-        out.forces[i] = ForceAtPoint {
+        out.forces.suspension[i] = ForceAtPoint {
             force_world: (imp_hp[i] * inv_dt).into(),
             point_world: (cog + frames[i].r_hp).into(),
         };
-        out.forces[4 + i] = ForceAtPoint {
+        out.forces.tyres[i] = ForceAtPoint {
             force_world: (imp_tyre[i] * inv_dt).into(),
             point_world: (cog
                 + if frames[i].grounded {
@@ -992,28 +1488,232 @@ pub fn step(
             .into(),
         };
     }
-    out.forces[8] = ForceAtPoint {
+    out.forces.drag = ForceAtPoint {
         force_world: (imp_drag * inv_dt).into(),
         point_world: cog.into(),
     };
+    for k in 0..2 {
+        out.forces.lift[k] = ForceAtPoint {
+            force_world: (imp_lift[k] * inv_dt).into(),
+            point_world: (cog + lift_points[k]).into(),
+        };
+    }
     out.torque_world = (imp_torque * inv_dt).into();
     out.linear_velocity_world = v.into();
     out.angular_velocity_world = w.into();
+    for i in 0..4 {
+        wheel_tel[i].abs_active = abs_hits[i];
+        wheel_tel[i].esc_active = esc_hits[i];
+    }
     let t = &mut out.telemetry;
-    t.speed_m_s = v.dot(fwd_body);
+    t.speed_m_s = v.dot(body.fwd);
     let ds = &state.drivetrain;
     t.engine_speed_rad_s = ds.engine_speed;
     t.engine_torque_nm = engine_torque;
+    t.engine_running = ds.running;
     t.gear = ds.gear;
     t.shifting = ds.shift_target.is_some();
     t.limiter = ds.limiter_cut;
     t.clutch_slipping = ds.clutch_slipping;
+    t.tcs_active = tcs_hit;
     t.acceleration_body = accel_body.into();
-    t.longitudinal_transfer_n = dl_tel;
-    t.lateral_transfer_n = dlat_tel;
+    t.longitudinal_transfer_n = transfer.0;
+    t.lateral_transfer_n = transfer.1;
+    t.lift_n = lift_total;
     t.grounded_wheels = grounded_count;
     t.substeps = n_sub;
     t.solver_iterations = max_iterations;
     t.wheels = wheel_tel;
     out
+}
+
+fn state_is_finite(s: &CarState) -> bool {
+    s.drivetrain.engine_speed.is_finite()
+        && s.drivetrain.tcs_factor.is_finite()
+        && s
+            .wheels
+            .iter()
+            .all(|w| (w.spin + w.rotation + w.solver_long_n + w.solver_lat_n).is_finite())
+}
+
+/// Per-wheel geometry, constant over the step: where each wheel touches, its heading and steer.
+fn wheel_frames(
+    spec: &ValidCarSpec,
+    body: &Body,
+    input: &DriverInput,
+    sensed: &Sensed,
+    faults: &mut Faults,
+) -> [WheelFrame; 4] {
+    let steer_f = axle_steer(spec, Axle::Front, input.steer);
+    let steer_r = axle_steer(spec, Axle::Rear, input.steer);
+    let steer = [steer_f[0], steer_f[1], steer_r[0], steer_r[1]];
+    let (up, fwd_body, right_body) = (body.up, body.fwd, body.right);
+    let mut frames = [WheelFrame::default(); 4];
+    for corner in Corner::ALL {
+        let i = corner.index();
+        let r_hp = body.r_mat * Vec3A::from(spec.hardpoints[i]);
+        let f = &mut frames[i];
+        f.r_hp = r_hp;
+        f.steer = steer[i];
+        let Some(c) = &sensed.contacts[i] else {
+            continue;
+        };
+        let normal = Vec3A::from(c.normal_world);
+        let ground_v = Vec3A::from(c.ground_velocity_world);
+        let ok = Vec3A::from(c.point_world).is_finite()
+            && normal.is_finite()
+            && ground_v.is_finite()
+            // One test for both scalars: the sum is finite only if both are (and not
+            // absurdly large, which is as broken).
+            && (c.distance_m + c.friction).is_finite();
+        let n = if !ok {
+            Vec3A::ZERO
+        } else if (normal.length_squared() - 1.0).abs() < 1e-6 {
+            // Already unit (what ray casts return): spare the square root and division.
+            normal
+        } else {
+            normal.normalize_or_zero()
+        };
+        let up_dot_n = n.dot(up);
+        if n == Vec3A::ZERO || up_dot_n < 0.05 {
+            faults.contact |= !ok || n == Vec3A::ZERO;
+            continue;
+        }
+        let (s, co) = if f.steer == 0.0 {
+            (0.0, 1.0)
+        } else {
+            sin_cos(f.steer)
+        };
+        // Heading turned left by δ: forward·cos δ − right·sin δ.
+        let heading = fwd_body * co - right_body * s;
+        let fwd = (heading - n * heading.dot(n)).normalize_or_zero();
+        if fwd == Vec3A::ZERO {
+            continue;
+        }
+        // The wheel's body-frame (x, z) at the centre of gravity's height, in the ground
+        // plane: pitching and rolling do not move it along the ground.
+        let r_c = r_hp - up * spec.hardpoints[i].y;
+        f.grounded = true;
+        f.normal = n;
+        f.fwd = fwd;
+        f.left = n.cross(fwd);
+        // Tyre forces act there, so a rocking body neither drags its tyres nor moves its
+        // static anchors.
+        f.r_app = r_c - n * r_c.dot(n);
+        f.ground_v = ground_v;
+        f.friction = c.friction.clamp(0.0, 10.0);
+        f.base_length = (c.distance_m.max(0.0)) - spec.axles[corner.axle().index()].radius;
+        f.up_dot_n = up_dot_n;
+    }
+    frames
+}
+
+/// Traction control, throttle side: while its brakes hold a driven wheel at the target slip
+/// (see [`brakes`]) the throttle is cut, and it comes back once they let go, so the engine does
+/// not fight the brakes for long. Returns the throttle the engine gets.
+fn traction_control(spec: &ValidCarSpec, state: &mut CarState, input: &DriverInput, h: f32) -> f32 {
+    let d = &mut state.drivetrain;
+    if !d.tcs_factor.is_finite() || !d.started {
+        d.tcs_factor = 1.0;
+    }
+    if !(spec.assists.tcs && input.assists.tcs) {
+        d.tcs_factor = 1.0;
+        return input.throttle;
+    }
+    if d.tcs_braking && input.throttle > 0.0 {
+        d.tcs_factor = (d.tcs_factor - TCS_CUT_RATE * h).max(0.2);
+    } else {
+        d.tcs_factor = (d.tcs_factor + TCS_RECOVER_RATE * h).min(1.0);
+    }
+    input.throttle * d.tcs_factor
+}
+
+/// Brake capacities and targets per wheel: pedal (with ABS), handbrake, rolling resistance,
+/// stability control, and the holds of Park and of a stopped engine in gear.
+#[allow(clippy::too_many_arguments)]
+fn brakes(
+    spec: &ValidCarSpec,
+    input: &DriverInput,
+    plan: &DrivePlan,
+    esc: &[f32; 4],
+    susp: &Suspension,
+    rows: &mut [TyreRows; 4],
+    peaks: &[f32; 4],
+    frames: &[WheelFrame; 4],
+    v: Vec3A,
+    w: Vec3A,
+    h: f32,
+) {
+    let abs_on = spec.assists.abs && input.assists.abs;
+    let tcs_on = spec.assists.tcs && input.assists.tcs;
+    for corner in Corner::ALL {
+        let i = corner.index();
+        let a = &spec.axles[corner.axle().index()];
+        let r = &mut rows[i];
+        let pedal = spec.brake_torque[i] * input.brake + esc[i];
+        let hand = spec.handbrake_torque[i] * input.handbrake;
+        let mut v_long = 0.0;
+        let mut rr = 0.0;
+        if r.active {
+            let fr = &frames[i];
+            let vc = v + w.cross(fr.r_app) - fr.ground_v;
+            v_long = fr.fwd.dot(vc);
+            rr = rolling_resistance_coefficient(a.tyre.pressure_pa, v_long.abs())
+                * susp.load[i]
+                * a.radius;
+        }
+        let torque = pedal + hand + rr;
+        let hold = plan.hold_torque[i];
+        let cap = if hold == f32::MAX {
+            HOLD_IMPULSE
+        } else {
+            (torque + hold) * h
+        };
+        r.brake_lo = -cap;
+        r.brake_hi = cap;
+        r.brake_cap = cap;
+        r.brake_target = 0.0;
+        r.abs = false;
+        // ABS (and stability control, which brakes through it) holds the wheel at the target
+        // slip instead of locking it; it never touches the handbrake or a hold.
+        if (abs_on || esc[i] > 0.0)
+            && pedal > 0.0
+            && hand == 0.0
+            && hold == 0.0
+            && r.active
+            && v_long.abs() > ASSIST_MIN_SPEED
+        {
+            let target = spec.assists.target_slip.unwrap_or(peaks[i]);
+            r.brake_target = (1.0 - target) * v_long * a.inv_radius;
+            r.abs = true;
+            if v_long > 0.0 {
+                r.brake_lo = 0.0;
+            } else {
+                r.brake_hi = 0.0;
+            }
+        } else if tcs_on
+            && spec.drive_share[i] > 0.0
+            && plan.ratio != 0.0
+            && input.throttle > 0.0
+            && torque == rr
+            && hold == 0.0
+            && r.active
+        {
+            // Traction control, brake side: a driven wheel may turn at most at the target slip
+            // in the direction the gear drives; past it the brake holds it there.
+            let target = spec.assists.target_slip.unwrap_or(peaks[i]);
+            let dir = plan.ratio.signum();
+            let big_v = v_long.abs().max(spec.sim.slip_speed);
+            r.brake_target = (v_long + dir * target * big_v) * a.inv_radius;
+            let cap = (spec.engine.clutch_torque * plan.ratio.abs() * spec.drive_share[i] + rr) * h;
+            r.tcs = true;
+            if dir > 0.0 {
+                r.brake_lo = 0.0;
+                r.brake_hi = cap;
+            } else {
+                r.brake_lo = -cap;
+                r.brake_hi = 0.0;
+            }
+        }
+    }
 }

@@ -1,6 +1,155 @@
-//! Slip angles and lateral tyre force (paper §3.1–3.2).
+//! Slip angles, slip ratios and the tyre's force curves (paper §3.1–3.2, and the combined-slip
+//! tyre the paper leaves out: longitudinal force from slip ratio, combined with the lateral
+//! force from slip angle inside one friction ellipse).
 
-use crate::spec::TyreModel;
+use crate::fastmath::atan;
+
+/// Magic Formula pure-slip curve (Pacejka): D·sin(C·atan(B·x − E·(B·x − atan(B·x)))).
+///
+/// `x` is the slip (slip ratio, or slip angle in rad), B the stiffness factor, C the shape
+/// factor, D the peak, E the curvature factor. B·C·D is the slope at zero slip.
+///
+/// ```
+/// // At B·x = tan(π/(2C)) with E = 0 the curve peaks at D.
+/// let (b, c, d) = (10.0f32, 1.6f32, 1.0f32);
+/// let x = (std::f32::consts::PI / (2.0 * c)).tan() / b;
+/// assert!((gripline::tyre::magic_formula(x, b, c, d, 0.0) - d).abs() < 1e-4);
+/// ```
+#[inline]
+pub fn magic_formula(x: f32, b: f32, c: f32, d: f32, e: f32) -> f32 {
+    let bx = b * x;
+    d * (c * atan(bx - e * (bx - atan(bx)))).sin()
+}
+
+/// The shape of one of a tyre's force curves, normalised so that slip 1 is the peak and the
+/// peak is 1: the model scales it by the peak slip and μ·W at the current load.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct CurveShape {
+    /// Clamped linear (the paper's lateral model) instead of a Magic Formula.
+    linear: bool,
+    /// Magic Formula shape and curvature factors C and E.
+    c: f32,
+    e: f32,
+    /// B·x at the peak: the root of y·(1 − E) + E·atan(y) = tan(π/(2C)).
+    y_peak: f32,
+    /// Slope of the normalised curve at zero slip (C·y_peak; 1 for the linear curve).
+    slope0: f32,
+}
+
+impl CurveShape {
+    /// The paper's clamped linear curve: the force grows with slip up to μ·W and stays there.
+    pub(crate) fn linear() -> Self {
+        Self {
+            linear: true,
+            c: 1.0,
+            e: 0.0,
+            y_peak: 1.0,
+            slope0: 1.0,
+        }
+    }
+    /// A Magic Formula curve with shape factor `c` (1..=1.9) and curvature `e` (< 1).
+    pub(crate) fn magic(c: f32, e: f32) -> Self {
+        // tan(π/2C) is infinite for C = 1 (no peak): cap it where the curve is within 0.3 % of
+        // its asymptote.
+        let t = (std::f32::consts::PI / (2.0 * c)).min(1.50).tan();
+        // y·(1 − E) + E·atan(y) = t is monotone in y for E < 1: Newton from y = t.
+        let mut y = t;
+        for _ in 0..30 {
+            let f = y * (1.0 - e) + e * y.atan() - t;
+            let df = (1.0 - e) + e / (1.0 + y * y);
+            let step = f / df;
+            y -= step;
+            if step.abs() < 1e-7 * y.abs().max(1.0) {
+                break;
+            }
+        }
+        let y_peak = y.max(1e-3);
+        Self {
+            linear: false,
+            c,
+            e,
+            y_peak,
+            slope0: c * y_peak,
+        }
+    }
+    /// Slip at the peak for a peak μ and a stiffness per unit load (the curve's slope at zero
+    /// slip, per unit load): μ/k for the linear curve, y_peak·C·μ/k for a Magic Formula
+    /// (B·C·D = k·W with D = μ·W).
+    #[inline]
+    pub(crate) fn peak_slip(&self, mu: f32, stiffness: f32) -> f32 {
+        if self.linear {
+            mu / stiffness
+        } else {
+            self.y_peak * self.c * mu / stiffness
+        }
+    }
+    /// at(ρ)/ρ: the curve's secant, with its limit at ρ = 0.
+    #[inline]
+    pub(crate) fn secant(&self, rho: f32) -> f32 {
+        if rho < 1e-4 {
+            self.slope0
+        } else {
+            self.at(rho) / rho
+        }
+    }
+    /// Force over peak force at a slip of `rho` peak slips (rho ≥ 0).
+    #[inline]
+    pub(crate) fn at(&self, rho: f32) -> f32 {
+        if self.linear {
+            return rho.min(1.0);
+        }
+        let y = self.y_peak * rho;
+        (self.c * atan(y - self.e * (y - atan(y)))).sin()
+    }
+}
+
+/// The tyre force of a combined slip, per unit load (N/N), along and across the wheel.
+///
+/// `kappa` is the slip ratio (positive driving), `tan_alpha` the tangent of the slip angle
+/// (positive: the force pushes left), `kappa_peak` and `tan_alpha_peak` the pure-slip peaks,
+/// `mu_long` and `mu_lat` the peak μ along and across. The slips are normalised by their
+/// peaks into one combined slip ρ = |(κ/κ*, tan α/tan α*)|; each direction's force follows its
+/// own pure curve at ρ, inside the friction ellipse. While the tyre grips (ρ ≤ 1) the force
+/// points along the normalised slip; as it slides (ρ → 3) its direction turns to the slip
+/// velocity's (κ, tan α), so a locked or spinning tyre pushes against its slide and keeps
+/// little side grip.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn combined_force(
+    long: &CurveShape,
+    lat: &CurveShape,
+    kappa: f32,
+    tan_alpha: f32,
+    kappa_peak: f32,
+    tan_alpha_peak: f32,
+    mu_long: f32,
+    mu_lat: f32,
+) -> (f32, f32) {
+    let sx = kappa / kappa_peak;
+    let sy = tan_alpha / tan_alpha_peak;
+    let rho = (sx * sx + sy * sy).sqrt();
+    if rho < 1e-9 {
+        return (0.0, 0.0);
+    }
+    let inv_rho = 1.0 / rho;
+    let fx = mu_long * long.at(rho) * sx * inv_rho;
+    let fy = mu_lat * lat.at(rho) * sy * inv_rho;
+    if rho <= 1.0 {
+        return (fx, fy);
+    }
+    // Sliding: turn toward the slip velocity's direction, keeping the magnitude.
+    let w = ((rho - 1.0) * 0.5).min(1.0);
+    let mag = (fx * fx + fy * fy).sqrt();
+    let vm = (kappa * kappa + tan_alpha * tan_alpha).sqrt();
+    let (dx, dy) = (fx / mag, fy / mag);
+    let (vx, vy) = (kappa / vm, tan_alpha / vm);
+    let (bx, by) = (dx + (vx - dx) * w, dy + (vy - dy) * w);
+    let bm = (bx * bx + by * by).sqrt();
+    if bm < 1e-9 {
+        return (fx, fy);
+    }
+    (mag * bx / bm, mag * by / bm)
+}
 
 /// Slip angle of a wheel (rad) from its contact-patch velocity in the wheel's own frame, positive
 /// when the wheel points left of where it travels (so the force it makes pushes left).
@@ -72,26 +221,12 @@ pub fn lateral_mu_linear(alpha: f32, cornering_stiffness: f32, max_grip: f32) ->
 /// its initial slope equals the linear model's).
 #[inline]
 pub fn lateral_mu_magic(alpha: f32, b: f32, c: f32, max_grip: f32) -> f32 {
-    max_grip * (c * crate::fastmath::atan(b * alpha)).sin()
+    magic_formula(alpha, b, c, max_grip, 0.0)
 }
 
 /// Lateral force of a wheel (N, positive left), paper eq. 3.1.3: μ_wheel·W_wheel.
 pub fn lateral_force(mu_wheel: f32, load: f32) -> f32 {
     mu_wheel * load
-}
-
-/// μ_wheel for a tyre model; the Magic Formula's B is set so its initial slope is `cs`.
-#[inline]
-pub(crate) fn lateral_mu(model: TyreModel, alpha: f32, cs: f32, mu: f32, mf_c: f32) -> f32 {
-    match model {
-        TyreModel::Linear => lateral_mu_linear(alpha, cs, mu),
-        TyreModel::MagicFormula => {
-            if mu <= 0.0 {
-                return 0.0;
-            }
-            lateral_mu_magic(alpha, cs / (mu * mf_c), mf_c, mu)
-        }
-    }
 }
 
 #[cfg(test)]
@@ -154,8 +289,8 @@ mod tests {
         let (cs, mu, c) = (15.0, 1.0, 1.35);
         let b = cs / (mu * c);
         assert_eq!(
-            lateral_mu(TyreModel::MagicFormula, 0.05, cs, mu, c),
-            lateral_mu_magic(0.05, b, c, mu)
+            lateral_mu_magic(0.05, b, c, mu),
+            magic_formula(0.05, b, c, mu, 0.0)
         );
         let small = 1e-3;
         assert!((lateral_mu_magic(small, b, c, mu) / small - cs).abs() < 0.01);

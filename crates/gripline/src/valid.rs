@@ -5,12 +5,21 @@ use glam::Vec3;
 
 use crate::error::SpecError;
 use crate::frame::{Axle, Corner};
-use crate::spec::{CarSpec, Layout, SuspensionSpec, TyreModel, TyreSpec};
+use crate::spec::{
+    CarSpec, DifferentialKind, DifferentialSpec, Layout, SuspensionSpec, TyreModel, TyreSpec,
+};
+use crate::tyre::CurveShape;
 
 use crate::weight::static_wheel_loads;
 
 /// Standard gravity (m/s²), used for the static loads the spring preload and ride frequency are derived from.
 pub const STANDARD_GRAVITY: f32 = 9.81;
+
+/// Default peak longitudinal μ over peak lateral μ: the mean of the two published full
+/// passenger-tyre Magic Formula sets, Pacejka's MF6.1 205/60R15 (*Tire and Vehicle Dynamics*,
+/// 3rd ed., Table A3.1: μx 1.042 / μy 0.878 = 1.19) and the ADAMS-handbook set (pDx1 1.1739 /
+/// pDy1 1.0489 = 1.12); see docs/sources.md.
+pub const LONGITUDINAL_GRIP_RATIO: f32 = 1.15;
 
 /// Bytes a car file may have at most; a larger file is not a car file.
 pub const MAX_CAR_FILE_BYTES: usize = 1 << 20;
@@ -54,7 +63,35 @@ pub struct ValidCarSpec {
     pub(crate) handbrake_torque: [f32; 4],
     /// ½·ρ·C_d·A or C_drag (kg/m): drag = −k·v·|v|.
     pub(crate) drag_k: f32,
+    /// ½·ρ·C_L·A (kg/m): lift = k·v² along the body's up axis (negative: downforce).
+    pub(crate) lift_k: f32,
+    /// Share of the lift on the front axle.
+    pub(crate) lift_front: f32,
+    /// Differentials: front axle, rear axle, centre.
+    pub(crate) diffs: [DiffModel; 3],
+    pub(crate) assists: AssistModel,
     pub(crate) sim: SimModel,
+}
+
+/// Derived differential values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct DiffModel {
+    pub kind: DifferentialKind,
+    /// Locking torque with no input torque (N·m).
+    pub preload: f32,
+    /// Locking torque per N·m of input torque, driving and coasting.
+    pub power_lock: f32,
+    pub coast_lock: f32,
+}
+
+/// Which assists the car has.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct AssistModel {
+    pub abs: bool,
+    pub tcs: bool,
+    pub esc: bool,
+    /// Slip ratio ABS and TCS aim at; `None`: the tyre's peak.
+    pub target_slip: Option<f32>,
 }
 
 /// Derived per-axle values.
@@ -75,17 +112,30 @@ pub(crate) struct AxleModel {
     pub droop_travel: f32,
     pub bump_stop: f32,
     pub max_lat_transfer: f32,
+    /// Anti-roll bar rate at the wheel (N/m).
+    pub anti_roll: f32,
+    /// Spin inertia of one wheel (kg·m²) and its inverse.
+    pub wheel_inertia: f32,
+    pub inv_wheel_inertia: f32,
     pub tyre: TyreModelParams,
 }
 
 /// Derived tyre values.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct TyreModelParams {
+    /// Peak lateral μ at the nominal load.
     pub mu: f32,
+    /// Peak longitudinal μ over peak lateral μ.
+    pub long_ratio: f32,
+    /// Lateral stiffness per unit load (1/rad) and the lateral curve.
     pub cornering_stiffness: f32,
+    pub lateral: CurveShape,
+    /// Longitudinal stiffness per unit load (per unit slip ratio) and the longitudinal curve.
+    pub long_stiffness: f32,
+    pub longitudinal: CurveShape,
     pub pressure_pa: f32,
     pub model: TyreModel,
-    /// Magic Formula shape factor C (unused by the linear model).
+    /// Magic Formula shape factor C of the lateral curve (unused by the linear model).
     pub mf_c: f32,
     /// Load-sensitivity exponent and its reference load (N).
     pub load_sensitivity: f32,
@@ -115,6 +165,14 @@ pub(crate) struct EngineModel {
     pub hysteresis: f32,
     pub launch: f32,
     pub brake_torque: f32,
+    /// Rotating inertia (kg·m²) and its inverse.
+    pub inertia: f32,
+    pub inv_inertia: f32,
+    /// Torque the clutch passes before it slips (N·m).
+    pub clutch_torque: f32,
+    pub anti_stall: bool,
+    /// Highest torque of the curve (N·m).
+    pub peak_torque: f32,
 }
 
 /// Derived gearbox values; speeds in rad/s.
@@ -231,13 +289,11 @@ impl CarSpec {
         let airborne_drop = non_negative("chassis.airborne_cg_drop_m", ch.airborne_cg_drop_m)?;
 
         let loads = static_wheel_loads(mass * STANDARD_GRAVITY, b, c);
-        let front_axle_load = 2.0 * loads[0];
-        let rear_axle_load = 2.0 * loads[1];
         let max_long_transfer = opt_non_negative(
             "chassis.max_longitudinal_transfer_n",
             ch.max_longitudinal_transfer_n,
         )?
-        .unwrap_or(front_axle_load.min(rear_axle_load));
+        .unwrap_or(f32::INFINITY);
 
         let front = axle_model(s, Axle::Front, loads[0])?;
         let rear = axle_model(s, Axle::Rear, loads[1])?;
@@ -284,6 +340,25 @@ impl CarSpec {
         let handbrake_torque = [0.0, 0.0, hand * 0.5, hand * 0.5];
 
         let drag_k = drag_constant(s, width, height)?;
+        let (lift_k, lift_front) = lift_constant(s, width, height)?;
+        let diffs = [
+            diff_model("drivetrain.front_differential", &s.drivetrain.front_differential)?,
+            diff_model("drivetrain.rear_differential", &s.drivetrain.rear_differential)?,
+            diff_model(
+                "drivetrain.centre_differential",
+                &s.drivetrain.centre_differential,
+            )?,
+        ];
+        let assists = AssistModel {
+            abs: s.assists.abs,
+            tcs: s.assists.tcs,
+            esc: s.assists.esc,
+            target_slip: s
+                .assists
+                .target_slip
+                .map(|v| in_range("assists.target_slip", v, 0.02, 0.5))
+                .transpose()?,
+        };
         let sim = sim_model(s)?;
 
         Ok(ValidCarSpec {
@@ -305,6 +380,10 @@ impl CarSpec {
             brake_torque,
             handbrake_torque,
             drag_k,
+            lift_k,
+            lift_front,
+            diffs,
+            assists,
             sim,
         })
     }
@@ -473,7 +552,10 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
     };
     let max_lat_transfer =
         opt_non_negative(&q("max_lateral_transfer_n"), sus.max_lateral_transfer_n)?
-            .unwrap_or(wheel_load);
+            .unwrap_or(f32::INFINITY);
+    let anti_roll = non_negative(&q("anti_roll_bar_n_per_m"), sus.anti_roll_bar_n_per_m)?;
+    let wheel_inertia = opt_positive(&p("wheel_inertia_kg_m2"), a.wheel_inertia_kg_m2)?
+        .unwrap_or(12.5 * radius * radius);
     let bump_stop =
         opt_non_negative(&q("bump_stop_n_per_m"), sus.bump_stop_n_per_m)?.unwrap_or(10.0 * spring);
 
@@ -491,8 +573,37 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
     )?;
     let pressure = in_range(&t("pressure_bar"), tyre.pressure_bar, 0.3, 20.0)?;
     let mf_c = in_range(&t("shape_factor"), tyre.shape_factor, 1.0, 1.9)?;
+    let mf_e = in_range(&t("curvature"), tyre.curvature, -2.0, 0.9)?;
     let load_sensitivity = in_range(&t("load_sensitivity"), tyre.load_sensitivity, -0.6, 0.0)?;
-    let nominal_load = positive(&t("nominal_load_n"), tyre.nominal_load_n)?;
+    let nominal_load = opt_positive(&t("nominal_load_n"), tyre.nominal_load_n)?.unwrap_or(wheel_load);
+    let long_mu = in_range(
+        &t("longitudinal_grip"),
+        tyre.longitudinal_grip.unwrap_or(LONGITUDINAL_GRIP_RATIO * mu),
+        0.01,
+        5.0,
+    )?;
+    let long_stiffness = in_range(
+        &t("longitudinal_stiffness_per_unit_slip"),
+        tyre.longitudinal_stiffness_per_unit_slip,
+        1.0,
+        200.0,
+    )?;
+    let long_c = in_range(
+        &t("longitudinal_shape_factor"),
+        tyre.longitudinal_shape_factor,
+        1.0,
+        1.9,
+    )?;
+    let long_e = in_range(
+        &t("longitudinal_curvature"),
+        tyre.longitudinal_curvature,
+        -2.0,
+        0.9,
+    )?;
+    let lateral = match tyre.model {
+        TyreModel::Linear => CurveShape::linear(),
+        TyreModel::MagicFormula => CurveShape::magic(mf_c, mf_e),
+    };
     Ok(AxleModel {
         track,
         radius,
@@ -508,9 +619,16 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
         droop_travel,
         bump_stop,
         max_lat_transfer,
+        anti_roll,
+        wheel_inertia,
+        inv_wheel_inertia: 1.0 / wheel_inertia,
         tyre: TyreModelParams {
             mu,
+            long_ratio: long_mu / mu,
             cornering_stiffness: cs,
+            lateral,
+            long_stiffness,
+            longitudinal: CurveShape::magic(long_c, long_e),
             pressure_pa: pressure * 1.0e5,
             model: tyre.model,
             mf_c,
@@ -629,6 +747,10 @@ fn engine_model(s: &CarSpec) -> Result<EngineModel, SpecError> {
         None => peak_rpm.clamp(idle_rpm, redline_rpm - hyst),
     };
     let brake = non_negative("engine.engine_brake_torque_nm", e.engine_brake_torque_nm)?;
+    let inertia = in_range("engine.inertia_kg_m2", e.inertia_kg_m2, 0.01, 10.0)?;
+    let peak_torque = e.torque_curve.iter().map(|p| p[1]).fold(0.0f32, f32::max);
+    let clutch_torque = opt_positive("engine.clutch_torque_nm", e.clutch_torque_nm)?
+        .unwrap_or(1.5 * peak_torque);
     Ok(EngineModel {
         curve,
         idle: idle_rpm * RAD_S_PER_RPM,
@@ -636,6 +758,11 @@ fn engine_model(s: &CarSpec) -> Result<EngineModel, SpecError> {
         hysteresis: hyst * RAD_S_PER_RPM,
         launch: launch_rpm * RAD_S_PER_RPM,
         brake_torque: brake,
+        inertia,
+        inv_inertia: 1.0 / inertia,
+        clutch_torque,
+        anti_stall: e.anti_stall,
+        peak_torque,
     })
 }
 
@@ -771,6 +898,31 @@ fn drag_constant(s: &CarSpec, width: f32, height: f32) -> Result<f32, SpecError>
     Ok(crate::forces::drag_constant(cd, area, rho))
 }
 
+fn lift_constant(s: &CarSpec, width: f32, height: f32) -> Result<(f32, f32), SpecError> {
+    let a = &s.aero;
+    let cl = in_range("aero.lift_coefficient", a.lift_coefficient, -5.0, 2.0)?;
+    let share = in_range("aero.lift_front_share", a.lift_front_share, 0.0, 1.0)?;
+    let area = positive(
+        "aero.frontal_area_m2",
+        a.frontal_area_m2.unwrap_or(0.85 * width * height),
+    )?;
+    let rho = non_negative(
+        "aero.air_density_kg_m3",
+        a.air_density_kg_m3.unwrap_or(1.225),
+    )?;
+    Ok((0.5 * rho * cl * area, share))
+}
+
+fn diff_model(path: &str, d: &DifferentialSpec) -> Result<DiffModel, SpecError> {
+    let q = |f: &str| format!("{path}.{f}");
+    Ok(DiffModel {
+        kind: d.kind,
+        preload: non_negative(&q("preload_nm"), d.preload_nm)?,
+        power_lock: in_range(&q("power_lock"), d.power_lock, 0.0, 1.0)?,
+        coast_lock: in_range(&q("coast_lock"), d.coast_lock, 0.0, 1.0)?,
+    })
+}
+
 fn sim_model(s: &CarSpec) -> Result<SimModel, SpecError> {
     let m = &s.simulation;
     let max_substep = in_range("simulation.max_substep_s", m.max_substep_s, 1.0e-4, 0.1)?;
@@ -887,6 +1039,61 @@ impl ValidCarSpec {
     /// Peak tyre friction μ at a corner under a load (N), with load sensitivity.
     pub fn grip_at_load(&self, corner: Corner, load_n: f32) -> f32 {
         self.axles[corner.axle().index()].tyre.mu_at(load_n)
+    }
+    /// Slip ratio at the peak of a corner's longitudinal tyre curve under a load (N), on a
+    /// surface of friction 1.
+    pub fn peak_slip_ratio(&self, corner: Corner, load_n: f32) -> f32 {
+        let t = &self.axles[corner.axle().index()].tyre;
+        t.longitudinal
+            .peak_slip(t.mu_at(load_n) * t.long_ratio, t.long_stiffness)
+    }
+    /// Pure-slip longitudinal tyre force of a corner (N) at a load (N) and slip ratio, on a
+    /// surface of friction 1: the car's own tyre curve.
+    pub fn tyre_force_longitudinal(&self, corner: Corner, load_n: f32, slip_ratio: f32) -> f32 {
+        let t = &self.axles[corner.axle().index()].tyre;
+        let mu = t.mu_at(load_n) * t.long_ratio;
+        let kp = t.longitudinal.peak_slip(mu, t.long_stiffness);
+        let ap = t.lateral.peak_slip(t.mu_at(load_n), t.cornering_stiffness);
+        crate::tyre::combined_force(
+            &t.longitudinal,
+            &t.lateral,
+            slip_ratio,
+            0.0,
+            kp,
+            ap,
+            mu,
+            t.mu_at(load_n),
+        )
+        .0 * load_n
+    }
+    /// Pure-slip lateral tyre force of a corner (N) at a load (N) and slip angle (rad), on a
+    /// surface of friction 1.
+    pub fn tyre_force_lateral(&self, corner: Corner, load_n: f32, slip_angle_rad: f32) -> f32 {
+        let t = &self.axles[corner.axle().index()].tyre;
+        let mu = t.mu_at(load_n);
+        let kp = t
+            .longitudinal
+            .peak_slip(mu * t.long_ratio, t.long_stiffness);
+        let ap = t.lateral.peak_slip(mu, t.cornering_stiffness);
+        crate::tyre::combined_force(
+            &t.longitudinal,
+            &t.lateral,
+            0.0,
+            slip_angle_rad.tan(),
+            kp,
+            ap,
+            mu * t.long_ratio,
+            mu,
+        )
+        .1 * load_n
+    }
+    /// Spin inertia of a corner's wheel (kg·m²).
+    pub fn wheel_inertia(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].wheel_inertia
+    }
+    /// Rotating inertia of the engine (kg·m²).
+    pub fn engine_inertia(&self) -> f32 {
+        self.engine.inertia
     }
     /// Forward gear ratios.
     pub fn gear_ratios(&self) -> &[f32] {

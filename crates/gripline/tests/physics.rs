@@ -38,7 +38,7 @@ fn at_rest_the_springs_carry_the_weight_and_the_car_stays_put() {
         let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
         let start = sim.chassis().position_world;
         settle(&mut sim, 10.0, 1.0 / 60.0);
-        let up: f32 = sim.output().forces[..4]
+        let up: f32 = sim.output().forces.suspension
             .iter()
             .map(|f| f.force_world.y)
             .sum();
@@ -355,6 +355,8 @@ fn everything_at_once_at_standstill_stays_finite() {
         steer: 1.0,
         handbrake: 1.0,
         selector: Selector::Drive,
+        clutch: 0.5,
+        ..Default::default()
     };
     for dt in [1.0 / 30.0, 1.0 / 1000.0] {
         for _ in 0..200 {
@@ -486,7 +488,7 @@ fn the_yaw_torque_of_the_tyre_forces_is_eq_3_1_5() {
     let out = gripline::step(&spec, &mut state, &input, &sensed, 1.0 / 120.0);
     let cog = chassis.position_world;
     // Yaw part of Σ r × F over the four tyre forces (paper §5.3) ...
-    let yaw: f32 = out.forces[4..8]
+    let yaw: f32 = out.forces.tyres
         .iter()
         .map(|f| (f.point_world - cog).cross(f.force_world).y)
         .sum();

@@ -25,19 +25,30 @@ fn special() -> impl Strategy<Value = f32> {
 }
 
 fn input() -> impl Strategy<Value = DriverInput> {
-    (special(), special(), special(), special(), 0u8..8).prop_map(|(t, b, s, h, g)| DriverInput {
-        throttle: t,
-        brake: b,
-        steer: s,
-        handbrake: h,
-        selector: match g {
-            0 => Selector::Drive,
-            1 => Selector::Reverse,
-            2 => Selector::Neutral,
-            3 => Selector::Park,
-            n => Selector::Manual(n * 3),
-        },
-    })
+    (
+        (special(), special(), special(), special(), 0u8..8),
+        (special(), any::<bool>(), any::<[bool; 3]>()),
+    )
+        .prop_map(|((t, b, s, h, g), (c, off, a))| DriverInput {
+            throttle: t,
+            brake: b,
+            steer: s,
+            handbrake: h,
+            selector: match g {
+                0 => Selector::Drive,
+                1 => Selector::Reverse,
+                2 => Selector::Neutral,
+                3 => Selector::Park,
+                n => Selector::Manual(n * 3),
+            },
+            clutch: c,
+            engine_off: off,
+            assists: gripline::Assists {
+                abs: a[0],
+                tcs: a[1],
+                esc: a[2],
+            },
+        })
 }
 
 fn dt() -> impl Strategy<Value = f32> {
@@ -249,6 +260,7 @@ fn scripted_drive() -> u64 {
             steer: (t * 0.7).sin() * 0.4,
             handbrake: 0.0,
             selector: Selector::Drive,
+            ..Default::default()
         };
         sim.step(&input, dt);
     }
