@@ -410,8 +410,7 @@ fn top_speed(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Out
 fn braking(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
     let (mut w, id) = straight_world(spec, 600.0);
     w.settle(1.0, dt);
-    let body = w.car(id).body();
-    w.physics.bodies[body].set_linvel(Vec3::NEG_Z * V100, true);
+    w.set_forward_speed(id, V100);
     let mut r = Run::new(w, id, dt, 5.0, progress);
     let z0 = r.pos().z;
     let brake = DriverInput {
@@ -461,8 +460,7 @@ fn max_steer(spec: &ValidCarSpec) -> f32 {
 fn skidpad(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
     let (mut w, id) = open_world(spec, 400.0);
     w.settle(1.0, dt);
-    let body = w.car(id).body();
-    w.physics.bodies[body].set_linvel(Vec3::NEG_Z * 8.0, true);
+    w.set_forward_speed(id, 8.0);
     let centre = Vec3::new(-SKIDPAD_RADIUS, 0.0, 0.0);
     let mut r = Run::new(w, id, dt, 60.0, progress);
     let mut window: std::collections::VecDeque<(f32, f32, bool)> = Default::default();
@@ -517,8 +515,7 @@ fn skidpad(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outco
 fn step_steer(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
     let (mut w, id) = open_world(spec, 1600.0);
     w.settle(1.0, dt);
-    let body = w.car(id).body();
-    w.physics.bodies[body].set_linvel(Vec3::NEG_Z * (80.0 / 3.6), true);
+    w.set_forward_speed(id, (80.0 / 3.6));
     let mut r = Run::new(w, id, dt, 8.0, progress);
     let max = max_steer(spec).to_degrees();
     let steer = (1.5 / max).min(1.0);

@@ -172,6 +172,17 @@ impl World {
         self.cars[id.0].reset(&mut self.physics.bodies, ground_point, yaw);
     }
 
+    /// Sets a car moving forward at `v` m/s (along its own heading), its wheels rolling at that
+    /// speed, as if it had been driving.
+    pub fn set_forward_speed(&mut self, id: CarId, v: f32) {
+        let car = &mut self.cars[id.0];
+        if let Some(rb) = self.physics.bodies.get_mut(car.body()) {
+            let fwd = *rb.rotation() * Vec3::NEG_Z;
+            rb.set_linvel(fwd * v, true);
+        }
+        car.car_mut().roll_wheels(v);
+    }
+
     /// Chassis rigid body of a car.
     pub fn body(&self, id: CarId) -> &RigidBody {
         &self.physics.bodies[self.cars[id.0].body()]

@@ -115,9 +115,7 @@ fn a_wall_at_50_kmh_stops_the_car_without_tunnelling() {
     let (mut w, id) = flat_world(WheelCast::Ray);
     // A 1 m thick wall 30 m ahead (−Z).
     w.add_fixed(ColliderBuilder::cuboid(20.0, 2.0, 0.5).translation(Vec3::new(0.0, 2.0, -30.0)));
-    let fwd = Vec3::NEG_Z * (50.0 / 3.6);
-    let body = w.car(id).body();
-    w.physics.bodies[body].set_linvel(fwd, true);
+    w.set_forward_speed(id, 50.0 / 3.6);
     run(
         &mut w,
         id,
@@ -305,8 +303,7 @@ fn braking_distance_on(surface: gripline_rapier::SurfaceFriction, friction: f32)
         },
     );
     w.settle(1.0, DT);
-    let body = w.car(id).body();
-    w.physics.bodies[body].set_linvel(Vec3::NEG_Z * 20.0, true);
+    w.set_forward_speed(id, 20.0);
     let z0 = pos(&w, id).z;
     run(
         &mut w,

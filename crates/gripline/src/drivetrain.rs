@@ -73,6 +73,8 @@ pub struct DrivetrainState {
     pub tcs_factor: f32,
     /// Traction control's brakes held a driven wheel in the last substep.
     pub tcs_braking: bool,
+    /// Each limited-slip differential (front axle, rear axle, centre) holds its sides together.
+    pub diff_locked: [bool; 3],
 }
 
 /// Shortest time between two automatic gear changes (s). With the low-passed shift throttle it

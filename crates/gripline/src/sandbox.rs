@@ -246,6 +246,12 @@ impl<G: Ground> Sandbox<G> {
             .linear_velocity_world
             .dot(self.chassis.rotation * crate::frame::FORWARD)
     }
+    /// Sets the chassis moving forward at `v` m/s with its wheels rolling at that speed.
+    pub fn set_forward_speed(&mut self, v: f32) {
+        let fwd = self.chassis.rotation * crate::frame::FORWARD;
+        self.chassis.linear_velocity_world = fwd * v;
+        self.car.roll_wheels(v);
+    }
     /// Sets the world gravity.
     pub fn set_gravity(&mut self, g: Vec3) {
         self.gravity = g;

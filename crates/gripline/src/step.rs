@@ -212,7 +212,7 @@ pub struct WheelTelemetry {
     pub spin_rad_s: f32,
     /// Rotation angle for visuals (rad).
     pub rotation_rad: f32,
-    /// The tyre force is at the friction ellipse: the tyre slides.
+    /// The tyre is past the peak of its combined slip: it slides (or spins, or is locked).
     pub sliding: bool,
     /// The brake holds the wheel still while the car moves (locked wheel).
     pub locked: bool,
@@ -279,6 +279,9 @@ impl Telemetry {
 /// The tyre solver stops when no row's impulse changed its velocity by more than this in an
 /// iteration (m/s or rad/s·m): 0.01 mm/s, far below anything a car or a player can notice.
 const SOLVER_TOLERANCE: f32 = 1.0e-5;
+/// The solver also stops only once no wheel's rim speed changed by more than this in an
+/// iteration (m/s): 0.1 mm/s, a slip-ratio change of 10⁻⁵ at 10 m/s.
+const RIM_TOLERANCE: f32 = 1.0e-4;
 /// Fastest a bump stop pushes an overlap back out (m/s).
 const BUMP_STOP_SPEED: f32 = 0.5;
 /// Time constant of the static-friction anchor (s).
@@ -396,6 +399,19 @@ impl Car {
     /// Back to rest: neutral, idle, wheels still.
     pub fn reset(&mut self) {
         self.state = CarState::default();
+    }
+    /// Sets every wheel spinning as it would roll without slip at `forward_speed_m_s` (m/s), for
+    /// a car put into motion by the host (a teleport, a launch at speed): otherwise its wheels
+    /// start still, locked against the moving ground.
+    pub fn roll_wheels(&mut self, forward_speed_m_s: f32) {
+        let v = if forward_speed_m_s.is_finite() {
+            forward_speed_m_s
+        } else {
+            0.0
+        };
+        for c in Corner::ALL {
+            self.state.wheels[c.index()].spin = v / self.spec.wheel_radius(c);
+        }
     }
     /// One step; see [`step`].
     pub fn step(&mut self, input: &DriverInput, sensed: &Sensed, dt: f32) -> StepOutput {
@@ -518,6 +534,8 @@ struct TyreRows {
     tcs: bool,
     /// The brakes' own capacity (pedal, handbrake, rolling resistance, holds; N·m·s).
     brake_cap: f32,
+    /// Combined slip ρ at the substep's start, in peak slips (> 1: past the peak).
+    combined_slip: f32,
 }
 
 /// The wheels' spin mobility: Δω = W·τ for a torque impulse τ on the wheels. Diagonal 1/I_w,
@@ -784,6 +802,7 @@ fn tyre_setup(
     let sx = kappa / kp;
     let sy = tan_a / ap;
     let rho = (sx * sx + sy * sy).sqrt();
+    rows.combined_slip = rho;
     // Secants (N per unit slip): force over slip at this slip, or the curve's own at ρ when a
     // slip component is zero.
     let sec_long = if kappa.abs() > 1e-6 {
@@ -879,68 +898,80 @@ fn anchor_stage(
     }
 }
 
-/// A differential row: the spin difference it resists and the most it can pass per substep.
+/// A differential that can lock (limited-slip or locked): the spin difference it resists,
+/// J·ω (J = e_L − e_R for an axle, the front mean less the rear mean for the centre), and the
+/// most it passes per substep (N·m·s).
 #[derive(Clone, Copy, Default)]
-struct DiffRow {
+struct DiffLock {
+    active: bool,
     j: [f32; 4],
-    inv_k: f32,
-    k: f32,
     cap: f32,
-    imp: f32,
+    /// It holds its two sides together this substep.
+    locked: bool,
 }
 
-fn diff_rows(spec: &ValidCarSpec, plan: &DrivePlan, w: &[[f32; 4]; 4], h: f32) -> ([DiffRow; 3], usize) {
-    let mut rows = [DiffRow::default(); 3];
-    let mut n = 0;
+impl DiffLock {
+    fn speed(&self, spins: &[f32; 4]) -> f32 {
+        (0..4).map(|i| self.j[i] * spins[i]).sum()
+    }
+}
+
+/// The differentials that can lock, in the order front axle, rear axle, centre, with their
+/// capacity this substep and whether they hold (from the last substep's state).
+fn diff_locks(spec: &ValidCarSpec, state: &DrivetrainState, plan: &DrivePlan, h: f32) -> [DiffLock; 3] {
+    let mut out = [DiffLock::default(); 3];
     let driven = |a: usize| spec.drive_share[2 * a] > 0.0;
-    let mut add = |j: [f32; 4], d: &crate::valid::DiffModel, input_torque: f32, spin_dir: f32| {
-        let cap = match d.kind {
-            DifferentialKind::Open => return,
-            DifferentialKind::Locked => HOLD_IMPULSE,
-            DifferentialKind::LimitedSlip => {
-                let lock = if input_torque * spin_dir >= 0.0 {
+    let t = &plan.wheel_torque;
+    let dir = plan.ratio.signum();
+    let js = [
+        [1.0, -1.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0, -1.0],
+        [0.5, 0.5, -0.5, -0.5],
+    ];
+    let inputs = [t[0] + t[1], t[2] + t[3], t[0] + t[1] + t[2] + t[3]];
+    let present = [driven(0), driven(1), driven(0) && driven(1)];
+    for k in 0..3 {
+        let d = &spec.diffs[k];
+        if !present[k] || d.kind == DifferentialKind::Open {
+            continue;
+        }
+        let (cap, locked) = match d.kind {
+            DifferentialKind::Locked => (f32::INFINITY, true),
+            _ => {
+                let lock = if inputs[k] * dir >= 0.0 {
                     d.power_lock
                 } else {
                     d.coast_lock
                 };
-                (d.preload + lock * input_torque.abs()) * h
+                ((d.preload + lock * inputs[k].abs()) * h, state.diff_locked[k])
             }
         };
-        let mut k = 0.0;
-        for a in 0..4 {
-            for b in 0..4 {
-                k += j[a] * w[a][b] * j[b];
-            }
-        }
-        if k <= 0.0 {
-            return;
-        }
-        rows[n] = DiffRow {
-            j,
-            k,
-            inv_k: 1.0 / k,
+        out[k] = DiffLock {
+            active: true,
+            j: js[k],
             cap,
-            imp: 0.0,
+            locked,
         };
-        n += 1;
-    };
-    let t = &plan.wheel_torque;
-    let dir = plan.ratio.signum();
-    if driven(0) {
-        add([1.0, -1.0, 0.0, 0.0], &spec.diffs[0], t[0] + t[1], dir);
     }
-    if driven(1) {
-        add([0.0, 0.0, 1.0, -1.0], &spec.diffs[1], t[2] + t[3], dir);
+    out
+}
+
+/// Holds a locked differential's two sides together in the spin mobility: W ← W − (W·J)(W·J)ᵀ/(Jᵀ·W·J),
+/// the mobility of the wheels with J·ω held constant.
+fn lock_mobility(w: &mut [[f32; 4]; 4], j: &[f32; 4]) {
+    let mut wj = [0.0f32; 4];
+    for a in 0..4 {
+        wj[a] = (0..4).map(|b| w[a][b] * j[b]).sum();
     }
-    if driven(0) && driven(1) {
-        add(
-            [0.5, 0.5, -0.5, -0.5],
-            &spec.diffs[2],
-            t[0] + t[1] + t[2] + t[3],
-            dir,
-        );
+    let k: f32 = (0..4).map(|a| j[a] * wj[a]).sum();
+    if k <= 1e-12 {
+        return;
     }
-    (rows, n)
+    for a in 0..4 {
+        for b in 0..4 {
+            w[a][b] -= wj[a] * wj[b] / k;
+        }
+    }
 }
 
 /// The longitudinal row of one wheel solved together with its brake, exactly, given the rest:
@@ -969,14 +1000,13 @@ fn solve_long_and_brake(t: &TyreRows, spin: f32, wii: f32, v_row: f32) -> (f32, 
     (x, y)
 }
 
-/// Stage 5: the projected Gauss–Seidel solve of the tyres, brakes and differentials over the
-/// chassis velocity and the wheel spins. Returns the iterations used.
+/// Stage 5: the projected Gauss–Seidel solve of the tyres and brakes over the chassis velocity
+/// and the wheel spins (whose mobility carries the engine and the locked differentials).
+/// Returns the iterations used.
 #[allow(clippy::too_many_arguments)]
 fn solve_stage(
     spec: &ValidCarSpec,
     rows: &mut [TyreRows; 4],
-    diffs: &mut [DiffRow; 3],
-    n_diffs: usize,
     wm: &[[f32; 4]; 4],
     spins: &mut [f32; 4],
     vp: &mut Vec3A,
@@ -986,6 +1016,7 @@ fn solve_stage(
     for _ in 0..spec.sim.iterations {
         iterations += 1;
         let mut change = 0.0f32;
+        let mut rim = 0.0f32;
         for i in 0..4 {
             let t = rows[i];
             let wii = wm[i][i];
@@ -1004,8 +1035,9 @@ fn solve_stage(
             let r = &mut rows[i];
             r.long_imp = x;
             r.brake_imp = y;
-            change = change.max((dx * (t.long.k + wii * t.radius * t.radius)).abs());
-            change = change.max((dy * wii).abs());
+            change = change.max((dx * t.long.k).abs());
+            // The rim's speed change, measured against its own (looser) tolerance.
+            rim = rim.max((wii * t.radius * (t.radius * dx + dy)).abs());
             if !t.active {
                 continue;
             }
@@ -1026,6 +1058,8 @@ fn solve_stage(
                 r.long.apply(ddx, vp, wp);
                 r.lat.apply(ddy, vp, wp);
                 apply_spin(spins, wm, i, -r.radius * ddx);
+                change = change.max((ddx * r.long.k).abs()).max((ddy * r.lat.k).abs());
+                rim = rim.max((wii * r.radius * r.radius * ddx).abs());
                 r.long_imp = nx;
                 r.lat_imp = ny;
                 // The brake, for the tyre impulse that is left.
@@ -1035,19 +1069,7 @@ fn solve_stage(
                 r.brake_imp = y;
             }
         }
-        for d in diffs.iter_mut().take(n_diffs) {
-            let vel: f32 = (0..4).map(|i| d.j[i] * spins[i]).sum();
-            let new = (d.imp - vel * d.inv_k).clamp(-d.cap, d.cap);
-            let dp = new - d.imp;
-            for i in 0..4 {
-                if d.j[i] != 0.0 {
-                    apply_spin(spins, wm, i, d.j[i] * dp);
-                }
-            }
-            d.imp = new;
-            change = change.max((dp * d.k).abs());
-        }
-        if change < SOLVER_TOLERANCE {
+        if change < SOLVER_TOLERANCE && rim < RIM_TOLERANCE {
             break;
         }
     }
@@ -1342,9 +1364,24 @@ pub fn step(
             h,
         );
         engine_torque = plan.engine_torque;
-        let wm = mobility(spec, &plan);
+        let mut wm = mobility(spec, &plan);
+        let mut locks = diff_locks(spec, &state.drivetrain, &plan, h);
+        for l in locks.iter().filter(|l| l.active && l.locked) {
+            lock_mobility(&mut wm, &l.j);
+        }
         for i in 0..4 {
             apply_spin(&mut spins, &wm, i, plan.wheel_torque[i] * h);
+        }
+        // A slipping limited-slip differential drags its faster side back with its capacity.
+        let mut lock_speed = [0.0f32; 3];
+        for (k, l) in locks.iter().enumerate() {
+            lock_speed[k] = l.speed(&spins);
+            if l.active && !l.locked && lock_speed[k] != 0.0 {
+                let p = -lock_speed[k].signum() * l.cap;
+                for i in 0..4 {
+                    apply_spin(&mut spins, &wm, i, l.j[i] * p);
+                }
+            }
         }
         brakes(spec, &input, &plan, &esc, &susp, &mut rows, &peaks, &frames, v, w, h);
 
@@ -1380,8 +1417,27 @@ pub fn step(
         }
 
         // 5. Solve.
-        let (mut drows, n_diffs) = diff_rows(spec, &plan, &wm, h);
-        let iterations = solve_stage(spec, &mut rows, &mut drows, n_diffs, &wm, &mut spins, &mut vp, &mut wp);
+        let iterations = solve_stage(spec, &mut rows, &wm, &mut spins, &mut vp, &mut wp);
+        // Differentials: a held one lets go when its sides ask more than it passes; a slipping
+        // one grips again when their speeds meet.
+        for (k, l) in locks.iter_mut().enumerate() {
+            if !l.active || spec.diffs[k].kind == DifferentialKind::Locked {
+                continue;
+            }
+            if l.locked {
+                let mut jt = 0.0;
+                let mut jj = 0.0;
+                for i in 0..4 {
+                    jt += l.j[i] * (-rows[i].radius * rows[i].long_imp - rows[i].brake_imp);
+                    jj += l.j[i] * l.j[i];
+                }
+                l.locked = (jt / jj).abs() <= l.cap;
+            } else {
+                let now = l.speed(&spins);
+                l.locked = now * lock_speed[k] <= 0.0 || now.abs() < 0.05;
+            }
+            state.drivetrain.diff_locked[k] = l.locked;
+        }
         max_iterations = max_iterations.max(iterations);
 
         // 6. Spins and engine.
@@ -1414,7 +1470,7 @@ pub fn step(
             let q = (r.long_imp / r.limit_long.max(1e-12)).powi(2)
                 + (r.lat_imp / r.limit_lat.max(1e-12)).powi(2);
             t.grip_used = q.sqrt().min(1.0);
-            t.sliding = q >= 0.998 && r.limit_long > 0.0;
+            t.sliding = r.combined_slip > 1.0;
             let vc = vp + wp.cross(fr.r_app) - fr.ground_v;
             t.locked = ws.spin.abs() < 0.05 && fr.fwd.dot(vc).abs() > 0.5;
             abs_hits[i] |= r.abs && r.brake_imp.abs() < r.brake_hi.abs().max(r.brake_lo.abs()) * 0.98;

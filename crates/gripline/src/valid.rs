@@ -1087,6 +1087,15 @@ impl ValidCarSpec {
         )
         .1 * load_n
     }
+    /// Peak longitudinal tyre friction μ at a corner under a load (N), with load sensitivity.
+    pub fn longitudinal_grip_at_load(&self, corner: Corner, load_n: f32) -> f32 {
+        let t = &self.axles[corner.axle().index()].tyre;
+        t.mu_at(load_n) * t.long_ratio
+    }
+    /// Torque the clutch passes before it slips (N·m at the engine).
+    pub fn clutch_torque(&self) -> f32 {
+        self.engine.clutch_torque
+    }
     /// Spin inertia of a corner's wheel (kg·m²).
     pub fn wheel_inertia(&self, corner: Corner) -> f32 {
         self.axles[corner.axle().index()].wheel_inertia

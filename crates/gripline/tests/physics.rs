@@ -109,8 +109,10 @@ fn full_throttle_boxster_shifts_up_one_by_one_and_reaches_the_drag_limit() {
             assert!(t.speed_m_s >= prev_speed - max_loss * 1.05);
             shift_start_speed.get_or_insert(prev_speed);
         } else {
+            // At the drag limit the speed is flat; the spinning wheels' slip settles there
+            // within a few mm/s.
             assert!(
-                t.speed_m_s >= prev_speed - 1e-4,
+                t.speed_m_s >= prev_speed - 5e-3,
                 "speed fell in gear {g}: {prev_speed} -> {}",
                 t.speed_m_s
             );
@@ -164,19 +166,36 @@ fn engine_speed_in_gear_follows_eq_4_1_1() {
     while sim.telemetry().shifting || sim.telemetry().clutch_slipping {
         sim.step(&full_throttle(), 1.0 / 120.0);
     }
+    // A moment in the gear, so the drive torque is on the wheels.
+    for _ in 0..12 {
+        sim.step(&full_throttle(), 1.0 / 120.0);
+    }
     let t = *sim.telemetry();
+    assert!(!t.shifting && !t.clutch_slipping);
     let Gear::Forward(k) = t.gear else {
         panic!("not in a forward gear")
     };
+    // With the clutch locked the engine turns with the driven (rear) wheels: ω_e = ω·g_k·G_0.
+    let ratio = spec.gear_ratios()[k as usize - 1] * spec.final_drive();
+    let spin = 0.5 * (t.wheels[2].spin_rad_s + t.wheels[3].spin_rad_s);
+    assert!(
+        (t.engine_speed_rad_s - spin * ratio).abs() < 1e-3 * t.engine_speed_rad_s,
+        "{} rpm vs the wheels' {} rpm",
+        rpm(t.engine_speed_rad_s),
+        rpm(spin * ratio)
+    );
+    // And with the road speed as eq. 4.1.1 says, times 1 + the driving slip ratio.
     let v = sim.forward_speed();
+    let kappa = 0.5 * (t.wheels[2].slip_ratio + t.wheels[3].slip_ratio);
+    assert!(kappa > 0.0 && kappa < 0.2, "driving slip {kappa}");
     let expect = engine_speed_from_road(
         v,
         spec.gear_ratios()[k as usize - 1],
         spec.final_drive(),
         spec.wheel_radius(Corner::RearLeft),
-    );
+    ) * (1.0 + kappa);
     assert!(
-        (t.engine_speed_rad_s - expect).abs() < 0.01 * expect,
+        (t.engine_speed_rad_s - expect).abs() < 0.005 * expect,
         "{} vs {}",
         rpm(t.engine_speed_rad_s),
         rpm(expect)
@@ -193,18 +212,39 @@ fn at_standstill_the_engine_idles_or_holds_launch_speed() {
     };
     sim.step(&hold, 1.0 / 60.0);
     assert!((sim.telemetry().engine_speed_rad_s - spec.idle()).abs() < 1.0);
-    // Full throttle against the brake: the clutch slips at the launch speed (peak torque, 4600 rpm).
+    // Full throttle against the brake: the automatic clutch slips, and the engine settles where
+    // the clutch passes exactly its torque: C·s(ω) = T(ω), s rising smoothly from idle (0) to
+    // the launch speed (1, peak torque at 4600 rpm).
     let both = DriverInput {
         throttle: 1.0,
         brake: 1.0,
         ..Default::default()
     };
-    for _ in 0..30 {
+    for _ in 0..120 {
         sim.step(&both, 1.0 / 60.0);
     }
     let t = sim.telemetry();
     assert!(t.clutch_slipping);
-    assert!((rpm(t.engine_speed_rad_s) - 4600.0).abs() < 1.0);
+    let (idle, launch) = (spec.idle(), gripline::engine::from_rpm(4600.0));
+    let clutch = |w: f32| {
+        let x = ((w - idle) / (launch - idle)).clamp(0.0, 1.0);
+        spec.clutch_torque() * x * x * (3.0 - 2.0 * x)
+    };
+    let (mut lo, mut hi) = (idle, launch);
+    for _ in 0..50 {
+        let mid = 0.5 * (lo + hi);
+        if clutch(mid) < spec.engine_torque(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    assert!(
+        (t.engine_speed_rad_s - lo).abs() < 0.01 * lo,
+        "{} rpm, balance at {} rpm",
+        rpm(t.engine_speed_rad_s),
+        rpm(lo)
+    );
     assert!(
         sim.forward_speed().abs() < 1e-3,
         "the brakes hold the launch torque"
@@ -217,7 +257,7 @@ fn braking_distance(spec: &ValidCarSpec, dt: f32) -> (f32, f32) {
     settle(&mut sim, 1.0, dt);
     let v0 = 100.0 / 3.6;
     let fwd = sim.chassis().rotation * Vec3::NEG_Z;
-    sim.chassis_mut().linear_velocity_world = fwd * v0;
+    sim.set_forward_speed(v0);
     let start = sim.chassis().position_world;
     let brake = DriverInput {
         brake: 1.0,
@@ -236,17 +276,43 @@ fn braking_distance(spec: &ValidCarSpec, dt: f32) -> (f32, f32) {
     ((sim.chassis().position_world - start).dot(fwd), back)
 }
 
+/// Threshold braking at the tyres' peak: every wheel at its peak longitudinal μ at its load
+/// under the deceleration a it makes, v²/(2·a) with a = Σ μ_x(W_i)·W_i / m and the loads moved
+/// forward by eq. 4.1.8, ΔW = h/L·m·a (solved by fixed-point iteration).
+fn ideal_braking_distance(spec: &ValidCarSpec, v0: f32) -> f32 {
+    let st = spec.static_wheel_loads();
+    let mut a = 9.81f32;
+    for _ in 0..50 {
+        let dw = spec.cg_height() / spec.wheelbase() * spec.mass() * a;
+        let force: f32 = Corner::ALL
+            .iter()
+            .map(|&c| {
+                let w = st[c.index()]
+                    + if c.axle() == gripline::Axle::Front {
+                        0.5 * dw
+                    } else {
+                        -0.5 * dw
+                    };
+                spec.longitudinal_grip_at_load(c, w) * w
+            })
+            .sum();
+        a = force / spec.mass();
+    }
+    v0 * v0 / (2.0 * a)
+}
+
 #[test]
-fn braking_from_100_stops_near_v2_over_2_mu_g_and_never_reverses() {
+fn braking_from_100_with_abs_stops_within_5_percent_of_threshold_braking_and_never_reverses() {
     for name in ["boxster-s-2004", "mustang-gt-2015"] {
         let spec = car(name);
-        let mu = spec.max_grip(Corner::FrontLeft);
+        assert!(spec.spec().assists.abs, "{name} has ABS");
         let v0 = 100.0f32 / 3.6;
-        let ideal = v0 * v0 / (2.0 * mu * 9.81);
+        let ideal = ideal_braking_distance(&spec, v0);
         for dt in [1.0 / 30.0, 1.0 / 60.0, 1.0 / 240.0] {
             let (d, min_speed) = braking_distance(&spec, dt);
+            println!("{name} dt {dt}: {d} m, ideal {ideal} m");
             assert!(
-                (d - ideal).abs() < 0.05 * ideal,
+                d >= 0.98 * ideal && d < 1.05 * ideal,
                 "{name} dt {dt}: {d} m vs {ideal} m"
             );
             assert!(min_speed > -1e-3, "{name} reversed: {min_speed} m/s");
@@ -255,11 +321,29 @@ fn braking_from_100_stops_near_v2_over_2_mu_g_and_never_reverses() {
 }
 
 #[test]
+fn without_abs_the_wheels_lock_and_the_car_stops_later_on_the_sliding_grip() {
+    let mut s = gripline::load_car_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../cars/mustang-gt-2015.toml"
+    ))
+    .unwrap()
+    .spec()
+    .clone();
+    s.assists.abs = false;
+    let spec = s.validate().unwrap();
+    let v0 = 100.0f32 / 3.6;
+    let (d, _) = braking_distance(&spec, 1.0 / 60.0);
+    let ideal = ideal_braking_distance(&spec, v0);
+    // Locked, the tyres slide at the far end of their curve: a locked slip ratio of −1 gives
+    // sin(C·atan(B)) of the peak, B = C_κ/(C·μ); about 0.65 for C = 1.65.
+    assert!(d > 1.2 * ideal && d < 1.8 * ideal, "{d} m vs ideal {ideal} m");
+}
+
+#[test]
 fn a_left_steer_yaws_left() {
     let spec = car("mustang-gt-2015");
     let mut sim = Sandbox::new(spec, FlatGround::default());
-    let fwd = sim.chassis().rotation * Vec3::NEG_Z;
-    sim.chassis_mut().linear_velocity_world = fwd * 15.0;
+    sim.set_forward_speed(15.0);
     let left = DriverInput {
         steer: 0.3,
         ..Default::default()
@@ -284,8 +368,7 @@ fn steady_cornering_never_exceeds_mu_g() {
     let mu = spec.max_grip(Corner::FrontLeft);
     for steer in [0.1, 0.3, 1.0] {
         let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
-        let fwd = sim.chassis().rotation * Vec3::NEG_Z;
-        sim.chassis_mut().linear_velocity_world = fwd * 20.0;
+        sim.set_forward_speed(20.0);
         let input = DriverInput {
             steer,
             throttle: 0.25,
@@ -315,8 +398,7 @@ fn steady_cornering_never_exceeds_mu_g() {
 fn a_hard_right_then_left_at_50_does_not_spin_the_car() {
     let spec = CarSpec::default().validate().unwrap();
     let mut sim = Sandbox::new(spec, FlatGround::default());
-    let fwd = sim.chassis().rotation * Vec3::NEG_Z;
-    sim.chassis_mut().linear_velocity_world = fwd * (50.0 / 3.6);
+    sim.set_forward_speed(50.0 / 3.6);
     let dt = 1.0 / 60.0;
     let mut max_slip = 0.0f32;
     for (steer, secs) in [(-1.0, 1.0), (1.0, 1.0), (0.0, 3.0)] {
@@ -431,8 +513,7 @@ fn braking_moves_load_to_the_front_as_eq_4_1_8_says() {
     let spec = car("mustang-gt-2015");
     let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
     settle(&mut sim, 1.0, 1.0 / 120.0);
-    let fwd = sim.chassis().rotation * Vec3::NEG_Z;
-    sim.chassis_mut().linear_velocity_world = fwd * 30.0;
+    sim.set_forward_speed(30.0);
     let brake = DriverInput {
         brake: 0.5,
         ..Default::default()
@@ -480,11 +561,29 @@ fn the_yaw_torque_of_the_tyre_forces_is_eq_3_1_5() {
         contacts,
         gravity_world: Vec3::new(0.0, -9.81, 0.0),
     };
-    let mut state = gripline::CarState::default();
+    // Stability control off: it would brake the inner rear wheel against this yaw.
     let input = DriverInput {
         steer: 0.15,
+        assists: gripline::Assists::OFF,
         ..Default::default()
     };
+    // The wheels roll freely: each spins at its contact point's speed along its own heading
+    // over its radius (the steer angles from a first, throw-away step).
+    let first = gripline::step(
+        &spec,
+        &mut gripline::CarState::default(),
+        &input,
+        &sensed,
+        1.0 / 120.0,
+    );
+    let mut state = gripline::CarState::default();
+    for c in Corner::ALL {
+        let r = spec.hardpoint(c);
+        let v = chassis.linear_velocity_world + chassis.angular_velocity_world.cross(r);
+        let d = first.telemetry.wheels[c.index()].steer_rad;
+        let heading = Vec3::new(-d.sin(), 0.0, -d.cos());
+        state.wheels[c.index()].spin = v.dot(heading) / spec.wheel_radius(c);
+    }
     let out = gripline::step(&spec, &mut state, &input, &sensed, 1.0 / 120.0);
     let cog = chassis.position_world;
     // Yaw part of Σ r × F over the four tyre forces (paper §5.3) ...
@@ -504,7 +603,8 @@ fn the_yaw_torque_of_the_tyre_forces_is_eq_3_1_5() {
         spec.cg_to_rear_axle(),
         spec.track(gripline::Axle::Front),
     );
-    // Eq. 3.1.5 leaves out the couple of the longitudinal (rolling-resistance) forces: ≤ 2·60 N × 0.8 m.
+    // Eq. 3.1.5 leaves out the couple of the longitudinal (rolling-resistance and wheel-spin)
+    // forces: ≤ 2·60 N × 0.8 m.
     assert!((yaw - eq).abs() < 100.0, "r×F {yaw} vs eq. 3.1.5 {eq}");
     assert!(eq.abs() > 1000.0, "a real yaw torque: {eq}");
     // The lateral forces follow eq. 3.1.2–3.1.3 from the telemetry slip angles (below the clamp).
@@ -604,11 +704,17 @@ fn airborne_the_lowered_centre_of_mass_rights_the_car() {
 
 #[test]
 fn grip_falls_with_load_as_the_load_sensitivity_says() {
-    // μ = μ0·(W/W0)^−0.2: at twice the nominal 4000 N, 2^−0.2 = 0.8706 of μ0; at the nominal load, μ0.
+    // μ = μ0·(W/W0)^−0.2: at twice the nominal load, 2^−0.2 = 0.8706 of μ0; at the nominal
+    // load, μ0. The nominal load defaults to the axle's static wheel load.
     let spec = CarSpec::default().validate().unwrap();
     let mu0 = spec.max_grip(Corner::FrontLeft);
-    assert!((spec.grip_at_load(Corner::FrontLeft, 8000.0) - mu0 * 0.870_55).abs() < 1e-4);
-    assert!((spec.grip_at_load(Corner::FrontLeft, 4000.0) - mu0).abs() < 1e-6);
+    let w0 = spec.static_wheel_loads()[0];
+    assert!((spec.grip_at_load(Corner::FrontLeft, 2.0 * w0) - mu0 * 0.870_55).abs() < 1e-4);
+    assert!((spec.grip_at_load(Corner::FrontLeft, w0) - mu0).abs() < 1e-5);
+    let mut given = CarSpec::default();
+    given.tyres.front.nominal_load_n = Some(4000.0);
+    let given = given.validate().unwrap();
+    assert!((given.grip_at_load(Corner::FrontLeft, 8000.0) - mu0 * 0.870_55).abs() < 1e-4);
     let mut paper = CarSpec::default();
     paper.tyres.front.load_sensitivity = 0.0;
     let paper = paper.validate().unwrap();
