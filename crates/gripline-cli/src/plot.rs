@@ -13,7 +13,8 @@ pub fn write_csv(outcome: &Outcome, path: &Path) -> std::io::Result<()> {
     writeln!(
         f,
         "t_s,speed_kmh,rpm,gear,throttle,brake,steer,lat_g,long_g,yaw_rate_rad_s,pitch_deg,roll_deg,x_m,y_m,z_m,\
-         comp_fl_mm,comp_fr_mm,comp_rl_mm,comp_rr_mm,load_fl_n,load_fr_n,load_rl_n,load_rr_n,grounded"
+         comp_fl_mm,comp_fr_mm,comp_rl_mm,comp_rr_mm,load_fl_n,load_fr_n,load_rl_n,load_rr_n,\
+         slip_fl,slip_fr,slip_rl,slip_rr,spin_fl_rad_s,spin_fr_rad_s,spin_rl_rad_s,spin_rr_rad_s,grounded"
     )?;
     for s in &outcome.samples {
         write!(
@@ -27,6 +28,12 @@ pub fn write_csv(outcome: &Outcome, path: &Path) -> std::io::Result<()> {
         }
         for l in s.load_n {
             write!(f, ",{l:.1}")?;
+        }
+        for k in s.slip_ratio {
+            write!(f, ",{k:.4}")?;
+        }
+        for w in s.spin_rad_s {
+            write!(f, ",{w:.2}")?;
         }
         writeln!(f, ",{}", s.grounded)?;
     }

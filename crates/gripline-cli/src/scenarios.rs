@@ -44,11 +44,33 @@ pub enum Scenario {
     SlopeHold,
     /// At 50 km/h over eight 8 cm bumps, then off a 0.8 m ramp: body motion, flight, recovery.
     Bumps,
+    /// Full throttle from standstill with no feathering, traction control off and then on (on
+    /// even for a car without it): the driven wheels' peak slip ratio in the first 3 s of each,
+    /// and 0–100 km/h with it on and off.
+    Launch,
+    /// A line-lock burnout: the brake pedal on the front axle only, full throttle, assists off,
+    /// 3 s: the driven wheels' surface speed ω·r at the end and how far the car moved.
+    Burnout,
+    /// At 60 km/h, full left lock, handbrake and clutch in, assists off, 2 s: the yaw change,
+    /// the peak body slip angle (the angle between heading and travel) and the speed when the
+    /// car has turned 90°.
+    HandbrakeTurn,
+    /// Full braking from 100 km/h while steering along a 60 m radius (pure pursuit), with and
+    /// without ABS (stability control off): stopping distance and the largest distance from the
+    /// circle.
+    AbsBrakeInTurn,
+    /// 0–50 km/h with the left wheels on ice (μ 0.1) and the right on asphalt, assists off, the
+    /// driver feathering the throttle to hold the driven wheels at the asphalt's peak slip and
+    /// holding a straight line (lifting while the car yaws); 60 s at most; `max_off_line_m` is
+    /// the farthest any of the three runs strayed sideways: once with open differentials, once with
+    /// limited-slip ones (the car's own if it has them, else preload 50 N·m, lock 0.4) and once
+    /// with locked ones.
+    SplitMu,
 }
 
 impl Scenario {
     /// Every scenario, in report order.
-    pub const ALL: [Scenario; 7] = [
+    pub const ALL: [Scenario; 12] = [
         Scenario::Accel,
         Scenario::TopSpeed,
         Scenario::Braking,
@@ -56,6 +78,11 @@ impl Scenario {
         Scenario::StepSteer,
         Scenario::SlopeHold,
         Scenario::Bumps,
+        Scenario::Launch,
+        Scenario::Burnout,
+        Scenario::HandbrakeTurn,
+        Scenario::AbsBrakeInTurn,
+        Scenario::SplitMu,
     ];
     /// Command-line name (`top-speed`).
     pub fn name(self) -> &'static str {
@@ -67,6 +94,11 @@ impl Scenario {
             Scenario::StepSteer => "step-steer",
             Scenario::SlopeHold => "slope-hold",
             Scenario::Bumps => "bumps",
+            Scenario::Launch => "launch",
+            Scenario::Burnout => "burnout",
+            Scenario::HandbrakeTurn => "handbrake-turn",
+            Scenario::AbsBrakeInTurn => "abs-brake-in-turn",
+            Scenario::SplitMu => "split-mu",
         }
     }
     /// JSON key (`top_speed`).
@@ -118,6 +150,10 @@ pub struct Sample {
     pub compression_mm: [f32; 4],
     /// Wheel loads (N).
     pub load_n: [f32; 4],
+    /// Slip ratio per wheel.
+    pub slip_ratio: [f32; 4],
+    /// Wheel spin per wheel (rad/s).
+    pub spin_rad_s: [f32; 4],
     /// Wheels on the ground.
     pub grounded: u8,
 }
@@ -225,6 +261,8 @@ impl<'a> Run<'a> {
             z: p.z,
             compression_mm: tel.wheels.map(|w| w.compression_m * 1000.0),
             load_n: tel.wheels.map(|w| w.load_n),
+            slip_ratio: tel.wheels.map(|w| w.slip_ratio),
+            spin_rad_s: tel.wheels.map(|w| w.spin_rad_s),
             grounded: tel.grounded_wheels,
         }
     }
@@ -292,6 +330,11 @@ pub fn run(
         Scenario::StepSteer => step_steer(spec, dt, progress),
         Scenario::SlopeHold => slope_hold(spec, dt, progress),
         Scenario::Bumps => bumps(spec, dt, progress),
+        Scenario::Launch => launch(spec, dt, progress),
+        Scenario::Burnout => burnout(spec, dt, progress),
+        Scenario::HandbrakeTurn => handbrake_turn(spec, dt, progress),
+        Scenario::AbsBrakeInTurn => abs_brake_in_turn(spec, dt, progress),
+        Scenario::SplitMu => split_mu(spec, dt, progress),
     }
 }
 
@@ -316,7 +359,7 @@ fn accel(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome
             throttle: pedal,
             ..full
         });
-        pedal = feathered(&r, pedal);
+        pedal = feathered(&r, pedal, 2.0, 0.2);
         let d = z0 - r.pos().z;
         let v = r.speed();
         if rollout.is_none() && d >= ROLLOUT {
@@ -346,9 +389,10 @@ fn accel(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome
     )
 }
 
-/// A test driver's throttle at a launch: eased off while a driven wheel spins past twice the
-/// tyre's peak slip ratio, pressed back at the same rate otherwise (2.5 pedal travels per s).
-fn feathered(r: &Run<'_>, pedal: f32) -> f32 {
+/// A test driver's throttle at a launch: eased off while a driven wheel spins past `factor`
+/// times the tyre's peak slip ratio on dry asphalt, pressed back at the same rate otherwise
+/// (2.5 pedal travels per s), never below `min`.
+fn feathered(r: &Run<'_>, pedal: f32, factor: f32, min: f32) -> f32 {
     let c = r.world.car(r.car);
     let spec = c.car().spec();
     let tel = c.telemetry();
@@ -356,11 +400,11 @@ fn feathered(r: &Run<'_>, pedal: f32) -> f32 {
         let w = &tel.wheels[corner.index()];
         spec.drive_share()[corner.index()] > 0.0
             && w.grounded
-            && w.slip_ratio > 2.0 * spec.peak_slip_ratio(corner, w.load_n)
+            && w.slip_ratio > factor * spec.peak_slip_ratio(corner, w.load_n)
     });
     let rate = 2.5 * r.dt;
     if spinning {
-        (pedal - rate).max(0.2)
+        (pedal - rate).max(min)
     } else {
         (pedal + rate).min(1.0)
     }
@@ -515,7 +559,7 @@ fn skidpad(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outco
 fn step_steer(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
     let (mut w, id) = open_world(spec, 1600.0);
     w.settle(1.0, dt);
-    w.set_forward_speed(id, (80.0 / 3.6));
+    w.set_forward_speed(id, 80.0 / 3.6);
     let mut r = Run::new(w, id, dt, 8.0, progress);
     let max = max_steer(spec).to_degrees();
     let steer = (1.5 / max).min(1.0);
@@ -652,4 +696,282 @@ fn bumps(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome
             ("upright", if up > 0.95 { 1.0 } else { 0.0 }),
         ],
     )
+}
+
+/// A copy of the car with its spec changed.
+fn with_spec(spec: &ValidCarSpec, change: impl FnOnce(&mut gripline::CarSpec)) -> ValidCarSpec {
+    let mut s = spec.spec().clone();
+    change(&mut s);
+    // The changes below keep every value in range: a failure here is a bug in the scenario.
+    s.validate().unwrap_or_else(|_| spec.clone())
+}
+
+/// The driven wheels' largest slip ratio this step.
+fn driven_slip(r: &Run<'_>) -> f32 {
+    let c = r.world.car(r.car);
+    let share = c.car().spec().drive_share();
+    gripline::Corner::ALL
+        .into_iter()
+        .filter(|k| share[k.index()] > 0.0)
+        .map(|k| c.telemetry().wheels[k.index()].slip_ratio)
+        .fold(f32::MIN, f32::max)
+}
+
+fn launch(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
+    let mut runs = Vec::new();
+    for tcs in [false, true] {
+        let car = with_spec(spec, |s| s.assists.tcs = tcs);
+        let (mut w, id) = straight_world(&car, 1500.0);
+        w.settle(1.0, dt);
+        let mut cb = |f: f32| progress((f + if tcs { 1.0 } else { 0.0 }) * 0.5);
+        let mut r = Run::new(w, id, dt, 12.0, &mut cb);
+        let mut peak = 0.0f32;
+        let mut t100 = None;
+        while r.t < 20.0 && t100.is_none() {
+            r.step(DriverInput {
+                throttle: 1.0,
+                ..Default::default()
+            });
+            if r.t <= 3.0 {
+                peak = peak.max(driven_slip(&r));
+            }
+            if r.speed() >= V100 {
+                t100 = Some(r.t);
+            }
+        }
+        let samples = std::mem::take(&mut r.samples);
+        runs.push((peak, t100, samples));
+    }
+    let (on, off) = (runs.pop(), runs.pop());
+    let (peak_on, t_on, samples) = on.unwrap_or_default();
+    let (peak_off, t_off, _) = off.unwrap_or_default();
+    Outcome {
+        scenario: Scenario::Launch,
+        metrics: vec![
+            ("peak_slip_ratio_tcs_off", f64::from(peak_off)),
+            ("peak_slip_ratio_tcs_on", f64::from(peak_on)),
+            ("zero_to_100_kmh_s", nan_if_none(t_on)),
+            ("zero_to_100_kmh_s_tcs_off", nan_if_none(t_off)),
+        ],
+        samples,
+    }
+}
+
+fn burnout(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
+    let car = with_spec(spec, |s| s.brakes.front_bias = 1.0);
+    let (mut w, id) = open_world(&car, 200.0);
+    w.settle(1.0, dt);
+    let mut r = Run::new(w, id, dt, 3.0, progress);
+    let p0 = r.pos();
+    let input = DriverInput {
+        throttle: 1.0,
+        brake: 1.0,
+        assists: gripline::Assists::OFF,
+        ..Default::default()
+    };
+    while r.t < 3.0 {
+        r.step(input);
+    }
+    let c = r.world.car(id);
+    let share = c.car().spec().drive_share();
+    let (mut surface, mut n) = (0.0f32, 0);
+    for k in gripline::Corner::ALL {
+        if share[k.index()] > 0.0 {
+            surface += c.telemetry().wheels[k.index()].spin_rad_s * c.car().spec().wheel_radius(k);
+            n += 1;
+        }
+    }
+    let travel = (r.pos() - p0).length();
+    let engine = rpm(c.telemetry().engine_speed_rad_s);
+    r.finish(
+        Scenario::Burnout,
+        vec![
+            ("wheel_surface_speed_m_s", f64::from(surface / n.max(1) as f32)),
+            ("car_travel_m", f64::from(travel)),
+            ("rpm", f64::from(engine)),
+        ],
+    )
+}
+
+/// Heading of the car about the world's up axis (rad, positive left from −Z).
+fn heading(r: &Run<'_>) -> f32 {
+    let f = r.forward();
+    (-f.x).atan2(-f.z)
+}
+
+fn handbrake_turn(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
+    let (mut w, id) = open_world(spec, 400.0);
+    w.settle(1.0, dt);
+    w.set_forward_speed(id, 60.0 / 3.6);
+    let mut r = Run::new(w, id, dt, 2.0, progress);
+    let h0 = heading(&r);
+    let (mut peak_slip, mut yaw, mut prev, mut at_90) = (0.0f32, 0.0f32, h0, None);
+    while r.t < 2.0 {
+        r.step(DriverInput {
+            steer: 1.0,
+            handbrake: 1.0,
+            clutch: 1.0,
+            assists: gripline::Assists::OFF,
+            ..Default::default()
+        });
+        let h = heading(&r);
+        yaw += gripline::fastmath::wrap_angle(h - prev + std::f32::consts::PI) - std::f32::consts::PI;
+        prev = h;
+        let v = r.body().linvel();
+        let planar = Vec3::new(v.x, 0.0, v.z);
+        if planar.length() > 1.0 {
+            let f = r.forward();
+            let slip = Vec3::new(f.x, 0.0, f.z).angle_between(planar);
+            peak_slip = peak_slip.max(slip);
+        }
+        if at_90.is_none() && yaw.abs() >= std::f32::consts::FRAC_PI_2 {
+            at_90 = Some(planar.length() * 3.6);
+        }
+    }
+    r.finish(
+        Scenario::HandbrakeTurn,
+        vec![
+            ("yaw_change_deg", f64::from(yaw.to_degrees())),
+            ("peak_body_slip_deg", f64::from(peak_slip.to_degrees())),
+            ("speed_at_90_deg_kmh", nan_if_none(at_90)),
+        ],
+    )
+}
+
+fn abs_brake_in_turn(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
+    const RADIUS: f32 = 60.0;
+    let mut res = Vec::new();
+    for abs in [true, false] {
+        let car = with_spec(spec, |s| {
+            s.assists.abs = abs;
+            s.assists.esc = false;
+        });
+        let (mut w, id) = open_world(&car, 600.0);
+        w.settle(1.0, dt);
+        w.set_forward_speed(id, V100);
+        let centre = Vec3::new(-RADIUS, 0.0, 0.0);
+        let mut cb = |f: f32| progress((f + if abs { 0.0 } else { 1.0 }) * 0.5);
+        let mut r = Run::new(w, id, dt, 6.0, &mut cb);
+        let p0 = r.pos();
+        let (mut dev, mut travel, mut last) = (0.0f32, 0.0f32, p0);
+        while r.t < 15.0 {
+            let p = r.pos();
+            let rel = p - centre;
+            let phi = (-rel.z).atan2(rel.x);
+            let look = (0.6 * r.speed()).max(4.0);
+            let phi_t = phi + look / RADIUS;
+            let target = centre + RADIUS * Vec3::new(phi_t.cos(), 0.0, -phi_t.sin());
+            r.step(DriverInput {
+                brake: 1.0,
+                steer: pursue(&r, target),
+                ..Default::default()
+            });
+            let p = r.pos();
+            travel += (p - last).length();
+            last = p;
+            let rel = p - centre;
+            dev = dev.max((Vec3::new(rel.x, 0.0, rel.z).length() - RADIUS).abs());
+            if r.speed().abs() < 0.05 {
+                break;
+            }
+        }
+        let samples = std::mem::take(&mut r.samples);
+        res.push((dev, travel, samples));
+    }
+    let (dev_off, travel_off, _) = res.pop().unwrap_or_default();
+    let (dev_on, travel_on, samples) = res.pop().unwrap_or_default();
+    Outcome {
+        scenario: Scenario::AbsBrakeInTurn,
+        metrics: vec![
+            ("deviation_m_abs", f64::from(dev_on)),
+            ("deviation_m_no_abs", f64::from(dev_off)),
+            ("distance_m_abs", f64::from(travel_on)),
+            ("distance_m_no_abs", f64::from(travel_off)),
+        ],
+        samples,
+    }
+}
+
+fn split_mu(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
+    use gripline::spec::DifferentialKind;
+    let kinds = [
+        DifferentialKind::Open,
+        DifferentialKind::LimitedSlip,
+        DifferentialKind::Locked,
+    ];
+    let mut times = Vec::new();
+    let mut keep = Vec::new();
+    let mut wander = 0.0f32;
+    for (n, kind) in kinds.into_iter().enumerate() {
+        let car = with_spec(spec, |s| {
+            let own = s.drivetrain.rear_differential.kind == DifferentialKind::LimitedSlip;
+            let d = &mut s.drivetrain;
+            for diff in [
+                &mut d.front_differential,
+                &mut d.rear_differential,
+                &mut d.centre_differential,
+            ] {
+                if kind == DifferentialKind::LimitedSlip && !(own && diff.kind == kind) {
+                    diff.preload_nm = 50.0;
+                    diff.power_lock = 0.4;
+                    diff.coast_lock = 0.4;
+                }
+                diff.kind = kind;
+            }
+        });
+        let mut w = World::new();
+        // Ice on the left (x < 0), asphalt on the right, 1 km long.
+        w.add_fixed(
+            ColliderBuilder::cuboid(100.0, 1.0, 500.0)
+                .translation(Vec3::new(-100.0, -1.0, -400.0))
+                .friction(0.1),
+        );
+        w.add_fixed(
+            ColliderBuilder::cuboid(100.0, 1.0, 500.0)
+                .translation(Vec3::new(100.0, -1.0, -400.0))
+                .friction(1.0),
+        );
+        let options = CarOptions {
+            surface: gripline_rapier::SurfaceFriction::Collider,
+            ..Default::default()
+        };
+        let id = w.spawn_car(car.clone(), Vec3::ZERO, 0.0, options);
+        w.settle(1.0, dt);
+        let mut cb = |f: f32| progress((f + n as f32) / 3.0);
+        let mut r = Run::new(w, id, dt, 20.0, &mut cb);
+        let mut t50 = None;
+        let mut pedal = 1.0;
+        while r.t < 60.0 && t50.is_none() {
+            wander = wander.max(r.pos().x.abs());
+            let ahead = r.pos() + Vec3::NEG_Z * 10.0;
+            r.step(DriverInput {
+                throttle: pedal,
+                steer: pursue(&r, Vec3::new(0.0, 0.0, ahead.z)),
+                assists: gripline::Assists::OFF,
+                ..Default::default()
+            });
+            pedal = feathered(&r, pedal, 1.0, 0.05);
+            // And lifts while the car yaws away from the line.
+            if r.body().angvel().y.abs() > 0.1 {
+                pedal = (pedal - 5.0 * dt).max(0.05);
+            }
+            if r.speed() >= 50.0 / 3.6 {
+                t50 = Some(r.t);
+            }
+        }
+        times.push(t50);
+        if kind == DifferentialKind::Locked {
+            keep = std::mem::take(&mut r.samples);
+        }
+    }
+    Outcome {
+        scenario: Scenario::SplitMu,
+        metrics: vec![
+            ("zero_to_50_kmh_s_open", nan_if_none(times[0])),
+            ("zero_to_50_kmh_s_limited_slip", nan_if_none(times[1])),
+            ("zero_to_50_kmh_s_locked", nan_if_none(times[2])),
+            ("max_off_line_m", f64::from(wander)),
+        ],
+        samples: keep,
+    }
 }

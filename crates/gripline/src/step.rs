@@ -536,6 +536,8 @@ struct TyreRows {
     brake_cap: f32,
     /// Combined slip ρ at the substep's start, in peak slips (> 1: past the peak).
     combined_slip: f32,
+    /// The lateral slip in peak slips, |tan α|/tan α_peak.
+    lat_share: f32,
 }
 
 /// The wheels' spin mobility: Δω = W·τ for a torque impulse τ on the wheels. Diagonal 1/I_w,
@@ -803,6 +805,7 @@ fn tyre_setup(
     let sy = tan_a / ap;
     let rho = (sx * sx + sy * sy).sqrt();
     rows.combined_slip = rho;
+    rows.lat_share = sy.abs();
     // Secants (N per unit slip): force over slip at this slip, or the curve's own at ρ when a
     // slip component is zero.
     let sec_long = if kappa.abs() > 1e-6 {
@@ -954,6 +957,21 @@ fn diff_locks(spec: &ValidCarSpec, state: &DrivetrainState, plan: &DrivePlan, h:
         };
     }
     out
+}
+
+/// The impulse (N·m·s, along J) that brings a differential's sides to one speed.
+fn lock_impulse(w: &[[f32; 4]; 4], j: &[f32; 4], speed: f32) -> f32 {
+    let mut k = 0.0;
+    for a in 0..4 {
+        for b in 0..4 {
+            k += j[a] * w[a][b] * j[b];
+        }
+    }
+    if k <= 1e-12 {
+        0.0
+    } else {
+        -speed / k
+    }
 }
 
 /// Holds a locked differential's two sides together in the spin mobility: W ← W − (W·J)(W·J)ᵀ/(Jᵀ·W·J),
@@ -1366,11 +1384,21 @@ pub fn step(
         engine_torque = plan.engine_torque;
         let mut wm = mobility(spec, &plan);
         let mut locks = diff_locks(spec, &state.drivetrain, &plan, h);
-        for l in locks.iter().filter(|l| l.active && l.locked) {
-            lock_mobility(&mut wm, &l.j);
-        }
         for i in 0..4 {
             apply_spin(&mut spins, &wm, i, plan.wheel_torque[i] * h);
+        }
+        for l in locks.iter_mut().filter(|l| l.active && l.locked) {
+            // A held differential first brings its sides to one speed (an inelastic lock, within
+            // its capacity), then holds them there.
+            let p = lock_impulse(&wm, &l.j, l.speed(&spins));
+            if p.abs() > l.cap {
+                l.locked = false;
+                continue;
+            }
+            for i in 0..4 {
+                apply_spin(&mut spins, &wm, i, l.j[i] * p);
+            }
+            lock_mobility(&mut wm, &l.j);
         }
         // A slipping limited-slip differential drags its faster side back with its capacity.
         let mut lock_speed = [0.0f32; 3];
@@ -1739,7 +1767,11 @@ fn brakes(
             && r.active
             && v_long.abs() > ASSIST_MIN_SPEED
         {
-            let target = spec.assists.target_slip.unwrap_or(peaks[i]);
+            // While the tyre also corners, ABS lets it slip less: it aims at the peak of the
+            // combined slip, κ* = κ_peak·√(1 − (tan α/tan α_peak)²) (at least a fifth of it).
+            let peak = spec.assists.target_slip.unwrap_or(peaks[i]);
+            let sy = r.lat_share.min(1.0);
+            let target = peak * (1.0 - sy * sy).sqrt().max(0.2);
             r.brake_target = (1.0 - target) * v_long * a.inv_radius;
             r.abs = true;
             if v_long > 0.0 {
