@@ -36,6 +36,14 @@ pub enum SurfaceFriction {
     Uniform,
 }
 
+/// How far ahead the chassis' soft CCD predicts contacts (m) while the car drives on all four
+/// wheels, with [`CarOptions::ccd`] on: a step ahead at 100 km/h and 1/30 s (0.93 m), so a
+/// chassis whose nose stops just short of a wall in one step does not sink into it in the next
+/// (Rapier's hard CCD only acts on motion past the collider's thickness). Off while a wheel is
+/// in the air: a landing body's predictive contact with the ground would add its push to the
+/// bump stops' and throw the car back up.
+pub const SOFT_CCD_PREDICTION: f32 = 1.0;
+
 /// How a car is built in the world.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CarOptions {
@@ -646,6 +654,13 @@ pub fn apply_output(
         // with and a car held at rest does not drift by Rapier's substep half-steps.
         rb.reset_forces(false);
         rb.reset_torques(false);
+        if rb.is_ccd_enabled() {
+            let on = out.telemetry.grounded_wheels == 4;
+            let want = if on { SOFT_CCD_PREDICTION } else { 0.0 };
+            if rb.soft_ccd_prediction() != want {
+                rb.set_soft_ccd_prediction(want);
+            }
+        }
         for f in out.forces.iter() {
             if f.force_world != Vec3::ZERO {
                 rb.add_force_at_point(f.force_world, f.point_world, true);

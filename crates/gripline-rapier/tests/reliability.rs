@@ -390,46 +390,81 @@ fn an_upside_down_car_can_be_reset_onto_its_wheels() {
     }
 }
 
-#[test]
-fn a_wheel_off_a_ledge_does_not_spin_up() {
-    for (name, spec, dt) in every_car_and_step() {
-        let what = format!("{name} at 1/{:.0} s", 1.0 / dt);
-        let mut w = World::new();
-        // The ground ends 0.2 m inside the right wheels: they hang over the ledge.
-        let edge = spec.hardpoint(gripline::Corner::FrontRight).x - 0.2;
-        w.add_fixed(
-            ColliderBuilder::cuboid(50.0, 1.0, 50.0)
-                .translation(Vec3::new(edge - 50.0, -1.0, 0.0))
-                .friction(1.0),
-        );
-        let id = w.spawn_car(spec, Vec3::ZERO, 0.0, CarOptions::default());
-        w.set_input(
-            id,
-            DriverInput {
-                throttle: 0.6,
-                ..Default::default()
-            },
-        );
-        for _ in 0..(1.0 / dt).round() as usize {
-            w.step(dt);
-            let wheels = w.car(id).telemetry().wheels;
-            let grounded = wheels
-                .iter()
-                .filter(|x| x.grounded)
-                .map(|x| x.spin_rad_s.abs())
-                .fold(0.0f32, f32::max);
-            for x in wheels.iter().filter(|x| !x.grounded) {
-                assert!(
-                    x.spin_rad_s.abs() <= grounded + 1.0,
-                    "{what}: a hanging wheel spins at {} rad/s",
-                    x.spin_rad_s
-                );
+/// Drives a car with its right wheels hanging over a ledge for 1 s at 60 % throttle; returns
+/// the largest spin of a hanging undriven wheel and of any grounded wheel, the hanging and the
+/// grounded driven wheel's final spins, and how far the car went (m).
+fn off_a_ledge(spec: gripline::ValidCarSpec, dt: f32) -> (f32, f32, f32, f32, f32) {
+    let mut w = World::new();
+    // The ground ends 0.2 m inside the right wheels: they hang over the ledge.
+    let edge = spec.hardpoint(gripline::Corner::FrontRight).x - 0.2;
+    w.add_fixed(
+        ColliderBuilder::cuboid(50.0, 1.0, 50.0)
+            .translation(Vec3::new(edge - 50.0, -1.0, 0.0))
+            .friction(1.0),
+    );
+    let id = w.spawn_car(spec, Vec3::ZERO, 0.0, CarOptions::default());
+    let start = w.body(id).translation();
+    w.set_input(
+        id,
+        DriverInput {
+            throttle: 0.6,
+            assists: gripline::Assists::OFF,
+            ..Default::default()
+        },
+    );
+    let (mut undriven, mut grounded) = (0.0f32, 0.0f32);
+    for _ in 0..(1.0 / dt).round() as usize {
+        w.step(dt);
+        let t = w.car(id).telemetry();
+        let share = w.car(id).car().spec().drive_share();
+        for (i, x) in t.wheels.iter().enumerate() {
+            if x.grounded {
+                grounded = grounded.max(x.spin_rad_s.abs());
+            } else if share[i] == 0.0 {
+                undriven = undriven.max(x.spin_rad_s.abs());
             }
         }
-        // The hanging side really hung.
+    }
+    let t = w.car(id).telemetry();
+    assert!(!t.wheels[1].grounded && !t.wheels[3].grounded, "the right side hangs");
+    let travel = (w.body(id).translation() - start).length();
+    (
+        undriven,
+        grounded,
+        t.wheels[3].spin_rad_s,
+        t.wheels[2].spin_rad_s,
+        travel,
+    )
+}
+
+#[test]
+fn a_wheel_off_a_ledge_spins_as_its_differential_lets_it() {
+    //! With an open differential the hanging driven wheel takes the engine's spin and the
+    //! grounded one gets no more torque than the hanging one needs. A hanging undriven wheel
+    //! has no torque and does not spin up. A locked differential turns both at one speed.
+    for (name, spec, dt) in every_car_and_step() {
+        let what = format!("{name} at 1/{:.0} s", 1.0 / dt);
+        let mut open = spec.spec().clone();
+        open.drivetrain.rear_differential.kind = gripline::spec::DifferentialKind::Open;
+        let (undriven, grounded, hanging, ground_driven, travel_open) =
+            off_a_ledge(open.validate().unwrap(), dt);
         assert!(
-            w.car(id).telemetry().wheels.iter().any(|x| !x.grounded),
-            "{what}"
+            undriven <= grounded + 1.0,
+            "{what}: a hanging undriven wheel spins at {undriven} rad/s"
         );
+        assert!(
+            hanging > 3.0 * ground_driven.abs() + 10.0,
+            "{what}: open diff, hanging {hanging} rad/s vs grounded {ground_driven} rad/s"
+        );
+        let mut locked = spec.spec().clone();
+        locked.drivetrain.rear_differential.kind = gripline::spec::DifferentialKind::Locked;
+        let (_, _, hanging, ground_driven, travel_locked) =
+            off_a_ledge(locked.validate().unwrap(), dt);
+        assert!(
+            (hanging - ground_driven).abs() < 0.05 * ground_driven.abs() + 0.1,
+            "{what}: locked diff, {hanging} vs {ground_driven} rad/s"
+        );
+        // (The car itself hardly moves either way: its body rests on the ledge's edge.)
+        println!("{what}: open {travel_open:.2} m, locked {travel_locked:.2} m");
     }
 }

@@ -241,7 +241,9 @@ fn it_climbs_a_trimesh_ramp() {
             throttle: 0.4,
             ..Default::default()
         },
-        6.0,
+        // At 40 % throttle the clutch launch pulls about 0.23 g (0.4 of the torque curve):
+        // eight seconds take it over the 30 m ramp.
+        8.0,
     );
     run(
         &mut w,
