@@ -279,6 +279,11 @@ impl Telemetry {
 /// The tyre solver stops when no row's impulse changed its velocity by more than this in an
 /// iteration (m/s or rad/s·m): 0.01 mm/s, far below anything a car or a player can notice.
 const SOLVER_TOLERANCE: f32 = 1.0e-5;
+/// Least slope of the linearised lateral tyre curve, as a share of its slope at zero slip: past
+/// the peak (where the curve is flat or falls) the row stays this stiff, which keeps the solve
+/// converging at the limit of grip; a saturated tyre then sheds this share of its zero-slip
+/// slope times the slip angle it sheds within a substep (none in a steady turn).
+const LATERAL_SLOPE_FLOOR: f32 = 0.5;
 /// The solver also stops only once no wheel's rim speed changed by more than this in an
 /// iteration (m/s): 0.1 mm/s, a slip-ratio change of 10⁻⁵ at 10 m/s.
 const RIM_TOLERANCE: f32 = 1.0e-4;
@@ -513,9 +518,12 @@ struct TyreRows {
     active: bool,
     long: Row,
     lat: Row,
-    /// Compliance of each row (velocity per impulse, 1/kg): the curve's secant at this slip.
+    /// Compliance of each row (velocity per impulse, 1/kg): V over the curve's slope at this
+    /// slip, and the slip velocity each row aims at with no impulse (m/s): u + γ·λ = target.
     gamma_long: f32,
     gamma_lat: f32,
+    target_long: f32,
+    target_lat: f32,
     /// Friction ellipse's half-axes (impulse, N·s).
     limit_long: f32,
     limit_lat: f32,
@@ -747,7 +755,11 @@ fn bump_stop_stage(
 #[inline]
 fn slips(v_long: f32, v_lat: f32, rim: f32, floor: f32) -> (f32, f32) {
     let inv = 1.0 / v_long.abs().max(floor);
-    ((rim - v_long) * inv, -v_lat * inv)
+    // Bounded so that nothing downstream overflows (10⁴ is far past any curve's peak).
+    (
+        ((rim - v_long) * inv).clamp(-1.0e4, 1.0e4),
+        (-v_lat * inv).clamp(-1.0e4, 1.0e4),
+    )
 }
 
 /// Stage 2: a grounded wheel's tyre rows: slips from its spin and its contact velocity, the
@@ -786,7 +798,8 @@ fn tyre_setup(
         limit_lat: mu_lat * load * h,
         ..Default::default()
     };
-    if mu_lat <= 0.0 || load <= 0.0 {
+    // No grip to speak of (μ·W below a newton on ice at its thinnest): no tyre force.
+    if !(mu_lat * load > 1.0e-3) {
         return (rows, 0.0);
     }
     let kp = tyre.longitudinal.peak_slip(mu_long, tyre.long_stiffness);
@@ -806,27 +819,49 @@ fn tyre_setup(
     let rho = (sx * sx + sy * sy).sqrt();
     rows.combined_slip = rho;
     rows.lat_share = sy.abs();
-    // Secants (N per unit slip): force over slip at this slip, or the curve's own at ρ when a
-    // slip component is zero.
-    let sec_long = if kappa.abs() > 1e-6 {
+    // Across, linearised about this slip (Newton): F ≈ F0 + K·(s − s0), K the curve's slope
+    // there (finite difference toward larger slip), never below LATERAL_SLOPE_FLOOR. A slip s = −u/V under
+    // that force takes an impulse λ = h·F, so the row reads u + γ·λ = u0 + γ·h·F0 with
+    // γ = V/(h·K): the force the solve ends on is the curve's at the slip it ends on, to first
+    // order, whatever the time step (no C_κ·κ applied explicitly). Below walking pace both rows
+    // stiffen into static friction (u → 0, up to the ellipse), so a standing car holds.
+    let force_at = |k: f32, t: f32| {
+        combined_force(
+            &tyre.longitudinal,
+            &tyre.lateral,
+            k,
+            t,
+            kp,
+            ap,
+            mu_long,
+            mu_lat,
+        )
+    };
+    let da = 0.05 * ap * if tan_a < 0.0 { -1.0 } else { 1.0 };
+    // Along the tyre the secant (force over slip at this slip) is stiffer than the slope past
+    // the peak and needs no floor: the row is dissipative wherever the curve goes.
+    let k_long = if kappa.abs() > 1e-6 {
         fx / kappa
     } else {
         mu_long * tyre.longitudinal.secant(rho) / kp
-    } * load;
-    let sec_lat = if tan_a.abs() > 1e-6 {
-        fy / tan_a
-    } else {
-        mu_lat * tyre.lateral.secant(rho) / ap
-    } * load;
-    // The slip of a force F·h·V/… : a slip ratio κ = −u/V under force F = sec·κ takes an
-    // impulse λ = −sec·h·u/V, a compliance V/(sec·h). Below walking pace both rows stiffen
-    // into static friction (up to the ellipse), so a standing car holds.
+    }
+    .max(1e-6)
+        * load;
+    let k_lat = ((force_at(kappa, tan_a + da).1 - fy) / da)
+        .max(LATERAL_SLOPE_FLOOR * mu_lat * tyre.lateral.secant(0.0) / ap)
+        * load;
     let big_v = v_long.abs().max(floor);
     let slip_v = ((v_long - rim) * (v_long - rim) + v_lat * v_lat).sqrt();
     let speed = (v_long * v_long + v_lat * v_lat).sqrt().max(slip_v);
     let blend = smoothstep((speed - spec.sim.static_speed) * spec.sim.inv_blend_band);
-    rows.gamma_long = blend * big_v / (sec_long.max(1e-3) * h);
-    rows.gamma_lat = blend * big_v / (sec_lat.max(1e-3) * h);
+    let g_long = big_v / (k_long * h);
+    let g_lat = big_v / (k_lat * h);
+    // u0 = −V·s0 for the slip velocity along the row (v − ω·r along, v across).
+    rows.gamma_long = blend * g_long;
+    rows.gamma_lat = blend * g_lat;
+    // (The secant's line passes through zero force at zero slip: no offset along.)
+    rows.target_long = 0.0;
+    rows.target_lat = blend * (v_lat + g_lat * fy * load * h);
     (rows, kp)
 }
 
@@ -993,7 +1028,7 @@ fn lock_mobility(w: &mut [[f32; 4]; 4], j: &[f32; 4]) {
 }
 
 /// The longitudinal row of one wheel solved together with its brake, exactly, given the rest:
-/// the tyre's soft row u + γ·λ = 0 (u the contact patch's slip velocity) and the brake as
+/// the tyre's soft row u + γ·λ = target (u the contact patch's slip velocity) and the brake as
 /// Coulomb friction on the spin toward its target. Returns the new (tyre, brake) impulses.
 #[inline]
 fn solve_long_and_brake(t: &TyreRows, spin: f32, wii: f32, v_row: f32) -> (f32, f32) {
@@ -1005,7 +1040,7 @@ fn solve_long_and_brake(t: &TyreRows, spin: f32, wii: f32, v_row: f32) -> (f32, 
         return (0.0, y);
     }
     let k = t.long.k;
-    let vc0 = v_row - k * t.long_imp;
+    let vc0 = v_row - k * t.long_imp - t.target_long;
     // The brake holds the wheel at its target...
     let x = (r * t.brake_target - vc0) / (k + t.gamma_long);
     let y = (a - t.brake_target) / wii - r * x;
@@ -1061,7 +1096,8 @@ fn solve_stage(
             }
             // Tyre across.
             let vel = r.lat.velocity(*vp, *wp);
-            let new = r.lat_imp - (vel + r.gamma_lat * r.lat_imp) / (r.lat.k + r.gamma_lat);
+            let new = r.lat_imp
+                - (vel + r.gamma_lat * r.lat_imp - r.target_lat) / (r.lat.k + r.gamma_lat);
             let d = new - r.lat_imp;
             r.lat.apply(d, vp, wp);
             r.lat_imp = new;
@@ -1500,7 +1536,17 @@ pub fn step(
             t.grip_used = q.sqrt().min(1.0);
             t.sliding = r.combined_slip > 1.0;
             let vc = vp + wp.cross(fr.r_app) - fr.ground_v;
-            t.locked = ws.spin.abs() < 0.05 && fr.fwd.dot(vc).abs() > 0.5;
+            let v_long = fr.fwd.dot(vc);
+            t.locked = ws.spin.abs() < 0.05 && v_long.abs() > 0.5;
+            // The slips the forces belong to: at the end of the substep.
+            let (kappa, tan_a) = slips(
+                v_long,
+                fr.left.dot(vc),
+                ws.spin * r.radius,
+                spec.sim.slip_speed,
+            );
+            t.slip_ratio = kappa;
+            t.slip_angle_rad = atan(tan_a);
             abs_hits[i] |= r.abs && r.brake_imp.abs() < r.brake_hi.abs().max(r.brake_lo.abs()) * 0.98;
             if r.tcs && r.brake_imp.abs() > 1e-6 {
                 tcs_braking = true;
