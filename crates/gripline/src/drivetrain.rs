@@ -314,19 +314,10 @@ impl DrivetrainState {
         let locked = !self.clutch_slipping;
         let mut wheel_torque = [0.0; 4];
         let eff = 1.0 - g.loss;
-        let through = if locked {
-            engine_torque
-        } else if ratio != 0.0 && !dead {
-            // Slipping: the clutch drags the slower side along with its capacity.
-            let slip = self.engine_speed - from_wheels;
-            if slip.abs() < 1e-6 {
-                0.0
-            } else {
-                capacity * slip.signum()
-            }
-        } else {
-            0.0
-        };
+        // Slipping, the clutch is a row of the solve between engine and wheels (see
+        // `clutch_row`); locked, the engine's torque goes straight to the wheels.
+        let through = if locked { engine_torque } else { 0.0 };
+        let _ = from_wheels;
         for (w, &s) in wheel_torque.iter_mut().zip(&spec.drive_share) {
             *w = through * ratio * eff * s;
         }
@@ -340,10 +331,34 @@ impl DrivetrainState {
         }
     }
 
+    /// The slipping clutch as a row of the solve, if it can pass torque: the engine's speed
+    /// after its own torque this substep, and the capacity (N·m·s).
+    pub(crate) fn clutch_row(&self, spec: &ValidCarSpec, plan: &DrivePlan, h: f32) -> Option<(f32, f32)> {
+        if plan.locked
+            || plan.ratio == 0.0
+            || plan.clutch_capacity <= 0.0
+            || self.shift_target.is_some()
+            || !self.running
+        {
+            return None;
+        }
+        let w = self.engine_speed + plan.engine_torque * spec.engine.inv_inertia * h;
+        Some((w, plan.clutch_capacity * h))
+    }
+
     /// Advances the engine after the wheels' solve: locked, it turns with the wheels (and lets
-    /// go if the clutch could not have carried the torque); slipping, it speeds up or slows
-    /// down under its own torque less the clutch's, and locks when the slip closes.
-    pub(crate) fn finish(&mut self, spec: &ValidCarSpec, plan: &DrivePlan, spins: &[f32; 4], h: f32) {
+    /// go if the clutch could not have carried the torque); slipping against the solve's
+    /// clutch row, it takes the speed the solve left it (`clutch`: that speed and whether the
+    /// row held within its capacity, which locks the clutch); free, it speeds up or slows down
+    /// under its own torque.
+    pub(crate) fn finish(
+        &mut self,
+        spec: &ValidCarSpec,
+        plan: &DrivePlan,
+        clutch: Option<(f32, bool)>,
+        spins: &[f32; 4],
+        h: f32,
+    ) {
         let e = &spec.engine;
         let shifting = self.shift_target.is_some();
         let from_wheels = Self::at_engine(spec, self.gear, spins);
@@ -364,25 +379,15 @@ impl DrivetrainState {
             };
             let rate = 1.0 - exp(-h / (0.3 * spec.gearbox.shift_time).max(1e-3));
             self.engine_speed += (target.max(e.idle) - self.engine_speed) * rate;
-        } else {
-            let slip_before = self.engine_speed - from_wheels;
-            let clutch = if plan.ratio != 0.0 && plan.clutch_capacity > 0.0 {
-                plan.clutch_capacity * slip_before.signum()
-            } else {
-                0.0
-            };
-            let mut w = self.engine_speed + (plan.engine_torque - clutch) * e.inv_inertia * h;
-            let slip_after = w - from_wheels;
-            if plan.ratio != 0.0
-                && plan.clutch_capacity > 0.0
-                && (slip_after * slip_before <= 0.0)
-                && self.running
-            {
-                // The slip closed within the substep: the clutch grips.
-                w = from_wheels;
+        } else if let Some((w, held)) = clutch {
+            self.engine_speed = w;
+            if held {
+                // The clutch carried what it had to within its capacity: it grips.
+                self.engine_speed = from_wheels;
                 self.clutch_slipping = false;
             }
-            self.engine_speed = w;
+        } else {
+            self.engine_speed += plan.engine_torque * e.inv_inertia * h;
         }
         if self.running {
             if e.anti_stall || self.clutch_slipping {

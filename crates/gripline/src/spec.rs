@@ -353,9 +353,9 @@ pub struct TyreSpec {
     /// light car on its own tyres gets its rated grip just as a heavy one does.
     #[serde(default)]
     pub nominal_load_n: Option<f32>,
-    /// Peak friction coefficient along the tyre (driving and braking). Default: 1.15 ×
-    /// `max_grip`, the mean ratio of two published passenger-tyre sets (Pacejka's MF6.1
-    /// 205/60R15: 1.19; the ADAMS-handbook set: 1.12).
+    /// Peak friction coefficient along the tyre (driving and braking). Default: 1.12 ×
+    /// `max_grip`, the ratio of the ADAMS-handbook passenger-tyre set (Pacejka's MF6.1
+    /// 205/60R15: 1.19).
     #[serde(default)]
     pub longitudinal_grip: Option<f32>,
     /// Longitudinal slip stiffness per unit load C_κ/F_z: force per load per unit slip ratio.

@@ -283,7 +283,7 @@ const SOLVER_TOLERANCE: f32 = 1.0e-5;
 /// the peak (where the curve is flat or falls) the row stays this stiff, which keeps the solve
 /// converging at the limit of grip; a saturated tyre then sheds this share of its zero-slip
 /// slope times the slip angle it sheds within a substep (none in a steady turn).
-const LATERAL_SLOPE_FLOOR: f32 = 0.5;
+const LATERAL_SLOPE_FLOOR: f32 = 0.2;
 /// The solver also stops only once no wheel's rim speed changed by more than this in an
 /// iteration (m/s): 0.1 mm/s, a slip-ratio change of 10⁻⁵ at 10 m/s.
 const RIM_TOLERANCE: f32 = 1.0e-4;
@@ -1060,6 +1060,7 @@ fn solve_long_and_brake(t: &TyreRows, spin: f32, wii: f32, v_row: f32) -> (f32, 
 fn solve_stage(
     spec: &ValidCarSpec,
     rows: &mut [TyreRows; 4],
+    clutch: &mut Option<ClutchRow>,
     wm: &[[f32; 4]; 4],
     spins: &mut [f32; 4],
     vp: &mut Vec3A,
@@ -1123,11 +1124,63 @@ fn solve_stage(
                 r.brake_imp = y;
             }
         }
+        if let Some(c) = clutch.as_mut() {
+            // ω_e − Σ jᵢ·ωᵢ → 0 within ±capacity.
+            let vel = c.engine - (0..4).map(|i| c.j[i] * spins[i]).sum::<f32>();
+            let new = (c.imp + vel * c.inv_k).clamp(-c.cap, c.cap);
+            let dp = new - c.imp;
+            c.engine -= c.inv_inertia * dp;
+            for i in 0..4 {
+                if c.j[i] != 0.0 {
+                    apply_spin(spins, wm, i, c.j[i] * c.eff * dp);
+                }
+            }
+            c.imp = new;
+            // The row's speed change (rad/s), as the rim speed of a 0.1 m lever.
+            rim = rim.max((dp / c.inv_k).abs() * 0.1);
+        }
         if change < SOLVER_TOLERANCE && rim < RIM_TOLERANCE {
             break;
         }
     }
     iterations
+}
+
+/// The slipping clutch between the engine's shaft and the driven wheels: the engine's speed,
+/// the wheels' coefficients jᵢ = G·sᵢ, the clutch impulse within ±capacity.
+struct ClutchRow {
+    engine: f32,
+    inv_inertia: f32,
+    j: [f32; 4],
+    eff: f32,
+    inv_k: f32,
+    cap: f32,
+    imp: f32,
+}
+
+impl ClutchRow {
+    fn new(spec: &ValidCarSpec, plan: &DrivePlan, wm: &[[f32; 4]; 4], engine: f32, cap: f32) -> Self {
+        let mut j = [0.0f32; 4];
+        for i in 0..4 {
+            j[i] = plan.ratio * spec.drive_share[i];
+        }
+        let eff = 1.0 - spec.gearbox.loss;
+        let mut k = spec.engine.inv_inertia;
+        for a in 0..4 {
+            for b in 0..4 {
+                k += eff * j[a] * wm[a][b] * j[b];
+            }
+        }
+        Self {
+            engine,
+            inv_inertia: spec.engine.inv_inertia,
+            j,
+            eff,
+            inv_k: 1.0 / k,
+            cap,
+            imp: 0.0,
+        }
+    }
 }
 
 /// Stage 7: the weight-transfer couple (eqs. 4.1.8–4.1.9) from this substep's tyre forces:
@@ -1481,7 +1534,11 @@ pub fn step(
         }
 
         // 5. Solve.
-        let iterations = solve_stage(spec, &mut rows, &wm, &mut spins, &mut vp, &mut wp);
+        let mut clutch = state
+            .drivetrain
+            .clutch_row(spec, &plan, h)
+            .map(|(engine, cap)| ClutchRow::new(spec, &plan, &wm, engine, cap));
+        let iterations = solve_stage(spec, &mut rows, &mut clutch, &wm, &mut spins, &mut vp, &mut wp);
         // Differentials: a held one lets go when its sides ask more than it passes; a slipping
         // one grips again when their speeds meet.
         for (k, l) in locks.iter_mut().enumerate() {
@@ -1555,7 +1612,8 @@ pub fn step(
         }
         state.drivetrain.tcs_braking = tcs_braking;
         tcs_hit |= tcs_braking || state.drivetrain.tcs_factor < 0.999;
-        state.drivetrain.finish(spec, &plan, &spins, h);
+        let clutch = clutch.map(|c| (c.engine, c.imp.abs() < c.cap * 0.999));
+        state.drivetrain.finish(spec, &plan, clutch, &spins, h);
 
         // 7. Weight transfer.
         let a_vec = (tyre_force + drag) * body.inv_m;

@@ -15,11 +15,11 @@ use crate::weight::static_wheel_loads;
 /// Standard gravity (m/s²), used for the static loads the spring preload and ride frequency are derived from.
 pub const STANDARD_GRAVITY: f32 = 9.81;
 
-/// Default peak longitudinal μ over peak lateral μ: the mean of the two published full
-/// passenger-tyre Magic Formula sets, Pacejka's MF6.1 205/60R15 (*Tire and Vehicle Dynamics*,
-/// 3rd ed., Table A3.1: μx 1.042 / μy 0.878 = 1.19) and the ADAMS-handbook set (pDx1 1.1739 /
-/// pDy1 1.0489 = 1.12); see docs/sources.md.
-pub const LONGITUDINAL_GRIP_RATIO: f32 = 1.15;
+/// Default peak longitudinal μ over peak lateral μ: pDx1/pDy1 = 1.1739/1.0489 = 1.12 of the
+/// ADAMS-handbook passenger-tyre Magic Formula set, the set the class values of the
+/// longitudinal slip stiffness (pKx1) and shape factors (pCx1, pCy1) come from (Pacejka's
+/// MF6.1 205/60R15 gives 1.19); see docs/sources.md.
+pub const LONGITUDINAL_GRIP_RATIO: f32 = 1.12;
 
 /// Bytes a car file may have at most; a larger file is not a car file.
 pub const MAX_CAR_FILE_BYTES: usize = 1 << 20;
