@@ -44,6 +44,8 @@ pub struct Driver {
     reverse: bool,
     /// Analog pedals and steering from a gamepad (throttle, brake, steer left, handbrake).
     pad: Option<(f32, f32, f32, bool)>,
+    /// The player switched the car's assists (ABS, TCS, ESC) off with X.
+    pub assists_off: bool,
 }
 
 #[derive(Default, Clone, Copy)]
@@ -124,6 +126,9 @@ fn keys(
     k.right = input.any_pressed([KeyCode::KeyD, KeyCode::ArrowRight]);
     k.handbrake = input.pressed(KeyCode::Space);
     k.brake = input.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]);
+    if input.just_pressed(KeyCode::KeyX) {
+        driver.assists_off = !driver.assists_off;
+    }
     if input.just_pressed(KeyCode::Escape) && args.frames.is_none() {
         exit.write(AppExit::Success);
     }
@@ -216,20 +221,25 @@ fn drive(
     let delta = (target - driver.steer).clamp(-rate * dt, rate * dt);
     driver.steer += delta;
     let k = driver.keys;
+    let handbrake = k.handbrake || driver.pad.is_some_and(|p| p.3);
     input.0 = DriverInput {
         throttle,
         brake: if k.brake { 1.0 } else { brake },
         steer: driver.steer,
-        handbrake: if k.handbrake || driver.pad.is_some_and(|p| p.3) {
-            1.0
-        } else {
-            0.0
-        },
+        handbrake: if handbrake { 1.0 } else { 0.0 },
+        // A handbrake turn is done with the clutch in, so the engine does not fight it.
+        clutch: if handbrake { 1.0 } else { 0.0 },
         selector: if driver.reverse {
             Selector::Reverse
         } else {
             Selector::Drive
         },
+        assists: if driver.assists_off {
+            gripline::Assists::OFF
+        } else {
+            gripline::Assists::default()
+        },
+        ..Default::default()
     };
 }
 

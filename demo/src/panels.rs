@@ -27,6 +27,7 @@ const HISTORY: usize = 600;
 #[derive(Resource, Default)]
 struct History {
     slip_deg: [VecDeque<f32>; 4],
+    slip_ratio: [VecDeque<f32>; 4],
     load_kn: [VecDeque<f32>; 4],
     lat_g: VecDeque<f32>,
 }
@@ -43,6 +44,7 @@ fn record(mut h: ResMut<History>, cars: Query<&CarTelemetry, With<PlayerCar>>) {
     for c in Corner::ALL {
         let w = t.0.wheels[c.index()];
         push(&mut h.slip_deg[c.index()], w.slip_angle_rad.to_degrees());
+        push(&mut h.slip_ratio[c.index()], w.slip_ratio);
         push(&mut h.load_kn[c.index()], w.load_n / 1000.0);
     }
     push(&mut h.lat_g, -t.0.acceleration_body.x / 9.81);
@@ -110,8 +112,41 @@ fn telemetry_window(
                 t.gear.label(),
                 gripline::engine::rpm(t.engine_speed_rad_s),
                 if t.shifting { "shifting " } else { "" },
-                if t.clutch_slipping { "launch" } else { "" }
+                if t.clutch_slipping { "clutch slips" } else { "" }
             ));
+            ui.label(format!(
+                "{}{}{}",
+                if t.abs_active() { "ABS " } else { "" },
+                if t.tcs_active { "TCS " } else { "" },
+                if t.esc_active() { "ESC " } else { "" },
+            ));
+            ui.label(
+                egui::RichText::new(
+                    Corner::ALL
+                        .map(|c| {
+                            let w = t.wheels[c.index()];
+                            format!(
+                                "{:?}: {:5.1} rad/s κ {:+.2} grip {:3.0} %{}",
+                                c,
+                                w.spin_rad_s,
+                                w.slip_ratio,
+                                w.grip_used * 100.0,
+                                if w.locked { " locked" } else { "" }
+                            )
+                        })
+                        .join("\n"),
+                )
+                .monospace()
+                .small(),
+            );
+            let k = |i: usize| (&h.slip_ratio[i], COLOURS[i]);
+            plot(
+                ui,
+                "slip ratio  FL FR RL RR",
+                &[k(0), k(1), k(2), k(3)],
+                -1.0,
+                1.0,
+            );
             let s = |i: usize| (&h.slip_deg[i], COLOURS[i]);
             plot(
                 ui,

@@ -98,3 +98,40 @@ fn traction_control_holds_the_launch_near_the_tyres_peak_slip() {
         );
     }
 }
+
+#[test]
+fn the_automatic_does_not_hunt_between_gears_on_the_skidpad() {
+    // The rule: at most one shift per second, shift points that rise with the throttle at once
+    // and fall over 0.5 s, and a downshift only below 90 % of the upshift point. On the skidpad
+    // the speed controller's throttle swings; the box must not answer each swing with a shift
+    // (it shifted 2→3→2 within 0.3 s before).
+    for car in CARS {
+        for dt in STEPS {
+            let o = outcome(car, Scenario::Skidpad, dt);
+            let mut changes: Vec<(f32, i32, i32)> = Vec::new();
+            for w in o.samples.windows(2) {
+                if w[1].gear != w[0].gear {
+                    changes.push((w[1].t, w[0].gear, w[1].gear));
+                }
+            }
+            for c in changes.windows(2) {
+                assert!(
+                    c[1].0 - c[0].0 >= 0.99,
+                    "{car} at 1/{:.0} s: shifts {:?} and {:?} less than a second apart",
+                    1.0 / dt,
+                    c[0],
+                    c[1]
+                );
+            }
+            for c in changes.windows(2) {
+                let back = c[0].1 == c[1].2 && c[0].2 == c[1].1;
+                assert!(
+                    !(back && c[1].0 - c[0].0 < 1.5),
+                    "{car}: hunted {:?} then {:?}",
+                    c[0],
+                    c[1]
+                );
+            }
+        }
+    }
+}

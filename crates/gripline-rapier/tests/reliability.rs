@@ -173,7 +173,7 @@ fn at_250_kmh_small_steering_corrections_stay_stable() {
         );
         let id = w.spawn_car(spec, Vec3::ZERO, 0.0, CarOptions::default());
         run(&mut w, 1.0, dt);
-        w.set_forward_speed(id, (250.0 / 3.6));
+        w.set_forward_speed(id, 250.0 / 3.6);
         // Eight seconds of weaving by ±0.7° of road-wheel angle, then hands off for two.
         let mut max_slip = 0.0f32;
         let mut slip = 0.0f32;
@@ -268,7 +268,7 @@ fn a_ramp_jump_at_80_kmh_lands_without_tunnelling_or_bouncing_away() {
         let h = spec.cg_height();
         let id = w.spawn_car(spec, Vec3::ZERO, 0.0, CarOptions::default());
         run(&mut w, 1.0, dt);
-        w.set_forward_speed(id, (80.0 / 3.6));
+        w.set_forward_speed(id, 80.0 / 3.6);
         // Hold 80 km/h with the throttle up the ramp; off the lip the wheels are in the air.
         let (mut airborne, mut touchdown, mut on_four) = (0.0f32, None, None);
         let (mut apex, mut after) = (0.0f32, 0.0f32);
@@ -355,7 +355,7 @@ fn a_100_kmh_wall_hit_does_not_tunnel() {
         let (half, centre) = (half.z, gripline_rapier::chassis_box(&spec, 0.13).1.z);
         let id = w.spawn_car(spec, Vec3::ZERO, 0.0, CarOptions::default());
         run(&mut w, 1.0, dt);
-        w.set_forward_speed(id, (100.0 / 3.6));
+        w.set_forward_speed(id, 100.0 / 3.6);
         for _ in 0..(3.0 / dt).round() as usize {
             w.step(dt);
             let nose = w.body(id).translation().z + centre - half;

@@ -307,7 +307,6 @@ impl DrivetrainState {
         };
 
         // Locked or slipping: a locked clutch stays locked while it can carry the torque.
-        let from_wheels = Self::at_engine(spec, self.gear, spins);
         if ratio == 0.0 || capacity <= 0.0 || dead {
             self.clutch_slipping = true;
         }
@@ -317,7 +316,6 @@ impl DrivetrainState {
         // Slipping, the clutch is a row of the solve between engine and wheels (see
         // `clutch_row`); locked, the engine's torque goes straight to the wheels.
         let through = if locked { engine_torque } else { 0.0 };
-        let _ = from_wheels;
         for (w, &s) in wheel_torque.iter_mut().zip(&spec.drive_share) {
             *w = through * ratio * eff * s;
         }

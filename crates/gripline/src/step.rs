@@ -775,7 +775,6 @@ fn tyre_setup(
     v: Vec3A,
     w: Vec3A,
     h: f32,
-    tel: &mut WheelTelemetry,
 ) -> (TyreRows, f32) {
     let a = &spec.axles[corner.axle().index()];
     let tyre = &a.tyre;
@@ -785,8 +784,6 @@ fn tyre_setup(
     let rim = spin * a.radius;
     let floor = spec.sim.slip_speed;
     let (kappa, tan_a) = slips(v_long, v_lat, rim, floor);
-    tel.slip_ratio = kappa;
-    tel.slip_angle_rad = atan(tan_a);
     let mu_lat = tyre.mu_at(load) * fr.friction;
     let mu_long = mu_lat * tyre.long_ratio;
     let mut rows = TyreRows {
@@ -847,9 +844,13 @@ fn tyre_setup(
     }
     .max(1e-6)
         * load;
-    let k_lat = ((force_at(kappa, tan_a + da).1 - fy) / da)
-        .max(LATERAL_SLOPE_FLOOR * mu_lat * tyre.lateral.secant(0.0) / ap)
-        * load;
+    let k_lat = if tyre.lateral.is_linear() && rho < 0.95 {
+        // Below its clamp the linear curve's slope is its stiffness, whatever κ.
+        mu_lat / ap
+    } else {
+        ((force_at(kappa, tan_a + da).1 - fy) / da)
+            .max(LATERAL_SLOPE_FLOOR * mu_lat * tyre.lateral.secant(0.0) / ap)
+    } * load;
     let big_v = v_long.abs().max(floor);
     let slip_v = ((v_long - rim) * (v_long - rim) + v_lat * v_lat).sqrt();
     let speed = (v_long * v_long + v_lat * v_lat).sqrt().max(slip_v);
@@ -1232,15 +1233,21 @@ fn transfer_stage(
 }
 
 /// Stability control: the extra brake torque per wheel (N·m) against a yaw-rate error.
-fn esc_torques(spec: &ValidCarSpec, body: &Body, input: &DriverInput, v: Vec3A, w: Vec3A) -> [f32; 4] {
+fn esc_torques(
+    spec: &ValidCarSpec,
+    body: &Body,
+    frames: &[WheelFrame; 4],
+    input: &DriverInput,
+    v: Vec3A,
+    w: Vec3A,
+) -> [f32; 4] {
     let mut out = [0.0; 4];
     let vf = v.dot(body.fwd);
     if !(spec.assists.esc && input.assists.esc) || vf < ASSIST_MIN_SPEED * 2.5 {
         return out;
     }
     let l = spec.b + spec.c;
-    let delta = 0.5 * (axle_steer(spec, Axle::Front, input.steer)[0]
-        + axle_steer(spec, Axle::Front, input.steer)[1]);
+    let delta = 0.5 * (frames[0].steer + frames[1].steer);
     let ratio = vf / ESC_CHARACTERISTIC_SPEED;
     let mu = spec.axles[0].tyre.mu.min(spec.axles[1].tyre.mu);
     let cap = 0.85 * mu * body.g_mag / vf;
@@ -1436,7 +1443,6 @@ pub fn step(
                     v,
                     w,
                     h,
-                    &mut wheel_tel[i],
                 );
                 rows[i] = r;
                 peaks[i] = kp;
@@ -1447,7 +1453,7 @@ pub fn step(
         }
         let v_forward = v.dot(body.fwd);
         let throttle = traction_control(spec, state, &input, h);
-        let esc = esc_torques(spec, &body, &input, v, w);
+        let esc = esc_torques(spec, &body, &frames, &input, v, w);
 
         // 3. Drivetrain.
         let mut road_spins = [0.0f32; 4];

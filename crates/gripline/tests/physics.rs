@@ -485,31 +485,88 @@ fn turning_on_the_spot_keeps_slip_angles_finite() {
 }
 
 #[test]
-fn parked_on_a_30_percent_grade_with_the_handbrake_does_not_creep() {
-    for name in ["boxster-s-2004", "mustang-gt-2015"] {
-        for (yaw, facing) in [(0.0, "uphill"), (std::f32::consts::PI, "downhill")] {
-            let ground = InclinedPlane::new(0.3, Vec3::NEG_Z);
-            let mut sim = Sandbox::new(car(name), ground);
-            sim.place(Vec3::ZERO, yaw);
-            let park = DriverInput {
+fn parked_on_a_30_percent_grade_it_does_not_creep_by_handbrake_foot_brake_park_or_a_dead_engine_in_gear() {
+    let holds = [
+        (
+            "handbrake",
+            DriverInput {
                 handbrake: 1.0,
                 ..Default::default()
-            };
-            let dt = 1.0 / 60.0;
-            for _ in 0..60 {
-                sim.step(&park, dt);
+            },
+        ),
+        (
+            "foot brake",
+            DriverInput {
+                brake: 1.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "Park",
+            DriverInput {
+                selector: Selector::Park,
+                ..Default::default()
+            },
+        ),
+        (
+            "first gear, engine off",
+            DriverInput {
+                selector: Selector::Manual(1),
+                engine_off: true,
+                ..Default::default()
+            },
+        ),
+    ];
+    for name in ["boxster-s-2004", "mustang-gt-2015"] {
+        for (what, park) in holds {
+            for dt in [1.0 / 30.0, 1.0 / 60.0, 1.0 / 120.0, 1.0 / 240.0, 1.0 / 1000.0] {
+                for (yaw, facing) in [(0.0, "uphill"), (std::f32::consts::PI, "downhill")] {
+                    let ground = InclinedPlane::new(0.3, Vec3::NEG_Z);
+                    let mut sim = Sandbox::new(car(name), ground);
+                    sim.place(Vec3::ZERO, yaw);
+                    for _ in 0..(1.0 / dt) as usize {
+                        sim.step(&park, dt);
+                    }
+                    let start = sim.chassis().position_world;
+                    for _ in 0..(60.0 / dt) as usize {
+                        sim.step(&park, dt);
+                    }
+                    let creep = (sim.chassis().position_world - start).length();
+                    assert!(
+                        creep < 0.01,
+                        "{name}, {what}, facing {facing}, dt {dt}: crept {creep} m in 60 s"
+                    );
+                }
             }
-            let start = sim.chassis().position_world;
-            for _ in 0..(60.0 / dt) as usize {
-                sim.step(&park, dt);
-            }
-            let creep = (sim.chassis().position_world - start).length();
-            assert!(
-                creep < 0.01,
-                "{name} facing {facing}: crept {creep} m in 60 s"
-            );
         }
     }
+}
+
+#[test]
+fn a_braked_car_on_an_icy_slope_slides_its_locked_wheels_hold_no_more_than_mu_w() {
+    // μ 0.1 on a 30 % grade (16.7°): tan θ = 0.3 > μ, so no brake can hold it. It slides
+    // downhill with its wheels locked, at g·(sin θ − μ_eff·cos θ) or less.
+    let mut ground = InclinedPlane::new(0.3, Vec3::NEG_Z);
+    ground.0.friction = 0.1;
+    let mut sim = Sandbox::new(car("mustang-gt-2015"), ground);
+    let park = DriverInput {
+        brake: 1.0,
+        handbrake: 1.0,
+        ..Default::default()
+    };
+    let dt = 1.0 / 60.0;
+    for _ in 0..(3.0 / dt) as usize {
+        sim.step(&park, dt);
+    }
+    let v = sim.chassis().linear_velocity_world;
+    let theta = 0.3f32.atan();
+    // Downhill is +Z here (the plane rises toward −Z).
+    assert!(v.z > 0.5, "slides downhill: {v:?}");
+    let bound = 9.81 * theta.sin() * 3.0;
+    assert!(v.length() < bound, "{v:?} faster than free sliding ({bound} m/s)");
+    // The handbrake's rear wheels are locked (ABS keeps the fronts turning).
+    let w = sim.telemetry().wheels;
+    assert!(w[2].spin_rad_s.abs() < 0.1 && w[3].spin_rad_s.abs() < 0.1, "rear wheels locked");
 }
 
 #[test]
@@ -828,4 +885,182 @@ fn a_hard_landing_stops_at_the_bump_stop_without_firing_the_car_back_up() {
 fn spec_bump_travel(name: &str) -> f32 {
     let s = car(name);
     s.rest_length(Corner::FrontLeft) - s.min_length(Corner::FrontLeft)
+}
+
+/// Pure-slip Magic Formula 6.1 at the nominal load, zero camber, nominal pressure: the
+/// longitudinal force (N) at slip ratio `k` and the lateral force (N) at slip angle `a` (rad)
+/// of Pacejka's 205/60R15 reference tyre (Tire and Vehicle Dynamics, 3rd ed., Table A3.1).
+fn mf61(k: f64, a: f64) -> (f64, f64) {
+    let fz = 4000.0f64;
+    // Longitudinal: PCX1, PDX1, PEX1, PEX4, PKX1, PHX1, PVX1.
+    let (cx, mux, pex1, pex4, pkx1, phx1, pvx1) =
+        (1.579, 1.0422, 0.11113, 0.001719, 21.687, 2.1615e-4, 2.0283e-5);
+    let kx = k + phx1;
+    let dx = mux * fz;
+    let bx = pkx1 * fz / (cx * dx);
+    let ex = pex1 * (1.0 - pex4 * kx.signum());
+    let bxk = bx * kx;
+    let fx = dx * (cx * (bxk - ex * (bxk - bxk.atan())).atan()).sin() + pvx1 * fz;
+    // Lateral: PCY1, PDY1, PEY1, PEY3, PKY1, PKY2, PHY1, PVY1.
+    let (cy, muy, pey1, pey3, pky1, pky2, phy1, pvy1) =
+        (1.338, 0.8785, -0.8057, 0.09854, 15.324, 1.715, -0.001806, -0.00661);
+    let ay = a + phy1;
+    let dy = muy * fz;
+    let ky = pky1 * fz * (2.0 * (1.0f64 / pky2).atan()).sin();
+    let by = ky / (cy * dy);
+    let ey = pey1 * (1.0 - pey3 * ay.signum());
+    let bya = by * ay;
+    let fy = dy * (cy * (bya - ey * (bya - bya.atan())).atan()).sin() + pvy1 * fz;
+    (fx, fy)
+}
+
+/// (slip at the peak, peak force) of `f` over slips 0..`max`.
+fn peak(f: impl Fn(f64) -> f64, max: f64) -> (f64, f64) {
+    (1..=20_000)
+        .map(|i| {
+            let s = max * i as f64 / 20_000.0;
+            (s, f(s))
+        })
+        .fold((0.0, f64::MIN), |b, p| if p.1 > b.1 { p } else { b })
+}
+
+#[test]
+fn the_magic_formula_tyre_reproduces_the_mf61_peaks() {
+    // A gripline tyre set up from the MF6.1 coefficients at their nominal load: its pure-slip
+    // curves peak where the MF6.1 equations do (κ ≈ 0.12, μx ≈ 1.04; α ≈ 9.4°, μy ≈ 0.88).
+    let mut s = CarSpec::default();
+    for t in [&mut s.tyres.front, &mut s.tyres.rear] {
+        t.model = gripline::spec::TyreModel::MagicFormula;
+        t.max_grip = 0.8785;
+        t.shape_factor = 1.338;
+        t.curvature = -0.8057 * (1.0 - 0.09854);
+        t.cornering_stiffness_per_rad = 15.324 * (2.0 * (1.0f32 / 1.715).atan()).sin();
+        t.longitudinal_grip = Some(1.0422);
+        t.longitudinal_stiffness_per_unit_slip = 21.687;
+        t.longitudinal_shape_factor = 1.579;
+        t.longitudinal_curvature = 0.11113;
+        t.load_sensitivity = 0.0;
+        t.nominal_load_n = Some(4000.0);
+    }
+    let spec = s.validate().unwrap();
+    let c = Corner::FrontLeft;
+    let (k_ref, fx_ref) = peak(|k| mf61(k, 0.0).0, 0.5);
+    let (a_ref, fy_ref) = peak(|a| mf61(0.0, a).1, 0.5);
+    let (k_ours, fx_ours) = peak(
+        |k| f64::from(spec.tyre_force_longitudinal(c, 4000.0, k as f32)),
+        0.5,
+    );
+    let (a_ours, fy_ours) = peak(
+        |a| f64::from(spec.tyre_force_lateral(c, 4000.0, a as f32)),
+        0.5,
+    );
+    println!(
+        "MF6.1: κ* {k_ref:.4}, μx {:.4}, α* {:.2}°, μy {:.4}; gripline: κ* {k_ours:.4}, μx {:.4}, α* {:.2}°, μy {:.4}",
+        fx_ref / 4000.0,
+        a_ref.to_degrees(),
+        fy_ref / 4000.0,
+        fx_ours / 4000.0,
+        a_ours.to_degrees(),
+        fy_ours / 4000.0
+    );
+    // The reference figures themselves (derived from the same table in the research notes).
+    assert!((k_ref - 0.122).abs() < 0.005 && (fx_ref / 4000.0 - 1.042).abs() < 0.005);
+    assert!((a_ref.to_degrees() - 9.4).abs() < 0.3 && (fy_ref / 4000.0 - 0.878).abs() < 0.01);
+    for (ours, theirs, what) in [
+        (k_ours, k_ref, "peak slip ratio"),
+        (fx_ours, fx_ref, "peak longitudinal force"),
+        (a_ours, a_ref, "peak slip angle"),
+        (fy_ours, fy_ref, "peak lateral force"),
+    ] {
+        assert!(
+            (ours - theirs).abs() < 0.05 * theirs.abs(),
+            "{what}: {ours} vs MF6.1 {theirs}"
+        );
+    }
+}
+
+#[test]
+fn in_neutral_the_engine_free_revs_at_its_torque_over_its_inertia() {
+    // dω/dt = T(ω)/I_e at full throttle with the clutch open (no load, no friction at full
+    // throttle): one 1/1000 s step from idle gains T(idle)·dt/I_e; twice the inertia, half.
+    for inertia in [0.2f32, 0.4] {
+        let mut s = CarSpec::default();
+        s.engine.inertia_kg_m2 = inertia;
+        let spec = s.validate().unwrap();
+        let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+        let neutral = DriverInput {
+            selector: Selector::Neutral,
+            ..Default::default()
+        };
+        sim.step(&neutral, 1.0 / 60.0);
+        let w0 = sim.telemetry().engine_speed_rad_s;
+        assert!((w0 - spec.idle()).abs() < 1e-3, "idles in neutral");
+        let dt = 1.0e-3;
+        sim.step(
+            &DriverInput {
+                throttle: 1.0,
+                ..neutral
+            },
+            dt,
+        );
+        let gained = sim.telemetry().engine_speed_rad_s - w0;
+        let expect = spec.engine_torque(w0) / inertia * dt;
+        assert!(
+            (gained - expect).abs() < 0.01 * expect,
+            "I = {inertia}: +{gained} rad/s vs T/I·dt = {expect}"
+        );
+    }
+}
+
+#[test]
+fn in_the_air_at_full_throttle_the_engine_reaches_the_limiter_and_the_wheels_turn_with_it() {
+    use gripline::{ChassisState, Sensed};
+    let spec = car("boxster-s-2004");
+    let mut state = gripline::CarState::default();
+    let mut chassis = ChassisState::default();
+    // Held in second (an automatic would shift up as the wheels spin up in the air).
+    let input = DriverInput {
+        throttle: 1.0,
+        selector: Selector::Manual(2),
+        ..Default::default()
+    };
+    let mut limiter = false;
+    let dt = 1.0 / 60.0;
+    for _ in 0..(3.0 / dt) as usize {
+        let sensed = Sensed {
+            chassis,
+            contacts: [None; 4],
+            gravity_world: Vec3::new(0.0, -9.81, 0.0),
+        };
+        let out = gripline::step(&spec, &mut state, &input, &sensed, dt);
+        chassis.linear_velocity_world = out.linear_velocity_world;
+        limiter |= out.telemetry.limiter;
+    }
+    let t = gripline::step(
+        &spec,
+        &mut state,
+        &input,
+        &Sensed {
+            chassis,
+            contacts: [None; 4],
+            gravity_world: Vec3::new(0.0, -9.81, 0.0),
+        },
+        dt,
+    )
+    .telemetry;
+    assert!(limiter, "the engine reached the limiter");
+    assert_eq!(t.grounded_wheels, 0);
+    let Gear::Forward(k) = t.gear else {
+        panic!("in gear: {:?}", t.gear)
+    };
+    let g = spec.gear_ratios()[k as usize - 1] * spec.final_drive();
+    let spin = 0.5 * (t.wheels[2].spin_rad_s + t.wheels[3].spin_rad_s);
+    // The driven wheels turn with the engine (clutch locked): ω_wheel = ω_e / (g_k·G_0), near
+    // the redline; the undriven ones stay still.
+    assert!(
+        spin > 0.9 * spec.redline() / g * (1.0 - 0.05),
+        "rear wheels at {spin} rad/s, engine {} rpm",
+        rpm(t.engine_speed_rad_s)
+    );
+    assert!(t.wheels[0].spin_rad_s.abs() < 0.1);
 }
