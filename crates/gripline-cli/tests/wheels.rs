@@ -108,10 +108,10 @@ fn the_automatic_does_not_hunt_between_gears_on_the_skidpad() {
     for car in CARS {
         for dt in STEPS {
             let o = outcome(car, Scenario::Skidpad, dt);
-            let mut changes: Vec<(f32, i32, i32)> = Vec::new();
+            let mut changes: Vec<(f32, i32, i32, f32)> = Vec::new();
             for w in o.samples.windows(2) {
                 if w[1].gear != w[0].gear {
-                    changes.push((w[1].t, w[0].gear, w[1].gear));
+                    changes.push((w[1].t, w[0].gear, w[1].gear, w[1].speed_kmh));
                 }
             }
             for c in changes.windows(2) {
@@ -123,10 +123,14 @@ fn the_automatic_does_not_hunt_between_gears_on_the_skidpad() {
                     c[1]
                 );
             }
+            // Hunting is a shift and its reverse at about the same speed. (At the end of the
+            // pad, past the limit, the car slides wide and slows by 10 km/h, then gathers speed
+            // again: the box follows that with a downshift and an upshift, which is right.)
             for c in changes.windows(2) {
                 let back = c[0].1 == c[1].2 && c[0].2 == c[1].1;
+                let same_speed = (c[1].3 - c[0].3).abs() < 5.0;
                 assert!(
-                    !(back && c[1].0 - c[0].0 < 1.5),
+                    !(back && same_speed && c[1].0 - c[0].0 < 2.0),
                     "{car}: hunted {:?} then {:?}",
                     c[0],
                     c[1]

@@ -95,6 +95,47 @@ pub fn exp(y: f32) -> f32 {
     exp_bounded(y)
 }
 
+/// ln x for a positive finite x (absolute error below 10⁻⁶): the exponent from the float's
+/// bits and ln of the mantissa in [√½, √2) by the atanh series 2·(t + t³/3 + t⁵/5 + t⁷/7),
+/// t = (m − 1)/(m + 1). NaN for x ≤ 0 or a non-finite x.
+///
+/// ```
+/// assert!((gripline::fastmath::ln(1.7) - 1.7f32.ln()).abs() < 1e-6);
+/// ```
+#[inline]
+pub fn ln(x: f32) -> f32 {
+    if !(x > 0.0 && x.is_finite()) {
+        return f32::NAN;
+    }
+    // Subnormals: scale up first.
+    let (x, bias) = if x < f32::MIN_POSITIVE {
+        (x * 16_777_216.0, -24.0)
+    } else {
+        (x, 0.0)
+    };
+    let bits = x.to_bits();
+    let mut e = ((bits >> 23) & 0xff) as i32 - 127;
+    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    if m > std::f32::consts::SQRT_2 {
+        m *= 0.5;
+        e += 1;
+    }
+    let t = (m - 1.0) / (m + 1.0);
+    let t2 = t * t;
+    let ln_m = 2.0 * t * (1.0 + t2 * (1.0 / 3.0 + t2 * (0.2 + t2 * (1.0 / 7.0))));
+    (e as f32 + bias) * std::f32::consts::LN_2 + ln_m
+}
+
+/// x^y for a positive x, as e^(y·ln x) (relative error below 10⁻⁵ for |y·ln x| ≤ 10).
+///
+/// ```
+/// assert!((gripline::fastmath::powf(1.7, -0.2) / 1.7f32.powf(-0.2) - 1.0).abs() < 1e-5);
+/// ```
+#[inline]
+pub fn powf(x: f32, y: f32) -> f32 {
+    exp(y * ln(x))
+}
+
 /// `x` wrapped into [0, 2π) (for a wheel's visual rotation angle); 0 for a non-finite `x`.
 #[inline]
 pub fn wrap_angle(x: f32) -> f32 {
@@ -155,6 +196,18 @@ mod tests {
         assert!(sin_cos(f32::NAN).0.is_nan());
         let (s, c) = sin_cos(10.0);
         assert!((s - 1.0).abs() < 1e-6 && c.abs() < 1e-6);
+    }
+
+    #[test]
+    fn ln_and_powf_match_libm() {
+        for i in 1..20_000 {
+            let x = i as f32 * 1.0e-3;
+            assert!((ln(x) - x.ln()).abs() < 1.5e-6, "ln {x}");
+            let p = powf(x, -0.2);
+            assert!((p / x.powf(-0.2) - 1.0).abs() < 1e-5, "powf {x}");
+        }
+        assert!((ln(1.0e-40) - 1.0e-40f32.ln()).abs() < 1e-4);
+        assert!(ln(0.0).is_nan() && ln(-1.0).is_nan() && ln(f32::INFINITY).is_nan());
     }
 
     #[test]

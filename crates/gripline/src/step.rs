@@ -277,16 +277,16 @@ impl Telemetry {
 }
 
 /// The tyre solver stops when no row's impulse changed its velocity by more than this in an
-/// iteration (m/s or rad/s·m): 0.01 mm/s, far below anything a car or a player can notice.
-const SOLVER_TOLERANCE: f32 = 1.0e-5;
+/// iteration (m/s): 0.1 mm/s, far below anything a car or a player can notice.
+const SOLVER_TOLERANCE: f32 = 1.0e-4;
 /// Least slope of the linearised lateral tyre curve, as a share of its slope at zero slip: past
 /// the peak (where the curve is flat or falls) the row stays this stiff, which keeps the solve
 /// converging at the limit of grip; a saturated tyre then sheds this share of its zero-slip
 /// slope times the slip angle it sheds within a substep (none in a steady turn).
 const LATERAL_SLOPE_FLOOR: f32 = 0.2;
 /// The solver also stops only once no wheel's rim speed changed by more than this in an
-/// iteration (m/s): 0.1 mm/s, a slip-ratio change of 10⁻⁵ at 10 m/s.
-const RIM_TOLERANCE: f32 = 1.0e-4;
+/// iteration (m/s): 1 mm/s, a slip-ratio change of 10⁻⁴ at 10 m/s.
+const RIM_TOLERANCE: f32 = 1.0e-3;
 /// Fastest a bump stop pushes an overlap back out (m/s).
 const BUMP_STOP_SPEED: f32 = 0.5;
 /// Time constant of the static-friction anchor (s).
@@ -546,6 +546,28 @@ struct TyreRows {
     combined_slip: f32,
     /// The lateral slip in peak slips, |tan α|/tan α_peak.
     lat_share: f32,
+    /// Reciprocals the solve uses every iteration (set by `prepare`): of the wheel's own spin
+    /// mobility, of the longitudinal row's effective compliance with the wheel held and free,
+    /// of the lateral row's, and of the ellipse's half-axes.
+    inv_wii: f32,
+    inv_held: f32,
+    inv_free: f32,
+    inv_lat: f32,
+    inv_lx: f32,
+    inv_ly: f32,
+}
+
+impl TyreRows {
+    /// Precomputes the solve's reciprocals for the wheel's spin mobility `wii`.
+    fn prepare(&mut self, wii: f32) {
+        let r = self.radius;
+        self.inv_wii = 1.0 / wii;
+        self.inv_held = 1.0 / (self.long.k + self.gamma_long);
+        self.inv_free = 1.0 / (self.long.k + wii * r * r + self.gamma_long);
+        self.inv_lat = 1.0 / (self.lat.k + self.gamma_lat);
+        self.inv_lx = 1.0 / self.limit_long.max(1e-12);
+        self.inv_ly = 1.0 / self.limit_lat.max(1e-12);
+    }
 }
 
 /// The wheels' spin mobility: Δω = W·τ for a torque impulse τ on the wheels. Diagonal 1/I_w,
@@ -576,10 +598,24 @@ fn mobility(spec: &ValidCarSpec, plan: &DrivePlan) -> [[f32; 4]; 4] {
 }
 
 #[inline]
-fn apply_spin(spins: &mut [f32; 4], w: &[[f32; 4]; 4], i: usize, tau: f32) {
-    for j in 0..4 {
-        spins[j] += w[j][i] * tau;
+fn apply_spin(spins: &mut [f32; 4], w: &[[f32; 4]; 4], coupled: bool, i: usize, tau: f32) {
+    if coupled {
+        for j in 0..4 {
+            spins[j] += w[j][i] * tau;
+        }
+    } else {
+        spins[i] += w[i][i] * tau;
     }
+}
+
+/// Which wheels' spins are coupled to others in the mobility (an off-diagonal entry in their
+/// column): the driven ones through a locked clutch or a held differential.
+fn coupled_columns(w: &[[f32; 4]; 4]) -> [bool; 4] {
+    let mut out = [false; 4];
+    for (i, c) in out.iter_mut().enumerate() {
+        *c = (0..4).any(|j| j != i && w[j][i] != 0.0);
+    }
+    out
 }
 
 fn smoothstep(x: f32) -> f32 {
@@ -1037,20 +1073,19 @@ fn solve_long_and_brake(t: &TyreRows, spin: f32, wii: f32, v_row: f32) -> (f32, 
     // The spin and the contact velocity without this wheel's own tyre and brake impulses.
     let a = spin + wii * (r * t.long_imp + t.brake_imp);
     if !t.active {
-        let y = ((a - t.brake_target) / wii).clamp(t.brake_lo, t.brake_hi);
+        let y = ((a - t.brake_target) * t.inv_wii).clamp(t.brake_lo, t.brake_hi);
         return (0.0, y);
     }
-    let k = t.long.k;
-    let vc0 = v_row - k * t.long_imp - t.target_long;
+    let vc0 = v_row - t.long.k * t.long_imp - t.target_long;
     // The brake holds the wheel at its target...
-    let x = (r * t.brake_target - vc0) / (k + t.gamma_long);
-    let y = (a - t.brake_target) / wii - r * x;
+    let x = (r * t.brake_target - vc0) * t.inv_held;
+    let y = (a - t.brake_target) * t.inv_wii - r * x;
     if y >= t.brake_lo && y <= t.brake_hi {
         return (x, y);
     }
     // ...or slips at its capacity and the wheel turns.
     let y = y.clamp(t.brake_lo, t.brake_hi);
-    let x = (r * a - vc0 - wii * r * y) / (k + wii * r * r + t.gamma_long);
+    let x = (r * a - vc0 - wii * r * y) * t.inv_free;
     (x, y)
 }
 
@@ -1067,61 +1102,60 @@ fn solve_stage(
     vp: &mut Vec3A,
     wp: &mut Vec3A,
 ) -> u32 {
+    let coupled = coupled_columns(wm);
     let mut iterations = 0;
     for _ in 0..spec.sim.iterations {
         iterations += 1;
         let mut change = 0.0f32;
         let mut rim = 0.0f32;
         for i in 0..4 {
-            let t = rows[i];
+            let r = &mut rows[i];
             let wii = wm[i][i];
             // Tyre along + brake.
-            let v_row = if t.active {
-                t.long.velocity(*vp, *wp)
+            let v_row = if r.active {
+                r.long.velocity(*vp, *wp)
             } else {
                 0.0
             };
-            let (x, y) = solve_long_and_brake(&t, spins[i], wii, v_row);
-            let (dx, dy) = (x - t.long_imp, y - t.brake_imp);
-            if t.active {
-                t.long.apply(dx, vp, wp);
+            let (x, y) = solve_long_and_brake(r, spins[i], wii, v_row);
+            let (dx, dy) = (x - r.long_imp, y - r.brake_imp);
+            if r.active {
+                r.long.apply(dx, vp, wp);
             }
-            apply_spin(spins, wm, i, -t.radius * dx - dy);
-            let r = &mut rows[i];
+            apply_spin(spins, wm, coupled[i], i, -r.radius * dx - dy);
             r.long_imp = x;
             r.brake_imp = y;
-            change = change.max((dx * t.long.k).abs());
+            change = change.max((dx * r.long.k).abs());
             // The rim's speed change, measured against its own (looser) tolerance.
-            rim = rim.max((wii * t.radius * (t.radius * dx + dy)).abs());
-            if !t.active {
+            rim = rim.max((wii * r.radius * (r.radius * dx + dy)).abs());
+            if !r.active {
                 continue;
             }
             // Tyre across.
             let vel = r.lat.velocity(*vp, *wp);
-            let new = r.lat_imp
-                - (vel + r.gamma_lat * r.lat_imp - r.target_lat) / (r.lat.k + r.gamma_lat);
+            let new = r.lat_imp - (vel + r.gamma_lat * r.lat_imp - r.target_lat) * r.inv_lat;
             let d = new - r.lat_imp;
             r.lat.apply(d, vp, wp);
             r.lat_imp = new;
             change = change.max((d * r.lat.k).abs());
             // Friction ellipse: (λx/Lx)² + (λy/Ly)² ≤ 1.
-            let (lx, ly) = (r.limit_long.max(1e-12), r.limit_lat.max(1e-12));
-            let q = (r.long_imp / lx).powi(2) + (r.lat_imp / ly).powi(2);
+            let (qx, qy) = (r.long_imp * r.inv_lx, r.lat_imp * r.inv_ly);
+            let q = qx * qx + qy * qy;
             if q > 1.0 {
                 let s = 1.0 / q.sqrt();
                 let (nx, ny) = (r.long_imp * s, r.lat_imp * s);
                 let (ddx, ddy) = (nx - r.long_imp, ny - r.lat_imp);
                 r.long.apply(ddx, vp, wp);
                 r.lat.apply(ddy, vp, wp);
-                apply_spin(spins, wm, i, -r.radius * ddx);
+                apply_spin(spins, wm, coupled[i], i, -r.radius * ddx);
                 change = change.max((ddx * r.long.k).abs()).max((ddy * r.lat.k).abs());
                 rim = rim.max((wii * r.radius * r.radius * ddx).abs());
                 r.long_imp = nx;
                 r.lat_imp = ny;
                 // The brake, for the tyre impulse that is left.
                 let a = spins[i] + wii * r.brake_imp;
-                let y = ((a - r.brake_target) / wii).clamp(r.brake_lo, r.brake_hi);
-                apply_spin(spins, wm, i, -(y - r.brake_imp));
+                let y = ((a - r.brake_target) * r.inv_wii).clamp(r.brake_lo, r.brake_hi);
+                apply_spin(spins, wm, coupled[i], i, -(y - r.brake_imp));
                 r.brake_imp = y;
             }
         }
@@ -1133,7 +1167,7 @@ fn solve_stage(
             c.engine -= c.inv_inertia * dp;
             for i in 0..4 {
                 if c.j[i] != 0.0 {
-                    apply_spin(spins, wm, i, c.j[i] * c.eff * dp);
+                    apply_spin(spins, wm, coupled[i], i, c.j[i] * c.eff * dp);
                 }
             }
             c.imp = new;
@@ -1398,16 +1432,17 @@ pub fn step(
         );
         let drag = -spec.drag_k * v * v.length();
         imp_drag += drag * h;
-        let lift = lift_forces(spec, &body, v);
         let mut ext_force = susp.force + drag;
         let mut ext_torque = susp.torque;
         lift_total = 0.0;
-        for (k, (f, r)) in lift.iter().enumerate() {
-            ext_force += *f;
-            ext_torque += r.cross(*f);
-            imp_lift[k] += *f * h;
-            lift_points[k] = *r;
-            lift_total += f.dot(body.up);
+        if spec.lift_k != 0.0 {
+            for (k, (f, r)) in lift_forces(spec, &body, v).iter().enumerate() {
+                ext_force += *f;
+                ext_torque += r.cross(*f);
+                imp_lift[k] += *f * h;
+                lift_points[k] = *r;
+                lift_total += f.dot(body.up);
+            }
         }
         // Predicted motion without the tyres.
         let mut vp = v + (gravity + ext_force * body.inv_m) * h;
@@ -1480,7 +1515,7 @@ pub fn step(
         let mut wm = mobility(spec, &plan);
         let mut locks = diff_locks(spec, &state.drivetrain, &plan, h);
         for i in 0..4 {
-            apply_spin(&mut spins, &wm, i, plan.wheel_torque[i] * h);
+            apply_spin(&mut spins, &wm, true, i, plan.wheel_torque[i] * h);
         }
         for l in locks.iter_mut().filter(|l| l.active && l.locked) {
             // A held differential first brings its sides to one speed (an inelastic lock, within
@@ -1491,7 +1526,7 @@ pub fn step(
                 continue;
             }
             for i in 0..4 {
-                apply_spin(&mut spins, &wm, i, l.j[i] * p);
+                apply_spin(&mut spins, &wm, true, i, l.j[i] * p);
             }
             lock_mobility(&mut wm, &l.j);
         }
@@ -1502,7 +1537,7 @@ pub fn step(
             if l.active && !l.locked && lock_speed[k] != 0.0 {
                 let p = -lock_speed[k].signum() * l.cap;
                 for i in 0..4 {
-                    apply_spin(&mut spins, &wm, i, l.j[i] * p);
+                    apply_spin(&mut spins, &wm, true, i, l.j[i] * p);
                 }
             }
         }
@@ -1521,6 +1556,9 @@ pub fn step(
             anchor_stage(spec, state, &body, &frames, &mut rows, cog_now, v, w, anchor_rate, inv_h);
         }
 
+        for (i, r) in rows.iter_mut().enumerate() {
+            r.prepare(wm[i][i]);
+        }
         // Warm start: the last substep's tyre forces, inside this substep's ellipse.
         for i in 0..4 {
             let r = &mut rows[i];
@@ -1533,7 +1571,7 @@ pub fn step(
             if x.is_finite() && y.is_finite() {
                 r.long.apply(x, &mut vp, &mut wp);
                 r.lat.apply(y, &mut vp, &mut wp);
-                apply_spin(&mut spins, &wm, i, -r.radius * x);
+                apply_spin(&mut spins, &wm, true, i, -r.radius * x);
                 r.long_imp = x;
                 r.lat_imp = y;
             }

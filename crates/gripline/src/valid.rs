@@ -150,8 +150,7 @@ impl TyreModelParams {
             return self.mu;
         }
         self.mu
-            * (load.max(1.0) / self.nominal_load)
-                .powf(self.load_sensitivity)
+            * crate::fastmath::powf(load.max(1.0) / self.nominal_load, self.load_sensitivity)
                 .min(3.0)
     }
 }

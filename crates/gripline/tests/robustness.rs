@@ -258,6 +258,7 @@ fn state_hash(sim: &Sandbox<FlatGround>) -> u64 {
     c.rotation.to_array().into_iter().for_each(&mut eat);
     eat(s.drivetrain.engine_speed);
     eat(s.drivetrain.gear.number() as f32);
+    eat(s.drivetrain.tcs_factor);
     for w in s.wheels {
         eat(w.spin);
         eat(w.rotation);
@@ -290,7 +291,7 @@ fn scripted_drive() -> u64 {
 
 /// Golden hash of the scripted 20 s drive. Valid for x86_64 Linux with Rust 1.95 and the current
 /// physics; a deliberate physics change updates it (and says why in the commit).
-const GOLDEN: u64 = 0x225e_5789_4c13_9036;
+const GOLDEN: u64 = 0xcc17_76de_0a60_8882;
 
 #[test]
 fn the_same_drive_twice_is_bit_identical_and_matches_the_golden_hash() {
