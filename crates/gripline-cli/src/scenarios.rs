@@ -786,7 +786,10 @@ fn burnout(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outco
     r.finish(
         Scenario::Burnout,
         vec![
-            ("wheel_surface_speed_m_s", f64::from(surface / n.max(1) as f32)),
+            (
+                "wheel_surface_speed_m_s",
+                f64::from(surface / n.max(1) as f32),
+            ),
             ("car_travel_m", f64::from(travel)),
             ("rpm", f64::from(engine)),
         ],
@@ -815,7 +818,8 @@ fn handbrake_turn(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -
             ..Default::default()
         });
         let h = heading(&r);
-        yaw += gripline::fastmath::wrap_angle(h - prev + std::f32::consts::PI) - std::f32::consts::PI;
+        yaw +=
+            gripline::fastmath::wrap_angle(h - prev + std::f32::consts::PI) - std::f32::consts::PI;
         prev = h;
         let v = r.body().linvel();
         let planar = Vec3::new(v.x, 0.0, v.z);

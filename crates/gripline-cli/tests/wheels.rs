@@ -10,7 +10,12 @@ fn outcome(car: &str, scenario: Scenario, dt: f32) -> Outcome {
     let spec = gripline::load_car_file(format!("{}/../../cars/{car}", env!("CARGO_MANIFEST_DIR")))
         .unwrap();
     let o = run(scenario, &spec, dt, &mut |_| {});
-    println!("{car} {} at 1/{:.0} s: {:?}", scenario.name(), 1.0 / dt, o.metrics);
+    println!(
+        "{car} {} at 1/{:.0} s: {:?}",
+        scenario.name(),
+        1.0 / dt,
+        o.metrics
+    );
     o
 }
 
@@ -45,7 +50,11 @@ fn a_handbrake_turn_at_60_kmh_swings_the_rear_out_past_90_degrees_in_2_s() {
             // stop the car first). The Mustang gets there at 19–20 km/h: rolled onto its
             // outer rear wheel (5 kN), its 1500 N·m of handbrake per wheel cannot lock that
             // wheel (μ·W·r ≈ 2200 N·m), which then brakes instead of sliding.
-            assert!(m(&o, "speed_at_90_deg_kmh") > 15.0, "{car}: {:?}", o.metrics);
+            assert!(
+                m(&o, "speed_at_90_deg_kmh") > 15.0,
+                "{car}: {:?}",
+                o.metrics
+            );
         }
     }
 }
@@ -60,7 +69,11 @@ fn braking_in_a_turn_abs_keeps_the_car_near_the_circle_and_locked_fronts_run_wid
     for car in CARS {
         let o = outcome(car, Scenario::AbsBrakeInTurn, 1.0 / 60.0);
         let (with, without) = (m(&o, "deviation_m_abs"), m(&o, "deviation_m_no_abs"));
-        assert!(without > 10.0 && with < 0.5 * without, "{car}: {:?}", o.metrics);
+        assert!(
+            without > 10.0 && with < 0.5 * without,
+            "{car}: {:?}",
+            o.metrics
+        );
     }
 }
 
@@ -68,15 +81,27 @@ fn braking_in_a_turn_abs_keeps_the_car_near_the_circle_and_locked_fronts_run_wid
 fn on_split_mu_an_open_differential_is_at_least_3_times_slower_to_50_than_a_locked_one() {
     // Left wheels on ice (μ 0.1): the open differential gives the asphalt wheel no more torque
     // than the ice wheel can take; the locked one drives on the asphalt wheel.
-    for car in ["mustang-gt-2015.toml", "boxster-s-2004.toml", "boxster-s-palmer.toml"] {
+    for car in [
+        "mustang-gt-2015.toml",
+        "boxster-s-2004.toml",
+        "boxster-s-palmer.toml",
+    ] {
         let o = outcome(car, Scenario::SplitMu, 1.0 / 60.0);
         let (open, locked) = (
             m(&o, "zero_to_50_kmh_s_open"),
             m(&o, "zero_to_50_kmh_s_locked"),
         );
-        assert!(locked.is_finite() && locked < 20.0, "{car}: {:?}", o.metrics);
+        assert!(
+            locked.is_finite() && locked < 20.0,
+            "{car}: {:?}",
+            o.metrics
+        );
         // An open diff that never reaches 50 km/h in the 60 s counts as slower still.
-        assert!(!(open < 3.0 * locked), "{car}: {:?}", o.metrics);
+        assert!(
+            open.is_nan() || open >= 3.0 * locked,
+            "{car}: {:?}",
+            o.metrics
+        );
         // And the driver keeps it near its line (no spin-out).
         assert!(m(&o, "max_off_line_m") < 3.0, "{car}: {:?}", o.metrics);
     }

@@ -426,7 +426,10 @@ fn off_a_ledge(spec: gripline::ValidCarSpec, dt: f32) -> (f32, f32, f32, f32, f3
         }
     }
     let t = w.car(id).telemetry();
-    assert!(!t.wheels[1].grounded && !t.wheels[3].grounded, "the right side hangs");
+    assert!(
+        !t.wheels[1].grounded && !t.wheels[3].grounded,
+        "the right side hangs"
+    );
     let travel = (w.body(id).translation() - start).length();
     (
         undriven,

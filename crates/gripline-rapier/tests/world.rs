@@ -51,7 +51,11 @@ fn the_car_settles_at_its_ride_height_and_rests_with_every_wheel_cast() {
         let v = w.body(id).linvel().length();
         assert!(v < 1e-3, "{cast:?}: still moving at {v} m/s");
         assert_eq!(w.car(id).telemetry().grounded_wheels, 4);
-        let up: f32 = w.car(id).output().forces.suspension
+        let up: f32 = w
+            .car(id)
+            .output()
+            .forces
+            .suspension
             .iter()
             .map(|f| f.force_world.y)
             .sum();

@@ -331,7 +331,12 @@ impl DrivetrainState {
 
     /// The slipping clutch as a row of the solve, if it can pass torque: the engine's speed
     /// after its own torque this substep, and the capacity (N·m·s).
-    pub(crate) fn clutch_row(&self, spec: &ValidCarSpec, plan: &DrivePlan, h: f32) -> Option<(f32, f32)> {
+    pub(crate) fn clutch_row(
+        &self,
+        spec: &ValidCarSpec,
+        plan: &DrivePlan,
+        h: f32,
+    ) -> Option<(f32, f32)> {
         if plan.locked
             || plan.ratio == 0.0
             || plan.clutch_capacity <= 0.0

@@ -41,6 +41,10 @@
 //! forces or impulses) and the final linear and angular velocity (the paper's hand-off, §1.2
 //! and §3.3).
 
+// Per-wheel loops index several parallel `[_; 4]` arrays (rows, spins, frames, mobility) by the
+// wheel's index; iterators over one of them would hide the others.
+#![allow(clippy::needless_range_loop)]
+
 use glam::{Mat3A, Quat, Vec3, Vec3A};
 
 use crate::drivetrain::{DrivePlan, DrivetrainState, Gear};
@@ -832,7 +836,8 @@ fn tyre_setup(
         ..Default::default()
     };
     // No grip to speak of (μ·W below a newton on ice at its thinnest): no tyre force.
-    if !(mu_lat * load > 1.0e-3) {
+    let grip = mu_lat * load;
+    if grip.is_nan() || grip <= 1.0e-3 {
         return (rows, 0.0);
     }
     let kp = tyre.longitudinal.peak_slip(mu_long, tyre.long_stiffness);
@@ -993,7 +998,12 @@ impl DiffLock {
 
 /// The differentials that can lock, in the order front axle, rear axle, centre, with their
 /// capacity this substep and whether they hold (from the last substep's state).
-fn diff_locks(spec: &ValidCarSpec, state: &DrivetrainState, plan: &DrivePlan, h: f32) -> [DiffLock; 3] {
+fn diff_locks(
+    spec: &ValidCarSpec,
+    state: &DrivetrainState,
+    plan: &DrivePlan,
+    h: f32,
+) -> [DiffLock; 3] {
     let mut out = [DiffLock::default(); 3];
     let driven = |a: usize| spec.drive_share[2 * a] > 0.0;
     let t = &plan.wheel_torque;
@@ -1018,7 +1028,10 @@ fn diff_locks(spec: &ValidCarSpec, state: &DrivetrainState, plan: &DrivePlan, h:
                 } else {
                     d.coast_lock
                 };
-                ((d.preload + lock * inputs[k].abs()) * h, state.diff_locked[k])
+                (
+                    (d.preload + lock * inputs[k].abs()) * h,
+                    state.diff_locked[k],
+                )
             }
         };
         out[k] = DiffLock {
@@ -1148,7 +1161,9 @@ fn solve_stage(
                 r.long.apply(ddx, vp, wp);
                 r.lat.apply(ddy, vp, wp);
                 apply_spin(spins, wm, coupled[i], i, -r.radius * ddx);
-                change = change.max((ddx * r.long.k).abs()).max((ddy * r.lat.k).abs());
+                change = change
+                    .max((ddx * r.long.k).abs())
+                    .max((ddy * r.lat.k).abs());
                 rim = rim.max((wii * r.radius * r.radius * ddx).abs());
                 r.long_imp = nx;
                 r.lat_imp = ny;
@@ -1194,7 +1209,13 @@ struct ClutchRow {
 }
 
 impl ClutchRow {
-    fn new(spec: &ValidCarSpec, plan: &DrivePlan, wm: &[[f32; 4]; 4], engine: f32, cap: f32) -> Self {
+    fn new(
+        spec: &ValidCarSpec,
+        plan: &DrivePlan,
+        wm: &[[f32; 4]; 4],
+        engine: f32,
+        cap: f32,
+    ) -> Self {
         let mut j = [0.0f32; 4];
         for i in 0..4 {
             j[i] = plan.ratio * spec.drive_share[i];
@@ -1453,7 +1474,16 @@ pub fn step(
             wp += body.inv_i * tau * h;
             imp_torque += tau * h;
         }
-        bump_stop_stage(spec, &body, &frames, &mut susp, &mut vp, &mut wp, &mut imp_hp, h);
+        bump_stop_stage(
+            spec,
+            &body,
+            &frames,
+            &mut susp,
+            &mut vp,
+            &mut wp,
+            &mut imp_hp,
+            h,
+        );
         grounded_count = susp.count;
 
         // 2. Tyre kinematics, and the assists that read them.
@@ -1502,15 +1532,9 @@ pub fn step(
             };
             road_spins[i] = vc * spec.axles[corner.axle().index()].inv_radius;
         }
-        let plan = state.drivetrain.plan(
-            spec,
-            &input,
-            throttle,
-            &spins,
-            &road_spins,
-            v_forward,
-            h,
-        );
+        let plan = state
+            .drivetrain
+            .plan(spec, &input, throttle, &spins, &road_spins, v_forward, h);
         engine_torque = plan.engine_torque;
         let mut wm = mobility(spec, &plan);
         let mut locks = diff_locks(spec, &state.drivetrain, &plan, h);
@@ -1541,19 +1565,30 @@ pub fn step(
                 }
             }
         }
-        brakes(spec, &input, &plan, &esc, &susp, &mut rows, &peaks, &frames, v, w, h);
+        brakes(
+            spec, &input, &plan, &esc, &susp, &mut rows, &peaks, &frames, v, w, h,
+        );
 
         // 4. Static anchor, unless the engine drives a wheel harder than its brake holds it:
         // then the car is driven away, not parked.
-        let driven_away = (0..4).any(|i| {
-            rows[i].active
-                && plan.wheel_torque[i].abs() * h > rows[i].brake_cap
-        });
+        let driven_away =
+            (0..4).any(|i| rows[i].active && plan.wheel_torque[i].abs() * h > rows[i].brake_cap);
         if driven_away {
             state.anchor = None;
         } else {
             let cog_now = body.cog + cog_offset;
-            anchor_stage(spec, state, &body, &frames, &mut rows, cog_now, v, w, anchor_rate, inv_h);
+            anchor_stage(
+                spec,
+                state,
+                &body,
+                &frames,
+                &mut rows,
+                cog_now,
+                v,
+                w,
+                anchor_rate,
+                inv_h,
+            );
         }
 
         for (i, r) in rows.iter_mut().enumerate() {
@@ -1582,7 +1617,15 @@ pub fn step(
             .drivetrain
             .clutch_row(spec, &plan, h)
             .map(|(engine, cap)| ClutchRow::new(spec, &plan, &wm, engine, cap));
-        let iterations = solve_stage(spec, &mut rows, &mut clutch, &wm, &mut spins, &mut vp, &mut wp);
+        let iterations = solve_stage(
+            spec,
+            &mut rows,
+            &mut clutch,
+            &wm,
+            &mut spins,
+            &mut vp,
+            &mut wp,
+        );
         // Differentials: a held one lets go when its sides ask more than it passes; a slipping
         // one grips again when their speeds meet.
         for (k, l) in locks.iter_mut().enumerate() {
@@ -1648,7 +1691,8 @@ pub fn step(
             );
             t.slip_ratio = kappa;
             t.slip_angle_rad = atan(tan_a);
-            abs_hits[i] |= r.abs && r.brake_imp.abs() < r.brake_hi.abs().max(r.brake_lo.abs()) * 0.98;
+            abs_hits[i] |=
+                r.abs && r.brake_imp.abs() < r.brake_hi.abs().max(r.brake_lo.abs()) * 0.98;
             if r.tcs && r.brake_imp.abs() > 1e-6 {
                 tcs_braking = true;
             }
@@ -1690,7 +1734,7 @@ pub fn step(
     }
 
     // Keep everything finite whatever happened.
-    if !(v.is_finite() && w.is_finite()) || !state_is_finite(state) {
+    if !(v.is_finite() && w.is_finite() && state_is_finite(state)) {
         out.telemetry.faults.chassis = true;
         v = Vec3A::ZERO;
         w = Vec3A::ZERO;
@@ -1762,8 +1806,7 @@ pub fn step(
 fn state_is_finite(s: &CarState) -> bool {
     s.drivetrain.engine_speed.is_finite()
         && s.drivetrain.tcs_factor.is_finite()
-        && s
-            .wheels
+        && s.wheels
             .iter()
             .all(|w| (w.spin + w.rotation + w.solver_long_n + w.solver_lat_n).is_finite())
 }

@@ -341,8 +341,14 @@ impl CarSpec {
         let drag_k = drag_constant(s, width, height)?;
         let (lift_k, lift_front) = lift_constant(s, width, height)?;
         let diffs = [
-            diff_model("drivetrain.front_differential", &s.drivetrain.front_differential)?,
-            diff_model("drivetrain.rear_differential", &s.drivetrain.rear_differential)?,
+            diff_model(
+                "drivetrain.front_differential",
+                &s.drivetrain.front_differential,
+            )?,
+            diff_model(
+                "drivetrain.rear_differential",
+                &s.drivetrain.rear_differential,
+            )?,
             diff_model(
                 "drivetrain.centre_differential",
                 &s.drivetrain.centre_differential,
@@ -574,10 +580,12 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
     let mf_c = in_range(&t("shape_factor"), tyre.shape_factor, 1.0, 1.9)?;
     let mf_e = in_range(&t("curvature"), tyre.curvature, -2.0, 0.9)?;
     let load_sensitivity = in_range(&t("load_sensitivity"), tyre.load_sensitivity, -0.6, 0.0)?;
-    let nominal_load = opt_positive(&t("nominal_load_n"), tyre.nominal_load_n)?.unwrap_or(wheel_load);
+    let nominal_load =
+        opt_positive(&t("nominal_load_n"), tyre.nominal_load_n)?.unwrap_or(wheel_load);
     let long_mu = in_range(
         &t("longitudinal_grip"),
-        tyre.longitudinal_grip.unwrap_or(LONGITUDINAL_GRIP_RATIO * mu),
+        tyre.longitudinal_grip
+            .unwrap_or(LONGITUDINAL_GRIP_RATIO * mu),
         0.01,
         5.0,
     )?;
@@ -748,8 +756,8 @@ fn engine_model(s: &CarSpec) -> Result<EngineModel, SpecError> {
     let brake = non_negative("engine.engine_brake_torque_nm", e.engine_brake_torque_nm)?;
     let inertia = in_range("engine.inertia_kg_m2", e.inertia_kg_m2, 0.01, 10.0)?;
     let peak_torque = e.torque_curve.iter().map(|p| p[1]).fold(0.0f32, f32::max);
-    let clutch_torque = opt_positive("engine.clutch_torque_nm", e.clutch_torque_nm)?
-        .unwrap_or(1.5 * peak_torque);
+    let clutch_torque =
+        opt_positive("engine.clutch_torque_nm", e.clutch_torque_nm)?.unwrap_or(1.5 * peak_torque);
     Ok(EngineModel {
         curve,
         idle: idle_rpm * RAD_S_PER_RPM,

@@ -38,7 +38,10 @@ fn at_rest_the_springs_carry_the_weight_and_the_car_stays_put() {
         let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
         let start = sim.chassis().position_world;
         settle(&mut sim, 10.0, 1.0 / 60.0);
-        let up: f32 = sim.output().forces.suspension
+        let up: f32 = sim
+            .output()
+            .forces
+            .suspension
             .iter()
             .map(|f| f.force_world.y)
             .sum();
@@ -340,7 +343,10 @@ fn without_abs_the_wheels_lock_and_the_car_stops_later_on_the_sliding_grip() {
     let ideal = ideal_braking_distance(&spec, v0);
     // Locked, the tyres slide at the far end of their curve: a locked slip ratio of −1 gives
     // sin(C·atan(B)) of the peak, B = C_κ/(C·μ); about 0.65 for C = 1.65.
-    assert!(d > 1.2 * ideal && d < 1.8 * ideal, "{d} m vs ideal {ideal} m");
+    assert!(
+        d > 1.2 * ideal && d < 1.8 * ideal,
+        "{d} m vs ideal {ideal} m"
+    );
 }
 
 #[test]
@@ -485,7 +491,8 @@ fn turning_on_the_spot_keeps_slip_angles_finite() {
 }
 
 #[test]
-fn parked_on_a_30_percent_grade_it_does_not_creep_by_handbrake_foot_brake_park_or_a_dead_engine_in_gear() {
+fn parked_on_a_30_percent_grade_it_does_not_creep_by_handbrake_foot_brake_park_or_a_dead_engine_in_gear(
+) {
     let holds = [
         (
             "handbrake",
@@ -519,7 +526,13 @@ fn parked_on_a_30_percent_grade_it_does_not_creep_by_handbrake_foot_brake_park_o
     ];
     for name in ["boxster-s-2004", "mustang-gt-2015"] {
         for (what, park) in holds {
-            for dt in [1.0 / 30.0, 1.0 / 60.0, 1.0 / 120.0, 1.0 / 240.0, 1.0 / 1000.0] {
+            for dt in [
+                1.0 / 30.0,
+                1.0 / 60.0,
+                1.0 / 120.0,
+                1.0 / 240.0,
+                1.0 / 1000.0,
+            ] {
                 for (yaw, facing) in [(0.0, "uphill"), (std::f32::consts::PI, "downhill")] {
                     let ground = InclinedPlane::new(0.3, Vec3::NEG_Z);
                     let mut sim = Sandbox::new(car(name), ground);
@@ -563,10 +576,16 @@ fn a_braked_car_on_an_icy_slope_slides_its_locked_wheels_hold_no_more_than_mu_w(
     // Downhill is +Z here (the plane rises toward −Z).
     assert!(v.z > 0.5, "slides downhill: {v:?}");
     let bound = 9.81 * theta.sin() * 3.0;
-    assert!(v.length() < bound, "{v:?} faster than free sliding ({bound} m/s)");
+    assert!(
+        v.length() < bound,
+        "{v:?} faster than free sliding ({bound} m/s)"
+    );
     // The handbrake's rear wheels are locked (ABS keeps the fronts turning).
     let w = sim.telemetry().wheels;
-    assert!(w[2].spin_rad_s.abs() < 0.1 && w[3].spin_rad_s.abs() < 0.1, "rear wheels locked");
+    assert!(
+        w[2].spin_rad_s.abs() < 0.1 && w[3].spin_rad_s.abs() < 0.1,
+        "rear wheels locked"
+    );
 }
 
 #[test]
@@ -648,7 +667,9 @@ fn the_yaw_torque_of_the_tyre_forces_is_eq_3_1_5() {
     let out = gripline::step(&spec, &mut state, &input, &sensed, 1.0 / 120.0);
     let cog = chassis.position_world;
     // Yaw part of Σ r × F over the four tyre forces (paper §5.3) ...
-    let yaw: f32 = out.forces.tyres
+    let yaw: f32 = out
+        .forces
+        .tyres
         .iter()
         .map(|f| (f.point_world - cog).cross(f.force_world).y)
         .sum();
@@ -893,8 +914,9 @@ fn spec_bump_travel(name: &str) -> f32 {
 fn mf61(k: f64, a: f64) -> (f64, f64) {
     let fz = 4000.0f64;
     // Longitudinal: PCX1, PDX1, PEX1, PEX4, PKX1, PHX1, PVX1.
-    let (cx, mux, pex1, pex4, pkx1, phx1, pvx1) =
-        (1.579, 1.0422, 0.11113, 0.001719, 21.687, 2.1615e-4, 2.0283e-5);
+    let (cx, mux, pex1, pex4, pkx1, phx1, pvx1) = (
+        1.579, 1.0422, 0.11113, 0.001719, 21.687, 2.1615e-4, 2.0283e-5,
+    );
     let kx = k + phx1;
     let dx = mux * fz;
     let bx = pkx1 * fz / (cx * dx);
@@ -902,8 +924,9 @@ fn mf61(k: f64, a: f64) -> (f64, f64) {
     let bxk = bx * kx;
     let fx = dx * (cx * (bxk - ex * (bxk - bxk.atan())).atan()).sin() + pvx1 * fz;
     // Lateral: PCY1, PDY1, PEY1, PEY3, PKY1, PKY2, PHY1, PVY1.
-    let (cy, muy, pey1, pey3, pky1, pky2, phy1, pvy1) =
-        (1.338, 0.8785, -0.8057, 0.09854, 15.324, 1.715, -0.001806, -0.00661);
+    let (cy, muy, pey1, pey3, pky1, pky2, phy1, pvy1) = (
+        1.338, 0.8785, -0.8057, 0.09854, 15.324, 1.715, -0.001806, -0.00661,
+    );
     let ay = a + phy1;
     let dy = muy * fz;
     let ky = pky1 * fz * (2.0 * (1.0f64 / pky2).atan()).sin();

@@ -95,42 +95,52 @@ fn spec() -> impl Strategy<Value = gripline::ValidCarSpec> {
         0.4f32..4.0,
         0.5f32..3.0,
         0u8..3,
-        (0u8..3, 0u8..3, any::<[bool; 4]>(), 0.05f32..5.0, 0.0f32..60000.0, -1.0f32..0.5),
+        (
+            0u8..3,
+            0u8..3,
+            any::<[bool; 4]>(),
+            0.05f32..5.0,
+            0.0f32..60000.0,
+            -1.0f32..0.5,
+        ),
     )
-        .prop_filter_map("valid", |(mass, h, front, mu, cs, hz, zeta, layout, extra)| {
-            let (diff, centre, flags, inertia, bar, lift) = extra;
-            let mut s = CarSpec::default();
-            s.chassis.mass_kg = mass;
-            s.chassis.cg_height_m = h;
-            s.chassis.front_weight_fraction = Some(front);
-            for t in [&mut s.tyres.front, &mut s.tyres.rear] {
-                t.max_grip = mu;
-                t.cornering_stiffness_per_rad = cs;
-            }
-            s.suspension.front.ride_frequency_hz = Some(hz);
-            s.suspension.rear.damping_ratio = Some(zeta.min(2.0));
-            s.drivetrain.layout = [
-                gripline::spec::Layout::Rwd,
-                gripline::spec::Layout::Fwd,
-                gripline::spec::Layout::Awd,
-            ][layout as usize];
-            use gripline::spec::DifferentialKind as D;
-            let kinds = [D::Open, D::LimitedSlip, D::Locked];
-            s.drivetrain.front_differential.kind = kinds[diff as usize];
-            s.drivetrain.rear_differential.kind = kinds[diff as usize];
-            s.drivetrain.centre_differential.kind = kinds[centre as usize];
-            s.assists.abs = flags[0];
-            s.assists.tcs = flags[1];
-            s.assists.esc = flags[2];
-            if flags[3] {
-                s.tyres.front.model = gripline::spec::TyreModel::MagicFormula;
-            }
-            s.axles.rear.wheel_inertia_kg_m2 = Some(inertia);
-            s.suspension.front.anti_roll_bar_n_per_m = bar;
-            s.aero.lift_coefficient = lift;
-            s.engine.anti_stall = !flags[3];
-            s.validate().ok()
-        })
+        .prop_filter_map(
+            "valid",
+            |(mass, h, front, mu, cs, hz, zeta, layout, extra)| {
+                let (diff, centre, flags, inertia, bar, lift) = extra;
+                let mut s = CarSpec::default();
+                s.chassis.mass_kg = mass;
+                s.chassis.cg_height_m = h;
+                s.chassis.front_weight_fraction = Some(front);
+                for t in [&mut s.tyres.front, &mut s.tyres.rear] {
+                    t.max_grip = mu;
+                    t.cornering_stiffness_per_rad = cs;
+                }
+                s.suspension.front.ride_frequency_hz = Some(hz);
+                s.suspension.rear.damping_ratio = Some(zeta.min(2.0));
+                s.drivetrain.layout = [
+                    gripline::spec::Layout::Rwd,
+                    gripline::spec::Layout::Fwd,
+                    gripline::spec::Layout::Awd,
+                ][layout as usize];
+                use gripline::spec::DifferentialKind as D;
+                let kinds = [D::Open, D::LimitedSlip, D::Locked];
+                s.drivetrain.front_differential.kind = kinds[diff as usize];
+                s.drivetrain.rear_differential.kind = kinds[diff as usize];
+                s.drivetrain.centre_differential.kind = kinds[centre as usize];
+                s.assists.abs = flags[0];
+                s.assists.tcs = flags[1];
+                s.assists.esc = flags[2];
+                if flags[3] {
+                    s.tyres.front.model = gripline::spec::TyreModel::MagicFormula;
+                }
+                s.axles.rear.wheel_inertia_kg_m2 = Some(inertia);
+                s.suspension.front.anti_roll_bar_n_per_m = bar;
+                s.aero.lift_coefficient = lift;
+                s.engine.anti_stall = !flags[3];
+                s.validate().ok()
+            },
+        )
 }
 
 fn finite_state(s: &CarState) -> bool {
