@@ -7,19 +7,19 @@
 //! step splits `dt` into substeps of at most `simulation.max_substep_s`, and each substep runs
 //! these stages in this order:
 //!
-//! 1. **Suspension** ([`suspension_stage`], paper §4.3): spring + damper + anti-roll bar,
+//! 1. **Suspension** (`suspension_stage`, paper §4.3): spring + damper + anti-roll bar,
 //!    measured along the body's up axis and pushing along the ground normal at each hard point;
 //!    aerodynamic drag and lift. Their push is the wheel's load W. At full bump a rigid,
-//!    inelastic bump stop ([`bump_stop_stage`], a push-only contact row).
-//! 2. **Tyre kinematics** ([`tyre_setup`], §3.1 and the combined-slip tyre): per wheel the slip
+//!    inelastic bump stop (`bump_stop_stage`, a push-only contact row).
+//! 2. **Tyre kinematics** (`tyre_setup`, §3.1 and the combined-slip tyre): per wheel the slip
 //!    ratio from the wheel's own spin ω and the slip angle from the contact velocity, the
 //!    combined-slip force they ask for, brake and drive capacities; traction and stability
 //!    control act on the throttle and the brakes from these slips.
-//! 3. **Drivetrain** ([`DrivetrainState::plan`], §4.1–4.2): gear, clutch capacity, engine torque,
+//! 3. **Drivetrain** (`DrivetrainState::plan`, §4.1–4.2): gear, clutch capacity, engine torque,
 //!    and whether the engine's inertia rides on the driven wheels (clutch locked).
-//! 4. **Static anchor** ([`anchor_stage`], §5.4 at the position level): a car whose tyres all
+//! 4. **Static anchor** (`anchor_stage`, §5.4 at the position level): a car whose tyres all
 //!    stand still holds on to its pose.
-//! 5. **Solve** ([`solve_stage`]): one projected Gauss–Seidel solve of the chassis, the four
+//! 5. **Solve** (`solve_stage`): one projected Gauss–Seidel solve of the chassis, the four
 //!    wheel spins and the differentials. Each tyre has a longitudinal row that couples the
 //!    contact patch to the rim (the wheel's inertia, and the engine's through a locked clutch,
 //!    are in the row's effective mass) and a lateral row; both are soft constraints whose
@@ -29,9 +29,9 @@
 //!    together with the tyre row, so a braked wheel locks and a locked wheel holds the car by
 //!    static friction up to μ·W. Locked and limited-slip differentials are rows between the
 //!    wheels.
-//! 6. **Spin and engine** ([`DrivetrainState::finish`]): the wheels keep their solved spin; the
+//! 6. **Spin and engine** (`DrivetrainState::finish`): the wheels keep their solved spin; the
 //!    engine follows them or slips.
-//! 7. **Weight transfer** ([`transfer_stage`], §4.4): the tyre forces act at the centre of
+//! 7. **Weight transfer** (`transfer_stage`, §4.4): the tyre forces act at the centre of
 //!    gravity's height; the moment they would have had at the ground is applied as a couple of
 //!    vertical forces at the hard points, so the body squats, dives and rolls and the springs
 //!    (and bars) carry the transferred load. The clamps of eqs. 4.1.8–4.1.9 are an optional game
