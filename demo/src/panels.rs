@@ -112,7 +112,11 @@ fn telemetry_window(
                 t.gear.label(),
                 gripline::engine::rpm(t.engine_speed_rad_s),
                 if t.shifting { "shifting " } else { "" },
-                if t.clutch_slipping { "clutch slips" } else { "" }
+                if t.clutch_slipping {
+                    "clutch slips"
+                } else {
+                    ""
+                }
             ));
             ui.label(format!(
                 "{}{}{}",

@@ -36,13 +36,22 @@ pub enum SurfaceFriction {
     Uniform,
 }
 
-/// How far ahead the chassis' soft CCD predicts contacts (m) while the car drives on all four
-/// wheels, with [`CarOptions::ccd`] on: a step ahead at 100 km/h and 1/30 s (0.93 m), so a
-/// chassis whose nose stops just short of a wall in one step does not sink into it in the next
-/// (Rapier's hard CCD only acts on motion past the collider's thickness). Off while a wheel is
-/// in the air: a landing body's predictive contact with the ground would add its push to the
-/// bump stops' and throw the car back up.
-pub const SOFT_CCD_PREDICTION: f32 = 1.0;
+/// How far ahead the chassis' soft CCD predicts contacts while the car drives on all four
+/// wheels, with [`CarOptions::ccd`] on, in steps of its own travel (capped at
+/// [`SOFT_CCD_MAX_M`]): a chassis whose nose stops just short of a wall in one step does not
+/// sink into it in the next (Rapier's hard CCD only acts on motion past the collider's
+/// thickness). Only while the car travels more than [`SOFT_CCD_MIN_TRAVEL_M`] per step, and
+/// proportional to the travel: predictive contacts widen the body's broad-phase box, which on a
+/// heightfield triples Rapier's own step. Off while a wheel is in the air: a landing body's
+/// predictive contact with the ground would add its push to the bump stops' and throw the car
+/// back up.
+pub const SOFT_CCD_PREDICTION: f32 = 1.25;
+/// The most the chassis' soft CCD looks ahead (m).
+pub const SOFT_CCD_MAX_M: f32 = 2.0;
+/// Travel per step (m) below which the chassis needs no soft CCD: a wall closer than that at
+/// the start of a step is within a quarter of the body's height of being caught by the
+/// discrete contacts.
+pub const SOFT_CCD_MIN_TRAVEL_M: f32 = 0.25;
 
 /// How a car is built in the world.
 #[derive(Debug, Clone, PartialEq)]
@@ -656,8 +665,13 @@ pub fn apply_output(
         rb.reset_torques(false);
         if rb.is_ccd_enabled() {
             let on = out.telemetry.grounded_wheels == 4;
-            let want = if on { SOFT_CCD_PREDICTION } else { 0.0 };
-            if rb.soft_ccd_prediction() != want {
+            let travel = rb.linvel().length() * dt;
+            let want = if on && travel > SOFT_CCD_MIN_TRAVEL_M {
+                (SOFT_CCD_PREDICTION * travel).min(SOFT_CCD_MAX_M)
+            } else {
+                0.0
+            };
+            if (rb.soft_ccd_prediction() - want).abs() > 0.01 {
                 rb.set_soft_ccd_prediction(want);
             }
         }
