@@ -1259,22 +1259,18 @@ fn transfer_stage(
     let scale = body.g_mag * (1.0 / crate::valid::STANDARD_GRAVITY);
     let front_axle = (2.0 * spec.axles[0].static_load * scale - dl).max(0.0);
     let rear_axle = (2.0 * spec.axles[1].static_load * scale + dl).max(0.0);
-    let df = lateral_transfer(
-        a_right,
-        body.g_mag,
-        front_axle,
-        spec.cg_height,
-        spec.axles[0].track,
-        spec.axles[0].max_lat_transfer,
-    );
-    let dr = lateral_transfer(
-        a_right,
-        body.g_mag,
-        rear_axle,
-        spec.cg_height,
-        spec.axles[1].track,
-        spec.axles[1].max_lat_transfer,
-    );
+    let axle_loads = [front_axle, rear_axle];
+    let [df, dr] = [0, 1].map(|k| {
+        let a = &spec.axles[k];
+        lateral_transfer(
+            a_right,
+            body.g_mag,
+            axle_loads[k],
+            spec.cg_height,
+            a.track,
+            a.max_lat_transfer,
+        )
+    });
     // Extra load per wheel; the body is pushed down where the load grows.
     let extra = [-dl * 0.5 + df, -dl * 0.5 - df, dl * 0.5 + dr, dl * 0.5 - dr];
     let mut tau = Vec3A::ZERO;

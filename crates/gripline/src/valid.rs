@@ -894,6 +894,13 @@ fn drag_constant(s: &CarSpec, width: f32, height: f32) -> Result<f32, SpecError>
         return non_negative("aero.drag_constant_kg_per_m", k);
     }
     let cd = non_negative("aero.drag_coefficient", a.drag_coefficient.unwrap_or(0.30))?;
+    let (area, rho) = area_and_density(s, width, height)?;
+    Ok(crate::forces::drag_constant(cd, area, rho))
+}
+
+/// Frontal area (m², default 0.85 × width × height) and air density (kg/m³, default 1.225).
+fn area_and_density(s: &CarSpec, width: f32, height: f32) -> Result<(f32, f32), SpecError> {
+    let a = &s.aero;
     let area = positive(
         "aero.frontal_area_m2",
         a.frontal_area_m2.unwrap_or(0.85 * width * height),
@@ -902,21 +909,14 @@ fn drag_constant(s: &CarSpec, width: f32, height: f32) -> Result<f32, SpecError>
         "aero.air_density_kg_m3",
         a.air_density_kg_m3.unwrap_or(1.225),
     )?;
-    Ok(crate::forces::drag_constant(cd, area, rho))
+    Ok((area, rho))
 }
 
 fn lift_constant(s: &CarSpec, width: f32, height: f32) -> Result<(f32, f32), SpecError> {
     let a = &s.aero;
     let cl = in_range("aero.lift_coefficient", a.lift_coefficient, -5.0, 2.0)?;
     let share = in_range("aero.lift_front_share", a.lift_front_share, 0.0, 1.0)?;
-    let area = positive(
-        "aero.frontal_area_m2",
-        a.frontal_area_m2.unwrap_or(0.85 * width * height),
-    )?;
-    let rho = non_negative(
-        "aero.air_density_kg_m3",
-        a.air_density_kg_m3.unwrap_or(1.225),
-    )?;
+    let (area, rho) = area_and_density(s, width, height)?;
     Ok((0.5 * rho * cl * area, share))
 }
 
