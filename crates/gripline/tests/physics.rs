@@ -1087,3 +1087,85 @@ fn in_the_air_at_full_throttle_the_engine_reaches_the_limiter_and_the_wheels_tur
     );
     assert!(t.wheels[0].spin_rad_s.abs() < 0.1);
 }
+
+#[test]
+fn downforce_loads_the_wheels_by_half_rho_cl_a_v_squared() {
+    // C_L = −0.8 on 2 m² at 50 m/s: ½·1.225·0.8·2·50² = 2450 N more on the wheels, split by the
+    // front share; with C_L = 0 the wheels carry the weight alone.
+    let mut s = CarSpec::default();
+    s.aero.lift_coefficient = -0.8;
+    s.aero.frontal_area_m2 = Some(2.0);
+    s.aero.lift_front_share = 0.4;
+    let spec = s.validate().unwrap();
+    let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+    settle(&mut sim, 1.0, 1.0 / 120.0);
+    sim.set_forward_speed(50.0);
+    for _ in 0..120 {
+        sim.step(&full_throttle(), 1.0 / 120.0);
+    }
+    let t = *sim.telemetry();
+    let v = sim.forward_speed();
+    let expect = 0.5 * 1.225 * 0.8 * 2.0 * v * v;
+    assert!(
+        (t.lift_n + expect).abs() < 0.01 * expect,
+        "{} vs −{expect}",
+        t.lift_n
+    );
+    let loads: f32 = t.wheels.iter().map(|w| w.load_n).sum();
+    let weight = spec.mass() * 9.81;
+    assert!(
+        (loads - weight - expect).abs() < 0.03 * expect,
+        "wheels carry {loads} N: weight {weight} + downforce {expect}"
+    );
+    let front = t.wheels[0].load_n + t.wheels[1].load_n;
+    let static_front = 2.0 * spec.static_wheel_loads()[0];
+    assert!(
+        (front - static_front - 0.4 * expect).abs() < 0.1 * expect,
+        "front gains {} of {}",
+        front - static_front,
+        0.4 * expect
+    );
+}
+
+#[test]
+fn an_anti_roll_bar_moves_load_transfer_to_its_axle_and_does_nothing_level() {
+    // In the same steady turn a front bar makes the front axle take more of the lateral load
+    // transfer (its outer wheel more, its inner wheel less); on level ground at rest it does
+    // nothing (both sides compress alike).
+    let turn = |bar: f32| {
+        let mut s = CarSpec::default();
+        s.suspension.front.anti_roll_bar_n_per_m = bar;
+        let spec = s.validate().unwrap();
+        let mut sim = Sandbox::new(spec, FlatGround::default());
+        settle(&mut sim, 1.0, 1.0 / 120.0);
+        let rest = sim.telemetry().wheels.map(|w| w.load_n);
+        sim.set_forward_speed(20.0);
+        for _ in 0..(4.0 * 120.0) as usize {
+            sim.step(
+                &DriverInput {
+                    throttle: 0.3,
+                    steer: 0.1,
+                    assists: gripline::Assists::OFF,
+                    ..Default::default()
+                },
+                1.0 / 120.0,
+            );
+        }
+        let w = sim.telemetry().wheels;
+        (rest, w[1].load_n - w[0].load_n, w[3].load_n - w[2].load_n)
+    };
+    let (rest0, front0, rear0) = turn(0.0);
+    let (rest1, front1, rear1) = turn(30_000.0);
+    for i in 0..4 {
+        assert!(
+            (rest0[i] - rest1[i]).abs() < 1.0,
+            "at rest the bar does nothing"
+        );
+    }
+    // Turning left: the right (outer) wheels carry more.
+    assert!(
+        front0 > 0.0 && front1 > front0 * 1.1,
+        "front transfer {front0} → {front1}"
+    );
+    assert!(rear1 < rear0, "rear transfer {rear0} → {rear1}");
+}
