@@ -315,7 +315,7 @@ fn spawn_hud(mut commands: Commands) {
         Text::new(
             "W/Up throttle   S/Down brake, reverse at a stop\n\
              A/D Left/Right steer   Shift brake   Space handbrake\n\
-             R reset   C camera   Tab next car   Esc quit",
+             X assists   R reset   C camera   Tab next car   Esc quit",
         ),
         TextFont {
             font_size: FontSize::Px(13.0),
