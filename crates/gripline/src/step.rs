@@ -1970,7 +1970,8 @@ fn brakes(
             && spec.drive_share[i] > 0.0
             && plan.ratio != 0.0
             && input.throttle > 0.0
-            && torque == rr
+            && pedal == 0.0
+            && hand == 0.0
             && hold == 0.0
             && r.active
         {
