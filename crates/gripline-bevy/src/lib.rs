@@ -49,7 +49,9 @@ use bevy_rapier3d::prelude::{
     Group, MassProperties, RapierRigidBodyHandle, RigidBody, Sleeping, Velocity,
 };
 use gripline::{Car, Corner, DriverInput, Sensed, StepOutput, Telemetry, ValidCarSpec};
-use gripline_rapier::{apply_output, chassis_box, sense_wheels, CarOptions, QueryCache, WheelHits};
+use gripline_rapier::{
+    apply_output, chassis_box, chassis_hull, sense_wheels, CarOptions, QueryCache, WheelHits,
+};
 
 pub use gripline;
 pub use gripline_rapier;
@@ -305,6 +307,14 @@ fn build_cars(
             continue;
         };
         let (half, centre) = chassis_box(&spec, car.options.ground_clearance);
+        // The same collider as the Rapier adapter's: the box with its overhangs chamfered.
+        let shape = (car.options.overhang_angle_deg > 0.0)
+            .then(|| Collider::convex_hull(&chassis_hull(&spec, &car.options)))
+            .flatten();
+        let (shape, offset) = match shape {
+            Some(s) => (s, Vec3::ZERO),
+            None => (Collider::cuboid(half.x, half.y, half.z), centre),
+        };
         let up = transform.rotation * Vec3::Y;
         transform.translation += up * spec.cg_height();
         let o = &car.options;
@@ -321,8 +331,8 @@ fn build_cars(
         ));
         commands.entity(entity).with_children(|c| {
             c.spawn((
-                Collider::cuboid(half.x, half.y, half.z),
-                Transform::from_translation(centre),
+                shape,
+                Transform::from_translation(offset),
                 ColliderMassProperties::Density(0.0),
                 Friction::coefficient(o.body_friction),
                 groups,

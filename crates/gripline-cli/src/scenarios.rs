@@ -947,10 +947,12 @@ fn split_mu(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outc
         let mut pedal = 1.0;
         while r.t < 60.0 && t50.is_none() {
             wander = wander.max(r.pos().x.abs());
-            let ahead = r.pos() + Vec3::NEG_Z * 10.0;
+            let ahead = r.pos() + Vec3::NEG_Z * 6.0;
+            // The driver aims 6 m ahead on the line and catches a yaw with opposite lock.
+            let catch = 0.3 * r.body().angvel().y;
             r.step(DriverInput {
                 throttle: pedal,
-                steer: pursue(&r, Vec3::new(0.0, 0.0, ahead.z)),
+                steer: (pursue(&r, Vec3::new(0.0, 0.0, ahead.z)) - catch).clamp(-1.0, 1.0),
                 assists: gripline::Assists::OFF,
                 ..Default::default()
             });

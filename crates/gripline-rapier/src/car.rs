@@ -64,6 +64,10 @@ pub struct CarOptions {
     pub body_friction: f32,
     /// Ground clearance under the chassis collider at rest (m).
     pub ground_clearance: f32,
+    /// Approach and departure angle (degrees): beyond the axles the collider's underside rises
+    /// at this angle toward the bumpers, as a car's does, so a bump, a kerb or a ramp's foot
+    /// passing under an overhang does not catch it. Road cars 12–20°; 0 gives a plain box.
+    pub overhang_angle_deg: f32,
     /// Continuous collision detection on the chassis (so a fast car does not tunnel into walls).
     pub ccd: bool,
     /// Collision groups of the chassis collider; wheel casts use the same filter.
@@ -87,6 +91,7 @@ impl Default for CarOptions {
             surface: SurfaceFriction::Uniform,
             body_friction: 0.5,
             ground_clearance: 0.13,
+            overhang_angle_deg: 15.0,
             ccd: true,
             groups: InteractionGroups::all(),
             tyre_width: 0.22,
@@ -139,9 +144,8 @@ pub struct RapierCar {
     cache: QueryCache,
 }
 
-/// The chassis collider's half extents and centre (body frame) for a spec.
-/// Half extents and centre (body frame) of the chassis collider box for a spec: the body from
-/// `clearance` above the ground at rest to its roof, centred between the axles.
+/// Half extents and centre (body frame) of the box that bounds the chassis collider: the body
+/// from `clearance` above the ground at rest to its roof, centred between the axles.
 pub fn chassis_box(spec: &ValidCarSpec, clearance: f32) -> (Vec3, Vec3) {
     let c = &spec.spec().chassis;
     let h = spec.cg_height();
@@ -150,6 +154,53 @@ pub fn chassis_box(spec: &ValidCarSpec, clearance: f32) -> (Vec3, Vec3) {
     let half = Vec3::new(c.width_m * 0.5, (top - bottom) * 0.5, c.length_m * 0.5);
     let centre_z = (spec.cg_to_rear_axle() - spec.cg_to_front_axle()) * 0.5;
     (half, Vec3::new(0.0, (top + bottom) * 0.5, centre_z))
+}
+
+/// Corners of the chassis collider (body frame): [`chassis_box`] with the underside of each
+/// overhang beyond its axle rising at `overhang_angle_deg` toward the bumper (never above
+/// half the body's height). A convex hull of these 12 points.
+pub fn chassis_hull(spec: &ValidCarSpec, options: &CarOptions) -> [Vec3; 12] {
+    let (half, centre) = chassis_box(spec, options.ground_clearance);
+    let (top, bottom) = (centre.y + half.y, centre.y - half.y);
+    let (front, rear) = (centre.z - half.z, centre.z + half.z);
+    let (axle_f, axle_r) = (
+        (-spec.cg_to_front_axle()).max(front),
+        spec.cg_to_rear_axle().min(rear),
+    );
+    let tan = options
+        .overhang_angle_deg
+        .clamp(0.0, 60.0)
+        .to_radians()
+        .tan();
+    let lift = |overhang: f32| (overhang * tan).min(half.y);
+    let (lf, lr) = (lift(axle_f - front), lift(rear - axle_r));
+    let x = half.x;
+    [
+        Vec3::new(-x, top, front),
+        Vec3::new(x, top, front),
+        Vec3::new(-x, top, rear),
+        Vec3::new(x, top, rear),
+        Vec3::new(-x, bottom + lf, front),
+        Vec3::new(x, bottom + lf, front),
+        Vec3::new(-x, bottom, axle_f),
+        Vec3::new(x, bottom, axle_f),
+        Vec3::new(-x, bottom, axle_r),
+        Vec3::new(x, bottom, axle_r),
+        Vec3::new(-x, bottom + lr, rear),
+        Vec3::new(x, bottom + lr, rear),
+    ]
+}
+
+/// The chassis collider's shape: [`chassis_hull`], or [`chassis_box`] when the overhang angle
+/// is 0 (or the hull is degenerate).
+fn chassis_shape(spec: &ValidCarSpec, options: &CarOptions) -> ColliderBuilder {
+    let (half, centre) = chassis_box(spec, options.ground_clearance);
+    if options.overhang_angle_deg > 0.0 {
+        if let Some(b) = ColliderBuilder::convex_hull(&chassis_hull(spec, options)) {
+            return b;
+        }
+    }
+    ColliderBuilder::cuboid(half.x, half.y, half.z).translation(centre)
 }
 
 impl RapierCar {
@@ -177,9 +228,7 @@ impl RapierCar {
             .can_sleep(false)
             .build();
         let body = bodies.insert(body);
-        let (half, centre) = chassis_box(&spec, options.ground_clearance);
-        let collider = ColliderBuilder::cuboid(half.x, half.y, half.z)
-            .translation(centre)
+        let collider = chassis_shape(&spec, &options)
             .density(0.0)
             .friction(options.body_friction)
             .collision_groups(options.groups)
@@ -490,7 +539,7 @@ pub fn sense_wheels(
         let o = chassis.position_world + rot * spec.hardpoint(corner);
         origins[i] = o;
         let reach = if shaped {
-            spec.max_length(corner) + spec.wheel_radius(corner)
+            spec.cast_travel(corner) + spec.wheel_radius(corner)
         } else {
             spec.ray_length(corner)
         };
@@ -582,7 +631,7 @@ pub fn sense_wheels(
                     ),
                 };
                 let opts = ShapeCastOptions {
-                    max_time_of_impact: spec.max_length(corner),
+                    max_time_of_impact: spec.cast_travel(corner),
                     stop_at_penetration: true,
                     compute_impact_geometry_on_penetration: true,
                     ..Default::default()
@@ -615,6 +664,7 @@ pub fn sense_wheels(
         };
         hits[i] = hit.map(|(h, point, normal, distance)| {
             let co = colliders.get(h);
+            let normal = co.map_or(normal, |c| exact_normal(c, point, normal));
             let ground_velocity = co
                 .and_then(|c| c.parent())
                 .and_then(|p| bodies.get(p))
@@ -641,6 +691,35 @@ pub fn sense_wheels(
         },
         hits,
     )
+}
+
+/// The surface normal at a cast's hit `point`. Parry casts against cylinders and cones by an
+/// iterative support-map method whose normal is off by up to a few degrees, differently for
+/// two identical rays a wheel track apart (measured: 4.5° against 2.6° on an 8 cm bump, which
+/// rolled a car crossing it square on); their point projection is exact, so the normal is
+/// taken from it. Other shapes' casts are exact and pass through.
+fn exact_normal(co: &Collider, point: Vec3, normal: Vec3) -> Vec3 {
+    use rapier3d::parry::shape::ShapeType;
+    let iterative = matches!(
+        co.shape().shape_type(),
+        ShapeType::Cylinder | ShapeType::Cone
+    );
+    if !iterative {
+        return normal;
+    }
+    // Project a point just outside the surface: the direction back to it is the normal at
+    // the nearest surface point, which is the hit point to within the offset's error.
+    let outside = point + normal * 0.01;
+    let proj = co.shape().project_point(co.position(), outside, false);
+    if proj.is_inside {
+        return normal;
+    }
+    let n = (outside - proj.point).normalize_or_zero();
+    if n == Vec3::ZERO {
+        normal
+    } else {
+        n
+    }
 }
 
 /// Step 3 of the contract: the step's forces onto the chassis `body` as Rapier forces for the

@@ -272,6 +272,9 @@ fn a_ramp_jump_at_80_kmh_lands_without_tunnelling_or_bouncing_away() {
         // Hold 80 km/h with the throttle up the ramp; off the lip the wheels are in the air.
         let (mut airborne, mut touchdown, mut on_four) = (0.0f32, None, None);
         let (mut apex, mut after) = (0.0f32, 0.0f32);
+        // The bounce: how high it rises once the landing has stopped its fall (the first tyre
+        // touches with the car still falling, pitched, its CoG up to 0.3 m above ride height).
+        let (mut stopped, mut at_touchdown) = (false, 0.0f32);
         let mut t = 0.0f32;
         while t < 6.0 {
             let v = -w.body(id).linvel().z;
@@ -308,7 +311,13 @@ fn a_ramp_jump_at_80_kmh_lands_without_tunnelling_or_bouncing_away() {
                 }
             }
             if let Some(td) = touchdown {
-                after = after.max(p.y - h);
+                if t == td {
+                    at_touchdown = p.y - h;
+                }
+                stopped |= b.linvel().y >= 0.0;
+                if stopped {
+                    after = after.max(p.y - h);
+                }
                 if grounded == 4 && on_four.is_none() {
                     on_four = Some(t - td);
                 }
@@ -316,7 +325,7 @@ fn a_ramp_jump_at_80_kmh_lands_without_tunnelling_or_bouncing_away() {
         }
         let b = w.body(id);
         println!(
-            "{what}: airborne {airborne:.2} s, apex {apex:.2} m, after touchdown up to {after:.2} m, on four wheels {on_four:.2?} s after"
+            "{what}: airborne {airborne:.2} s, apex {apex:.2} m, touched down at {at_touchdown:.2} m, then rose to {after:.2} m, on four wheels {on_four:.2?} s after"
         );
         // It flew (v² sin 2θ / g ≈ 9 m for 8.5° at 80 km/h: about half a second in the air,
         // longer as the rear suspension throws the car up off the lip).

@@ -91,4 +91,4 @@ pub use step::{
     step, Anchor, Car, CarState, ChassisState, Faults, ForceAtPoint, Forces, Sensed, StepOutput,
     Telemetry, WheelContact, WheelState, WheelTelemetry,
 };
-pub use valid::{ValidCarSpec, MAX_CAR_FILE_BYTES, RAD_S_PER_RPM, STANDARD_GRAVITY};
+pub use valid::{ValidCarSpec, CAST_MARGIN_M, MAX_CAR_FILE_BYTES, RAD_S_PER_RPM, STANDARD_GRAVITY};

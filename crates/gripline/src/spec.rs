@@ -201,6 +201,12 @@ pub struct AxleSpec {
     /// at 0.7·r). Road cars 0.8–1.7. Raise it and the wheels spin up and lock more slowly.
     #[serde(default)]
     pub wheel_inertia_kg_m2: Option<f32>,
+    /// Unsprung mass of one corner: wheel, tyre, brake, hub and upright, plus about half of the
+    /// links and the spring (kg). Default 10 % of the corner's share of the car's mass (35 kg for
+    /// a 1400 kg car; road cars 30–50 kg, docs/car-file.md). The wheel moves on its own between
+    /// the tyre and the spring, so a bump lifts the wheel before it reaches the body.
+    #[serde(default)]
+    pub unsprung_mass_kg: Option<f32>,
 }
 
 impl AxleSpec {
@@ -211,6 +217,7 @@ impl AxleSpec {
             max_steer_deg: Some(35.0),
             ackermann: 0.0,
             wheel_inertia_kg_m2: None,
+            unsprung_mass_kg: None,
         }
     }
     fn default_rear() -> Self {
@@ -220,6 +227,7 @@ impl AxleSpec {
             max_steer_deg: Some(0.0),
             ackermann: 0.0,
             wheel_inertia_kg_m2: None,
+            unsprung_mass_kg: None,
         }
     }
 }
@@ -273,9 +281,15 @@ pub struct SuspensionSpec {
     /// stiffer front bar adds understeer.
     #[serde(default)]
     pub anti_roll_bar_n_per_m: f32,
-    /// Rate of the bump stop beyond full bump (N/m). Default: 10 × the wheel rate.
+    /// Rate of the rubber bump stop at full bump (N/m). The rubber engages `bump_rubber_m`
+    /// before full bump and its rate rises from 0 there to this value at full bump, where a
+    /// rigid, inelastic limit stops the wheel. Default: 10 × the wheel rate.
     #[serde(default)]
     pub bump_stop_n_per_m: Option<f32>,
+    /// Length of the rubber bump stop's progressive part, before full bump (m). Default: 30 %
+    /// of `bump_travel_m`. 0 makes the stop rigid only.
+    #[serde(default)]
+    pub bump_rubber_m: Option<f32>,
 }
 
 fn default_rest_length() -> f32 {
@@ -304,6 +318,7 @@ impl Default for SuspensionSpec {
             max_lateral_transfer_n: None,
             anti_roll_bar_n_per_m: 0.0,
             bump_stop_n_per_m: None,
+            bump_rubber_m: None,
         }
     }
 }
@@ -369,6 +384,16 @@ pub struct TyreSpec {
     /// Curvature factor E of the longitudinal curve (−2..1; default 0).
     #[serde(default)]
     pub longitudinal_curvature: f32,
+    /// Radial (vertical) stiffness of the tyre (N/m): how much load one millimetre of
+    /// deflection carries. Passenger tyres 150 000–250 000, default 190 000 (docs/car-file.md).
+    /// `axles.*.wheel_radius_m` is the radius at the static load; the free radius is that plus
+    /// the static load over this stiffness.
+    #[serde(default)]
+    pub radial_stiffness_n_per_m: Option<f32>,
+    /// Radial damping of the tyre (N·s/m). Default: 5 % of critical for the wheel on its tyre
+    /// (a few hundred N·s/m; tyres damp little).
+    #[serde(default)]
+    pub radial_damping_n_s_per_m: Option<f32>,
 }
 
 fn default_long_stiffness() -> f32 {
@@ -410,6 +435,8 @@ impl Default for TyreSpec {
             longitudinal_stiffness_per_unit_slip: default_long_stiffness(),
             longitudinal_shape_factor: default_long_shape(),
             longitudinal_curvature: 0.0,
+            radial_stiffness_n_per_m: None,
+            radial_damping_n_s_per_m: None,
         }
     }
 }
@@ -770,6 +797,12 @@ pub struct SimulationSpec {
     /// Most tyre-solver iterations per substep.
     #[serde(default = "default_iterations")]
     pub solver_iterations: u32,
+    /// Steepest ground a wheel stands on (degrees from the body's up axis, 10–89). A contact
+    /// whose normal leans further (a kerb's side, the end of a ramp, a wall met by a shape
+    /// cast) is taken as leaning exactly this much, so it lifts the wheel and pushes back at
+    /// most tan(this) × the load, never shoves the car sideways through its suspension.
+    #[serde(default = "default_max_contact_slope")]
+    pub max_contact_slope_deg: f32,
 }
 
 fn default_substep() -> f32 {
@@ -784,6 +817,9 @@ fn default_slip_speed() -> f32 {
 fn default_iterations() -> u32 {
     8
 }
+fn default_max_contact_slope() -> f32 {
+    50.0
+}
 
 impl Default for SimulationSpec {
     fn default() -> Self {
@@ -792,6 +828,7 @@ impl Default for SimulationSpec {
             static_friction_speed_m_s: default_static_speed(),
             slip_speed_m_s: default_slip_speed(),
             solver_iterations: default_iterations(),
+            max_contact_slope_deg: default_max_contact_slope(),
         }
     }
 }

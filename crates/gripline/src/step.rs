@@ -142,6 +142,18 @@ pub struct WheelState {
     pub solver_long_n: f32,
     /// The tyre solver's last lateral force (N): where the next substep's solve starts.
     pub solver_lat_n: f32,
+    /// Suspension compression from the static ride position (m, positive in bump): where the
+    /// wheel is, integrated (the wheel has its own mass and moves between tyre and spring).
+    pub compression: f32,
+    /// Rate of `compression` (m/s, positive compressing).
+    pub compression_rate: f32,
+    /// Last substep's spring-and-damper force (N): where the next substep's vertical solve
+    /// starts.
+    pub spring_force: f32,
+    /// Last substep's tyre force along the suspension (N), the same for the tyre.
+    pub tyre_force: f32,
+    /// Last substep's anti-roll bar force (N), kept on its axle's left wheel.
+    pub bar_force: f32,
 }
 
 /// Where a standing car holds on to the ground: its pose when every grounded tyre came to rest.
@@ -293,6 +305,8 @@ const LATERAL_SLOPE_FLOOR: f32 = 0.2;
 const RIM_TOLERANCE: f32 = 1.0e-3;
 /// Fastest a bump stop pushes an overlap back out (m/s).
 const BUMP_STOP_SPEED: f32 = 0.5;
+/// A tyre bottoms out on its rim at this multiple of its static deflection.
+const TYRE_BOTTOMING: f32 = 3.0;
 /// Time constant of the static-friction anchor (s).
 const ANCHOR_TIME: f32 = 0.1;
 /// A tyre slower than this (m/s) on still ground takes an anchor.
@@ -438,8 +452,6 @@ struct Row {
     inv_ang: Vec3A,
     /// Inverse effective mass along the row (1/kg).
     k: f32,
-    /// Effective mass along the row (kg).
-    inv_k: f32,
     /// The row's target velocity, ground motion included: the row drives dir·v + ang·ω to it.
     bias: f32,
 }
@@ -455,7 +467,6 @@ impl Row {
             lin: dir * inv_mass,
             inv_ang,
             k,
-            inv_k: if k > 0.0 { 1.0 / k } else { 0.0 },
             bias: dir.dot(ground),
         }
     }
@@ -500,19 +511,6 @@ struct Body {
     right: Vec3A,
     cog: Vec3A,
     g_mag: f32,
-}
-
-/// What the suspension stage found this substep.
-#[derive(Default)]
-struct Suspension {
-    load: [f32; 4],
-    grounded: [bool; 4],
-    /// Suspension length of each wheel in contact.
-    lengths: [Option<f32>; 4],
-    count: u8,
-    /// Sum of the suspension and aero forces on the body and their torque about the centre of gravity.
-    force: Vec3A,
-    torque: Vec3A,
 }
 
 /// One wheel's rows in the solve.
@@ -627,73 +625,330 @@ fn smoothstep(x: f32) -> f32 {
     t * t * (3.0 - 2.0 * t)
 }
 
-/// Stage 1: springs, dampers, anti-roll bars (eqs. 4.1.4–4.1.6) and aero lift, as forces on
-/// the body; their push along the ground normal is each wheel's load.
+/// One row of the vertical solve. Its velocity is `ca·u[a] + cb·u[b] + lin·v + ang·ω − bias`
+/// (u: the wheels' vertical speeds along the body's up axis); an impulse P raises it by
+/// `(a_eff)·P`, acting on the wheels as `ca·P`, `cb·P` and on the body as `lin·P` at its point.
+/// Soft rows solve `c' + γ·P = target` (a spring and damper integrated implicitly); rigid rows
+/// have γ = 0. P stays within `lo..hi`.
+#[derive(Clone, Copy, Default)]
+struct VRow {
+    a: usize,
+    b: usize,
+    ca: f32,
+    cb: f32,
+    lin: Vec3A,
+    ang: Vec3A,
+    /// Body velocity changes per unit impulse (the body's mobility, scaled for rows that see
+    /// the sprung mass).
+    dv: Vec3A,
+    dw: Vec3A,
+    /// The body's impulse per unit row impulse, at the wheel's hard point (one-wheel rows).
+    push: Vec3A,
+    /// Wheel velocity changes per unit impulse.
+    du_a: f32,
+    du_b: f32,
+    bias: f32,
+    gamma: f32,
+    target: f32,
+    lo: f32,
+    hi: f32,
+    /// 1 / (a_eff + γ).
+    inv_den: f32,
+    /// Accumulated impulse (N·s).
+    p: f32,
+}
+
+impl VRow {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        (a, ca): (usize, f32),
+        (b, cb): (usize, f32),
+        lin: Vec3A,
+        r: Vec3A,
+        body: &Body,
+        body_scale: f32,
+        inv_mu: &[f32; 4],
+    ) -> Self {
+        let ang = r.cross(lin);
+        let dv = lin * (body.inv_m * body_scale);
+        let dw = body.inv_i * ang * body_scale;
+        let du_a = ca * inv_mu[a];
+        let du_b = cb * inv_mu[b];
+        Self {
+            a,
+            b,
+            ca,
+            cb,
+            lin,
+            ang,
+            dv,
+            dw,
+            push: lin * body_scale,
+            du_a,
+            du_b,
+            lo: f32::NEG_INFINITY,
+            hi: f32::INFINITY,
+            ..Default::default()
+        }
+    }
+    /// Effective inverse mass along the row (1/kg).
+    fn a_eff(&self) -> f32 {
+        self.ca * self.du_a + self.cb * self.du_b + self.lin.dot(self.dv) + self.ang.dot(self.dw)
+    }
+    /// A soft row: force = `force` − `rate`·(position change along the row) − `damping`·c.
+    fn soft(mut self, force: f32, rate: f32, damping: f32, h: f32) -> Self {
+        let d = rate * h + damping;
+        if d > 0.0 {
+            self.gamma = 1.0 / (h * d);
+            self.target = force / d;
+        } else {
+            // Neither spring nor damper: a constant force.
+            self.gamma = 0.0;
+            self.lo = force * h;
+            self.hi = force * h;
+        }
+        self.finish()
+    }
+    /// A rigid push-only limit `gap` (m) away: closes it exactly within the substep, or pushes
+    /// an overlap out at `push_out` (m/s).
+    fn limit(mut self, gap: f32, push_out: f32, h: f32) -> Self {
+        self.lo = 0.0;
+        self.target = if gap >= 0.0 { -gap / h } else { push_out };
+        self.finish()
+    }
+    fn finish(mut self) -> Self {
+        let den = self.a_eff() + self.gamma;
+        self.inv_den = if den > 0.0 { 1.0 / den } else { 0.0 };
+        self
+    }
+    #[inline]
+    fn velocity(&self, u: &[f32; 4], v: Vec3A, w: Vec3A) -> f32 {
+        self.ca * u[self.a] + self.cb * u[self.b] + self.lin.dot(v) + self.ang.dot(w) - self.bias
+    }
+    #[inline]
+    fn apply(&self, d: f32, u: &mut [f32; 4], v: &mut Vec3A, w: &mut Vec3A) {
+        u[self.a] += self.du_a * d;
+        u[self.b] += self.du_b * d;
+        *v += self.dv * d;
+        *w += self.dw * d;
+    }
+}
+
+/// What the vertical stage found this substep.
+#[derive(Default)]
+struct Suspension {
+    /// Tyre normal load (N): the tyre's own deflection force.
+    load: [f32; 4],
+    grounded: [bool; 4],
+    count: u8,
+    /// Wheels' travel rates after the solve (m/s, positive compressing).
+    rate: [f32; 4],
+    /// Spring-and-damper and tyre forces (N), for the next substep's warm start.
+    spring: [f32; 4],
+    tyre: [f32; 4],
+    bar: [f32; 2],
+}
+
+/// The rubber bump stop's push (N) and rate (N/m) at compression `x`.
+fn rubber(a: &crate::valid::AxleModel, x: f32) -> (f32, f32) {
+    if a.bump_rubber <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let e = x - (a.bump_travel - a.bump_rubber);
+    if e <= 0.0 {
+        return (0.0, 0.0);
+    }
+    // The rate rises from 0 at engagement to bump_stop at full bump: F = k_b·e²/(2L).
+    let k = a.bump_stop / a.bump_rubber;
+    (0.5 * k * e * e, k * e)
+}
+
+/// Stage 1: the wheels' vertical motion (paper §4.3, with unsprung masses). Each wheel is a
+/// mass on its tyre (a stiff push-only spring on the ground) under the body's spring, damper,
+/// anti-roll bar and bump stops. All of them are rows of one implicit solve with the body, so
+/// any stiffness and damping is stable at any substep: the tyre's deflection sets the load that
+/// sets the grip, and a bump lifts the wheel before it reaches the body. The rows between a
+/// wheel and the body see the body as its sprung mass; the tyre's push along the ground normal
+/// that is not along the suspension reaches the body through the links (at the hard point).
 #[allow(clippy::too_many_arguments)]
-fn suspension_stage(
+fn vertical_stage(
     spec: &ValidCarSpec,
+    body: &Body,
     frames: &[WheelFrame; 4],
-    length_offset: &[f32; 4],
-    v: Vec3A,
-    w: Vec3A,
+    wheels: &[WheelState; 4],
+    ground_offset: &[f32; 4],
+    vp: &mut Vec3A,
+    wp: &mut Vec3A,
     imp_hp: &mut [Vec3A; 4],
-    wheel_tel: &mut [WheelTelemetry; 4],
     h: f32,
 ) -> Suspension {
     let mut s = Suspension::default();
-    let mut compression = [0.0f32; 4];
-    let mut rates = [0.0f32; 4];
+    let up = body.up;
+    let mut inv_mu = [0.0f32; 4];
+    for c in Corner::ALL {
+        inv_mu[c.index()] = spec.axles[c.axle().index()].inv_unsprung;
+    }
+    let mut rows = [VRow::default(); 22];
+    let mut rim_row = [usize::MAX; 4];
+    let mut n = 0usize;
+    let mut u = [0.0f32; 4];
+    let mut tyre_row = [usize::MAX; 4];
+    let mut spring_row = [0usize; 4];
     for corner in Corner::ALL {
         let i = corner.index();
-        let fr = &frames[i];
         let a = &spec.axles[corner.axle().index()];
-        let length = (fr.base_length + length_offset[i]).max(0.0);
-        wheel_tel[i].steer_rad = fr.steer;
-        compression[i] = -a.droop_travel;
-        if !fr.grounded || length > a.rest_length + a.droop_travel + 1e-4 {
-            wheel_tel[i].length_m = a.rest_length + a.droop_travel;
-            wheel_tel[i].compression_m = -a.droop_travel;
+        let fr = &frames[i];
+        let ws = &wheels[i];
+        let x = ws.compression;
+        let r = fr.r_hp;
+        // The wheel moves with the hard point plus its own travel; gravity is already in vp.
+        u[i] = up.dot(*vp + wp.cross(r)) + ws.compression_rate;
+        // Spring (with the rubber bump stop) and damper, compression positive: c = −ẋ.
+        let (f_rub, k_rub) = rubber(a, x);
+        let damping = if ws.compression_rate > 0.0 {
+            a.bump_damping
+        } else {
+            a.rebound_damping
+        };
+        let force = a.preload + a.spring * x + f_rub;
+        let mut row = VRow::new((i, -1.0), (i, 0.0), up, r, body, a.sprung_scale, &inv_mu).soft(
+            force,
+            a.spring + k_rub,
+            damping,
+            h,
+        );
+        row.p = ws.spring_force * h;
+        spring_row[i] = n;
+        rows[n] = row;
+        n += 1;
+        // Rigid limits: full bump and full droop, when the wheel may reach them this substep.
+        let reach = (ws.compression_rate.abs() + 1.0) * h * 2.0;
+        if x + reach > a.bump_travel {
+            let gap = a.bump_travel - x;
+            let base = VRow::new((i, -1.0), (i, 0.0), up, r, body, a.sprung_scale, &inv_mu);
+            let push = (a.bump_stop * (-gap) * h * base.a_eff()).min(BUMP_STOP_SPEED);
+            rows[n] = base.limit(gap, push, h);
+            n += 1;
+        }
+        if x - reach < -a.droop_travel {
+            let gap = x + a.droop_travel;
+            let base = VRow::new((i, 1.0), (i, 0.0), -up, r, body, a.sprung_scale, &inv_mu);
+            rows[n] = base.limit(gap, BUMP_STOP_SPEED, h);
+            n += 1;
+        }
+        // Tyre: deflection δ = (suspension length + free radius) − distance to the ground.
+        if fr.grounded {
+            let deflection =
+                a.rest_length - x + a.static_deflection - fr.base_length - ground_offset[i];
+            // Separation speed: the wheel's own speed less the ground's rise under it; the push
+            // along n that is not along the suspension goes to the body.
+            let b = fr.normal * (1.0 / fr.up_dot_n) - up;
+            let mut row = VRow::new((i, 1.0), (i, 0.0), b, r, body, 1.0, &inv_mu);
+            row.bias = fr.normal.dot(fr.ground_v) / fr.up_dot_n;
+            let rim = row;
+            let mut row = row.soft(a.tyre_rate * deflection, a.tyre_rate, a.tyre_damping, h);
+            row.lo = 0.0;
+            row.p = ws.tyre_force.max(0.0) * h;
+            tyre_row[i] = n;
+            rows[n] = row;
+            n += 1;
+            // The rim: past TYRE_BOTTOMING × its static deflection the tyre is a rigid,
+            // inelastic stop (a hard landing does not store its energy in the tyre).
+            let gap = TYRE_BOTTOMING * a.static_deflection - deflection;
+            if gap < reach {
+                rim_row[i] = n;
+                rows[n] = rim.limit(gap, BUMP_STOP_SPEED, h);
+                n += 1;
+            }
+        }
+    }
+    let mut bar_row = [usize::MAX; 2];
+    for k in 0..2 {
+        let a = &spec.axles[k];
+        if a.anti_roll <= 0.0 {
             continue;
         }
-        let v_hp = v + w.cross(fr.r_hp) - fr.ground_v;
-        // Rate of change of the length along the ray: (n·v)/(n·up), positive extending.
-        rates[i] = fr.normal.dot(v_hp) / fr.up_dot_n;
-        s.lengths[i] = Some(length);
-        compression[i] = a.rest_length - length;
+        let (i, j) = (2 * k, 2 * k + 1);
+        // Pushes wheel i down and j up by k_bar·(x_i − x_j); the body the other way.
+        let mut row = VRow::new(
+            (i, -1.0),
+            (j, 1.0),
+            Vec3A::ZERO,
+            Vec3A::ZERO,
+            body,
+            a.sprung_scale,
+            &inv_mu,
+        );
+        row.ang = frames[i].r_hp.cross(up) - frames[j].r_hp.cross(up);
+        row.dw = body.inv_i * row.ang * a.sprung_scale;
+        let c = wheels[i].compression - wheels[j].compression;
+        let mut row = row.soft(a.anti_roll * c, a.anti_roll, 0.0, h);
+        row.p = wheels[i].bar_force * h;
+        bar_row[k] = n;
+        rows[n] = row;
+        n += 1;
     }
-    for corner in Corner::ALL {
-        let i = corner.index();
-        let Some(length) = s.lengths[i] else {
+    // Warm start, then projected Gauss–Seidel.
+    for row in rows[..n].iter_mut() {
+        row.p = row.p.clamp(row.lo, row.hi);
+        if row.p != 0.0 {
+            row.apply(row.p, &mut u, vp, wp);
+        }
+    }
+    for _ in 0..2 * spec.sim.iterations {
+        let mut change = 0.0f32;
+        for row in rows[..n].iter_mut() {
+            let c = row.velocity(&u, *vp, *wp);
+            let new =
+                (row.p + (row.target - c - row.gamma * row.p) * row.inv_den).clamp(row.lo, row.hi);
+            let d = new - row.p;
+            if d != 0.0 {
+                row.apply(d, &mut u, vp, wp);
+                row.p = new;
+                change = change.max((d * (row.a_eff())).abs());
+            }
+        }
+        if change < SOLVER_TOLERANCE {
+            break;
+        }
+    }
+    let inv_h = 1.0 / h;
+    for row in rows[..n].iter() {
+        if row.p == 0.0 {
             continue;
-        };
-        let fr = &frames[i];
-        let a = &spec.axles[corner.axle().index()];
-        let other = i ^ 1;
-        // Past full bump the bump stop takes over; spring and bar stop growing there.
-        let own = compression[i].min(a.bump_travel);
-        let bar = a.anti_roll * (own - compression[other].min(a.bump_travel));
-        let spring = a.static_load + crate::suspension::spring_force(a.spring, own) + bar;
-        let c = if rates[i] > 0.0 {
-            a.rebound_damping
+        }
+        // The body's share of each row's impulse, at the wheel's hard point (the bar's at both
+        // of its wheels: up where it pushes its wheel down).
+        if row.cb != 0.0 {
+            let f = up * (row.p * spec.axles[row.a / 2].sprung_scale);
+            imp_hp[row.a] += f;
+            imp_hp[row.b] -= f;
         } else {
-            a.bump_damping
-        };
-        let force = crate::suspension::suspension_force(
-            spring,
-            crate::suspension::damper_force(c, rates[i]),
-        )
-        .max(0.0);
-        s.load[i] = force;
-        s.grounded[i] = force > 0.0;
-        s.count += s.grounded[i] as u8;
-        // The ground pushes along its normal: a pitched or rolled body then gets no
-        // horizontal push from its own springs (which would make a free-rolling car creep).
-        let fv = fr.normal * force;
-        s.force += fv;
-        s.torque += fr.r_hp.cross(fv);
-        imp_hp[i] += fv * h;
-        wheel_tel[i].length_m = length;
-        wheel_tel[i].compression_m = compression[i];
+            imp_hp[row.a] += row.push * row.p;
+        }
+    }
+    for i in 0..4 {
+        s.spring[i] = rows[spring_row[i]].p * inv_h;
+        if tyre_row[i] != usize::MAX {
+            let p = rows[tyre_row[i]].p;
+            s.tyre[i] = p * inv_h;
+            let p = p + rows.get(rim_row[i]).map_or(0.0, |r| r.p);
+            if p > 0.0 {
+                s.load[i] = p * inv_h / frames[i].up_dot_n;
+                s.grounded[i] = true;
+                s.count += 1;
+            }
+        }
+    }
+    for k in 0..2 {
+        if bar_row[k] != usize::MAX {
+            s.bar[k] = rows[bar_row[k]].p * inv_h;
+        }
+    }
+    // The wheels' travel rates the implicit rows were solved for; the travel moves by them
+    // (forces on the body later in the substep reach the wheels in the next one).
+    for i in 0..4 {
+        s.rate[i] = u[i] - up.dot(*vp + wp.cross(frames[i].r_hp));
     }
     s
 }
@@ -711,83 +966,6 @@ fn lift_forces(spec: &ValidCarSpec, body: &Body, v: Vec3A) -> [(Vec3A, Vec3A); 2
         (body.up * (total * spec.lift_front), mid(0)),
         (body.up * (total * (1.0 - spec.lift_front)), mid(1)),
     ]
-}
-
-/// Stage 1b: bump stops. At full bump a wheel's suspension is a rigid, inelastic stop, solved
-/// as a push-only contact along the ground normal at the hard point. A wheel that would pass
-/// full bump this substep is stopped there (whatever its speed: a 2 m drop at 30 Hz lands like
-/// one at 1000 Hz, it does not fire the car back up), and an overlap past it is pushed back out
-/// by the bump-stop stiffness, at most at BUMP_STOP_SPEED.
-#[allow(clippy::too_many_arguments)]
-fn bump_stop_stage(
-    spec: &ValidCarSpec,
-    body: &Body,
-    frames: &[WheelFrame; 4],
-    susp: &mut Suspension,
-    vp: &mut Vec3A,
-    wp: &mut Vec3A,
-    imp_hp: &mut [Vec3A; 4],
-    h: f32,
-) {
-    let inv_h = 1.0 / h;
-    let mut stops = [Row::default(); 4];
-    let mut stop_imp = [0.0f32; 4];
-    let mut any_stop = false;
-    for corner in Corner::ALL {
-        let i = corner.index();
-        let a = &spec.axles[corner.axle().index()];
-        let min_len = a.rest_length - a.bump_travel;
-        let fr = &frames[i];
-        let Some(length) = susp.lengths[i] else {
-            continue;
-        };
-        // Speed at which the hard point approaches the stop, from the prediction.
-        let rate = fr.normal.dot(*vp + wp.cross(fr.r_hp) - fr.ground_v) / fr.up_dot_n;
-        if length + rate * h >= min_len {
-            continue;
-        }
-        let mut row = Row::new(fr.normal, fr.r_hp, body.inv_m, &body.inv_i, fr.ground_v);
-        let overlap = min_len - length;
-        // Target separation speed along the normal (m/s): close the gap exactly, or push
-        // an overlap out as the stop's spring would in this substep, capped.
-        row.bias += if overlap > 0.0 {
-            (a.bump_stop * overlap * h * row.k).min(BUMP_STOP_SPEED) * fr.up_dot_n
-        } else {
-            -(-overlap / h) * fr.up_dot_n
-        };
-        stops[i] = row;
-        any_stop = true;
-    }
-    if !any_stop {
-        return;
-    }
-    for _ in 0..spec.sim.iterations {
-        let mut change = 0.0f32;
-        for i in 0..4 {
-            let row = &stops[i];
-            if row.k == 0.0 {
-                continue;
-            }
-            let new = (stop_imp[i] - row.velocity(*vp, *wp) * row.inv_k).max(0.0);
-            let d = new - stop_imp[i];
-            row.apply(d, vp, wp);
-            stop_imp[i] = new;
-            change = change.max((d * row.k).abs());
-        }
-        if change < SOLVER_TOLERANCE {
-            break;
-        }
-    }
-    for i in 0..4 {
-        if stop_imp[i] > 0.0 {
-            susp.load[i] += stop_imp[i] * inv_h;
-            imp_hp[i] += frames[i].normal * stop_imp[i];
-            if !susp.grounded[i] {
-                susp.grounded[i] = true;
-                susp.count += 1;
-            }
-        }
-    }
 }
 
 /// Slip ratio and the tangent of the slip angle of a wheel from its contact velocity (m/s,
@@ -1420,7 +1598,8 @@ pub fn step(
     let mut imp_lift = [Vec3A::ZERO; 2];
     let mut lift_points = [Vec3A::ZERO; 2];
     let mut imp_torque = Vec3A::ZERO;
-    let mut length_offset = [0.0f32; 4];
+    // How far each wheel's ground has moved along its cast within the step (m).
+    let mut ground_offset = [0.0f32; 4];
     let mut wheel_tel = [WheelTelemetry::default(); 4];
     let mut grounded_count = 0u8;
     let mut accel_body = Vec3A::ZERO;
@@ -1436,21 +1615,11 @@ pub fn step(
     let anchor_rate = 1.0 - exp(-h / ANCHOR_TIME);
 
     for _ in 0..n_sub {
-        // 1. Suspension, bars and aero.
-        let mut susp = suspension_stage(
-            spec,
-            &frames,
-            &length_offset,
-            v,
-            w,
-            &mut imp_hp,
-            &mut wheel_tel,
-            h,
-        );
+        // 1. Aero, then the wheels' vertical motion: tyres, springs, dampers, bars, bump stops.
         let drag = -spec.drag_k * v * v.length();
         imp_drag += drag * h;
-        let mut ext_force = susp.force + drag;
-        let mut ext_torque = susp.torque;
+        let mut ext_force = drag;
+        let mut ext_torque = Vec3A::ZERO;
         lift_total = 0.0;
         if spec.lift_k != 0.0 {
             for (k, (f, r)) in lift_forces(spec, &body, v).iter().enumerate() {
@@ -1461,25 +1630,26 @@ pub fn step(
                 lift_total += f.dot(body.up);
             }
         }
-        // Predicted motion without the tyres.
+        // Predicted motion without the wheels.
         let mut vp = v + (gravity + ext_force * body.inv_m) * h;
         let mut wp = w + body.inv_i * ext_torque * h;
+        let susp = vertical_stage(
+            spec,
+            &body,
+            &frames,
+            &state.wheels,
+            &ground_offset,
+            &mut vp,
+            &mut wp,
+            &mut imp_hp,
+            h,
+        );
         if susp.count == 0 && spec.airborne_drop > 0.0 {
             // Paper §6: gravity acting at a lowered centre of mass rights the car in the air.
             let tau = (-body.up * spec.airborne_drop).cross(gravity * body.m);
             wp += body.inv_i * tau * h;
             imp_torque += tau * h;
         }
-        bump_stop_stage(
-            spec,
-            &body,
-            &frames,
-            &mut susp,
-            &mut vp,
-            &mut wp,
-            &mut imp_hp,
-            h,
-        );
         grounded_count = susp.count;
 
         // 2. Tyre kinematics, and the assists that read them.
@@ -1708,16 +1878,27 @@ pub fn step(
             (0.0, [0.0; 2])
         };
 
-        // Wheel rotation and suspension travel within the step.
+        // Wheel rotation and travel, and the ground's distance, at the end of the substep
+        // (after springs, tyres and the weight transfer: semi-implicit, as the body moves).
         for i in 0..4 {
             let fr = &frames[i];
+            let a = &spec.axles[i / 2];
             let ws = &mut state.wheels[i];
+            let v_hp = vp + wp.cross(fr.r_hp);
             if fr.grounded {
-                // The length moves with the hard point's speed at the end of the substep
-                // (after springs, stops and tyres: semi-implicit, as the body moves).
-                let rate = fr.normal.dot(vp + wp.cross(fr.r_hp) - fr.ground_v) / fr.up_dot_n;
-                length_offset[i] += rate * h;
+                ground_offset[i] += fr.normal.dot(v_hp - fr.ground_v) / fr.up_dot_n * h;
             }
+            let rate = susp.rate[i];
+            ws.compression = (ws.compression + rate * h).clamp(-a.droop_travel, a.bump_travel);
+            ws.compression_rate = rate;
+            ws.spring_force = susp.spring[i];
+            ws.tyre_force = susp.tyre[i];
+            if i % 2 == 0 {
+                ws.bar_force = susp.bar[i / 2];
+            }
+            wheel_tel[i].compression_m = ws.compression;
+            wheel_tel[i].steer_rad = fr.steer;
+            wheel_tel[i].length_m = a.rest_length - ws.compression;
             ws.rotation = wrap_angle(ws.rotation + ws.spin * h);
             wheel_tel[i].grounded = susp.grounded[i];
             wheel_tel[i].load_n = susp.load[i];
@@ -1802,9 +1983,18 @@ pub fn step(
 fn state_is_finite(s: &CarState) -> bool {
     s.drivetrain.engine_speed.is_finite()
         && s.drivetrain.tcs_factor.is_finite()
-        && s.wheels
-            .iter()
-            .all(|w| (w.spin + w.rotation + w.solver_long_n + w.solver_lat_n).is_finite())
+        && s.wheels.iter().all(|w| {
+            (w.spin
+                + w.rotation
+                + w.solver_long_n
+                + w.solver_lat_n
+                + w.compression
+                + w.compression_rate
+                + w.spring_force
+                + w.tyre_force
+                + w.bar_force)
+                .is_finite()
+        })
 }
 
 /// Per-wheel geometry, constant over the step: where each wheel touches, its heading and steer.
@@ -1845,11 +2035,21 @@ fn wheel_frames(
         } else {
             normal.normalize_or_zero()
         };
-        let up_dot_n = n.dot(up);
-        if n == Vec3A::ZERO || up_dot_n < 0.05 {
+        let mut up_dot_n = n.dot(up);
+        if n == Vec3A::ZERO || up_dot_n <= 0.0 {
             faults.contact |= !ok || n == Vec3A::ZERO;
             continue;
         }
+        // The steepest ground a wheel stands on: a steeper normal (a kerb's side, a ramp's
+        // end) leans exactly that much, so it lifts the wheel and pushes back at most
+        // tan(slope) × the load instead of shoving the car sideways.
+        let n = if up_dot_n < spec.sim.cos_max_slope {
+            let across = (n - up * up_dot_n).normalize_or_zero();
+            up_dot_n = spec.sim.cos_max_slope;
+            (up + across * spec.sim.tan_max_slope) * spec.sim.cos_max_slope
+        } else {
+            n
+        };
         let (s, co) = if f.steer == 0.0 {
             (0.0, 1.0)
         } else {

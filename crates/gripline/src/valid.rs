@@ -94,6 +94,11 @@ pub(crate) struct AssistModel {
     pub target_slip: Option<f32>,
 }
 
+/// How much further than a wheel at full droop its cast reaches (m): a falling car (6 m/s
+/// after a 2 m drop) covers 0.21 m in a 1/30 s step, and the step must see the ground it will
+/// touch (beyond full droop a contact carries no load).
+pub const CAST_MARGIN_M: f32 = 0.3;
+
 /// Derived per-axle values.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct AxleModel {
@@ -111,6 +116,20 @@ pub(crate) struct AxleModel {
     pub bump_travel: f32,
     pub droop_travel: f32,
     pub bump_stop: f32,
+    /// Length of the rubber bump stop's progressive part, before full bump (m).
+    pub bump_rubber: f32,
+    /// The spring's push at rest: the static load less the unsprung weight (N).
+    pub preload: f32,
+    /// Unsprung mass of one corner (kg) and its inverse.
+    pub unsprung: f32,
+    pub inv_unsprung: f32,
+    /// Corner mass over corner sprung mass: rows between a wheel and the body see the body
+    /// as its sprung mass (its inverse mass and inertia scaled by this).
+    pub sprung_scale: f32,
+    /// Tyre radial stiffness (N/m) and damping (N·s/m), and its deflection at the static load (m).
+    pub tyre_rate: f32,
+    pub tyre_damping: f32,
+    pub static_deflection: f32,
     pub max_lat_transfer: f32,
     /// Anti-roll bar rate at the wheel (N/m).
     pub anti_roll: f32,
@@ -197,6 +216,9 @@ pub(crate) struct SimModel {
     /// 1 / (slip_speed − static_speed): the static-to-sliding blend's scale.
     pub inv_blend_band: f32,
     pub iterations: u32,
+    /// cos of the steepest contact slope a wheel stands on, and its tangent.
+    pub cos_max_slope: f32,
+    pub tan_max_slope: f32,
 }
 
 fn num(v: f32) -> String {
@@ -563,6 +585,32 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
         .unwrap_or(12.5 * radius * radius);
     let bump_stop =
         opt_non_negative(&q("bump_stop_n_per_m"), sus.bump_stop_n_per_m)?.unwrap_or(10.0 * spring);
+    let bump_rubber =
+        opt_non_negative(&q("bump_rubber_m"), sus.bump_rubber_m)?.unwrap_or(0.3 * bump_travel);
+    if bump_rubber > bump_travel {
+        return Err(SpecError::new(
+            q("bump_rubber_m"),
+            format!(
+                "{} is longer than the bump travel {}",
+                num(bump_rubber),
+                num(bump_travel)
+            ),
+        ));
+    }
+    // parameters.md: unsprung mass 30–50 kg per corner, about 10 % of a corner's mass in the
+    // DOT/CommonRoad sets (33 kg of 275, 32 of 325, 40 of 425).
+    let unsprung =
+        opt_positive(&p("unsprung_mass_kg"), a.unsprung_mass_kg)?.unwrap_or(0.1 * corner_mass);
+    if unsprung > 0.5 * corner_mass {
+        return Err(SpecError::new(
+            p("unsprung_mass_kg"),
+            format!(
+                "{} is more than half of the corner's mass {}",
+                num(unsprung),
+                num(corner_mass)
+            ),
+        ));
+    }
 
     let tyre: &TyreSpec = match axle {
         Axle::Front => &s.tyres.front,
@@ -607,6 +655,18 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
         -2.0,
         0.9,
     )?;
+    // parameters.md: tyre vertical stiffness 150–250 kN/m, 190 kN/m typical.
+    let tyre_rate = in_range(
+        &t("radial_stiffness_n_per_m"),
+        tyre.radial_stiffness_n_per_m.unwrap_or(190_000.0),
+        10_000.0,
+        5.0e6,
+    )?;
+    let tyre_damping = opt_non_negative(
+        &t("radial_damping_n_s_per_m"),
+        tyre.radial_damping_n_s_per_m,
+    )?
+    .unwrap_or(0.1 * (tyre_rate * unsprung).sqrt());
     let lateral = match tyre.model {
         TyreModel::Linear => CurveShape::linear(),
         TyreModel::MagicFormula => CurveShape::magic(mf_c, mf_e),
@@ -625,6 +685,14 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
         bump_travel,
         droop_travel,
         bump_stop,
+        bump_rubber,
+        preload: wheel_load - unsprung * STANDARD_GRAVITY,
+        unsprung,
+        inv_unsprung: 1.0 / unsprung,
+        sprung_scale: corner_mass / (corner_mass - unsprung),
+        tyre_rate,
+        tyre_damping,
+        static_deflection: wheel_load / tyre_rate,
         max_lat_transfer,
         anti_roll,
         wheel_inertia,
@@ -956,7 +1024,16 @@ fn sim_model(s: &CarSpec) -> Result<SimModel, SpecError> {
             format!("{} is outside 1..=64", m.solver_iterations),
         ));
     }
+    let slope = in_range(
+        "simulation.max_contact_slope_deg",
+        m.max_contact_slope_deg,
+        10.0,
+        89.0,
+    )?
+    .to_radians();
     Ok(SimModel {
+        cos_max_slope: slope.cos(),
+        tan_max_slope: slope.tan(),
         max_substep,
         static_speed,
         slip_speed,
@@ -1025,9 +1102,28 @@ impl ValidCarSpec {
         let a = &self.axles[corner.axle().index()];
         a.rest_length - a.bump_travel
     }
-    /// How far a wheel's ray reaches below its hard point: full droop + wheel radius (m).
+    /// How far a wheel's ray reaches below its hard point (m): full droop + the tyre's free
+    /// radius + [`CAST_MARGIN_M`], so ground the wheel meets within a step is sensed at its start.
     pub fn ray_length(&self, corner: Corner) -> f32 {
-        self.max_length(corner) + self.wheel_radius(corner)
+        self.max_length(corner) + self.free_radius(corner) + CAST_MARGIN_M
+    }
+    /// How far a shape cast moves the wheel below its hard point (m): full droop +
+    /// [`CAST_MARGIN_M`].
+    pub fn cast_travel(&self, corner: Corner) -> f32 {
+        self.max_length(corner) + CAST_MARGIN_M
+    }
+    /// Radius of a corner's tyre with no load (m): the loaded radius plus its static deflection.
+    pub fn free_radius(&self, corner: Corner) -> f32 {
+        let a = &self.axles[corner.axle().index()];
+        a.radius + a.static_deflection
+    }
+    /// Unsprung mass of one wheel of a corner (kg).
+    pub fn unsprung_mass(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].unsprung
+    }
+    /// Radial stiffness of a corner's tyre (N/m).
+    pub fn tyre_radial_stiffness(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].tyre_rate
     }
     /// Static load of one wheel on flat ground under standard gravity (N), paper eq. 4.1.7.
     pub fn static_wheel_loads(&self) -> [f32; 4] {

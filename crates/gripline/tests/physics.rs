@@ -877,12 +877,18 @@ fn a_hard_landing_stops_at_the_bump_stop_without_firing_the_car_back_up() {
         let mut sim = Sandbox::new(spec, FlatGround::default());
         sim.chassis_mut().position_world.y = ride + 2.0;
         let (mut touched, mut rebound, mut lowest) = (false, 0.0f32, f32::MAX);
+        // The rebound: how high it rises once the landing has stopped its fall (the tyres at
+        // full droop touch 0.1 m above ride height, on the way down).
+        let mut stopped = false;
         for _ in 0..(3.0 / dt) as usize {
             sim.step(&DriverInput::default(), dt);
             let y = sim.chassis().position_world.y;
             touched |= sim.telemetry().grounded_wheels > 0;
             if touched {
                 lowest = lowest.min(y);
+                stopped |= sim.chassis().linear_velocity_world.y >= 0.0;
+            }
+            if stopped {
                 rebound = rebound.max(y - ride);
             }
         }
@@ -892,11 +898,19 @@ fn a_hard_landing_stops_at_the_bump_stop_without_firing_the_car_back_up() {
             rebound < 0.1,
             "dt {dt}: rose {rebound} m above ride height after landing"
         );
-        // It stopped at full bump, not lower (the sandbox has no chassis collider to catch it).
+        // It stopped at full bump with its tyres on their rims (3× their static deflection),
+        // not lower (the sandbox has no chassis collider to catch it).
         let bump = spec_bump_travel("boxster-s-2004");
+        let spec = car("boxster-s-2004");
+        let tyre = (0..4)
+            .map(|i| {
+                let c = gripline::Corner::ALL[i];
+                2.0 * spec.static_wheel_loads()[i] / spec.tyre_radial_stiffness(c)
+            })
+            .fold(0.0f32, f32::max);
         assert!(
-            ride - lowest < bump + 0.02,
-            "dt {dt}: sank {} m, bump travel {bump}",
+            ride - lowest < bump + tyre + 0.01,
+            "dt {dt}: sank {} m, bump travel {bump}, tyre to its rim {tyre}",
             ride - lowest
         );
         assert!((y - ride).abs() < 0.01, "dt {dt}: rests at {y}");

@@ -272,6 +272,8 @@ fn state_hash(sim: &Sandbox<FlatGround>) -> u64 {
     for w in s.wheels {
         eat(w.spin);
         eat(w.rotation);
+        eat(w.compression);
+        eat(w.compression_rate);
     }
     h
 }
@@ -301,7 +303,7 @@ fn scripted_drive() -> u64 {
 
 /// Golden hash of the scripted 20 s drive. Valid for x86_64 Linux with Rust 1.95 and the current
 /// physics; a deliberate physics change updates it (and says why in the commit).
-const GOLDEN: u64 = 0xcc17_76de_0a60_8882;
+const GOLDEN: u64 = 0x03be_4de1_c166_084a;
 
 #[test]
 fn the_same_drive_twice_is_bit_identical_and_matches_the_golden_hash() {
