@@ -219,7 +219,7 @@ impl GriplineCar {
             source,
             options: CarOptions::default(),
             core: None,
-            hits: [None; 4],
+            hits: WheelHits::default(),
             sensed: None,
             last: StepOutput::default(),
             cache: QueryCache::default(),

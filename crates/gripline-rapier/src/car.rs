@@ -128,8 +128,30 @@ pub struct WheelHit {
     pub contact: WheelContact,
 }
 
-/// One optional hit per wheel, in `Corner` order.
-pub type WheelHits = [Option<WheelHit>; 4];
+/// What one sense found: one optional hit per wheel, in `Corner` order (index it by the
+/// corner's index), and whether a wall stands in the chassis' way within the coming step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WheelHits {
+    /// One optional hit per wheel, in `Corner` order.
+    pub wheels: [Option<WheelHit>; 4],
+    /// A steep surface (a wall, another car's side) lies in the chassis' path within 1.25 ×
+    /// its travel per step: [`apply_output`] turns on the chassis' soft CCD only then (the
+    /// ground passing under the body never does).
+    pub wall_ahead: bool,
+}
+
+impl std::ops::Index<usize> for WheelHits {
+    type Output = Option<WheelHit>;
+    fn index(&self, i: usize) -> &Self::Output {
+        &self.wheels[i]
+    }
+}
+
+impl std::ops::IndexMut<usize> for WheelHits {
+    fn index_mut(&mut self, i: usize) -> &mut Self::Output {
+        &mut self.wheels[i]
+    }
+}
 
 /// A gripline car whose chassis is a Rapier rigid body.
 #[derive(Debug, Clone)]
@@ -239,7 +261,7 @@ impl RapierCar {
             body,
             collider,
             options,
-            hits: [None; 4],
+            hits: WheelHits::default(),
             input: DriverInput::default(),
             last: StepOutput::default(),
             cache: QueryCache::default(),
@@ -520,7 +542,7 @@ pub fn sense_wheels(
     cache: Option<&mut QueryCache>,
 ) -> (Sensed, WheelHits) {
     let chassis = chassis_state(bodies, body);
-    let mut hits: WheelHits = [None; 4];
+    let mut hits = WheelHits::default();
     let rot = chassis.rotation;
     let down = rot * Vec3::NEG_Y;
     let filter = QueryFilter::default()
@@ -683,6 +705,9 @@ pub fn sense_wheels(
         });
         contacts[i] = hits[i].map(|h| h.contact);
     }
+    if options.ccd {
+        hits.wall_ahead = wall_ahead(spec, options, &chassis, &q);
+    }
     (
         Sensed {
             chassis,
@@ -691,6 +716,30 @@ pub fn sense_wheels(
         },
         hits,
     )
+}
+
+/// Whether a steep surface lies in the chassis' path: one ray from the centre of gravity along
+/// its velocity in the body's ground plane, as long as the body's half-diagonal plus
+/// [`SOFT_CCD_MAX_M`]; steep is more than 45° from the body's up axis. Below 5 m/s (0.17 m per
+/// 1/30 s step, under [`SOFT_CCD_MIN_TRAVEL_M`]) it is not cast.
+fn wall_ahead(
+    spec: &ValidCarSpec,
+    options: &CarOptions,
+    chassis: &ChassisState,
+    q: &QueryPipeline,
+) -> bool {
+    let up = chassis.rotation * Vec3::Y;
+    let v = chassis.linear_velocity_world;
+    let along = v - up * v.dot(up);
+    let speed = along.length();
+    if !(speed > 5.0) {
+        return false;
+    }
+    let (half, centre) = chassis_box(spec, options.ground_clearance);
+    let reach = half.length() + centre.length() + SOFT_CCD_MAX_M;
+    let ray = Ray::new(chassis.position_world, along / speed);
+    q.cast_ray_and_get_normal(&ray, reach, true)
+        .is_some_and(|(_, hit)| hit.normal.dot(up).abs() < std::f32::consts::FRAC_1_SQRT_2)
 }
 
 /// The surface normal at a cast's hit `point`. Parry casts against cylinders and cones by an
@@ -743,7 +792,7 @@ pub fn apply_output(
         rb.reset_forces(false);
         rb.reset_torques(false);
         if rb.is_ccd_enabled() {
-            let on = out.telemetry.grounded_wheels == 4;
+            let on = out.telemetry.grounded_wheels == 4 && hits.wall_ahead;
             let travel = rb.linvel().length() * dt;
             let want = if on && travel > SOFT_CCD_MIN_TRAVEL_M {
                 (SOFT_CCD_PREDICTION * travel).min(SOFT_CCD_MAX_M)

@@ -47,7 +47,8 @@ fn sensed(w: &World, id: CarId) -> [Option<(ColliderHandle, f32, Vec3)>; 4] {
         p.gravity,
         None,
     );
-    hits.map(|h| h.map(|h| (h.collider, h.contact.distance_m, h.contact.normal_world)))
+    hits.wheels
+        .map(|h| h.map(|h| (h.collider, h.contact.distance_m, h.contact.normal_world)))
 }
 
 fn assert_same(w: &World, id: CarId, what: &str) {

@@ -154,6 +154,9 @@ pub struct WheelState {
     pub tyre_force: f32,
     /// Last substep's anti-roll bar force (N), kept on its axle's left wheel.
     pub bar_force: f32,
+    /// Ground normal under the wheel at the last step (world; zero in the air): a ground
+    /// whose normal holds from step to step is extrapolated along its plane within a step.
+    pub ground_normal: Vec3,
 }
 
 /// Where a standing car holds on to the ground: its pose when every grounded tyre came to rest.
@@ -305,6 +308,13 @@ const LATERAL_SLOPE_FLOOR: f32 = 0.2;
 const RIM_TOLERANCE: f32 = 1.0e-3;
 /// Fastest a bump stop pushes an overlap back out (m/s).
 const BUMP_STOP_SPEED: f32 = 0.5;
+/// The ground under a wheel is taken as a plane within a step when its normal turned less than
+/// 1° since the last step (cosine). Measured over the symmetric bump course: extrapolating every
+/// sample along its normal launches a car at 1/30 s (a bump's face predicts a rise past its top),
+/// never extrapolating mis-tracks a pitched body over flat ground (8 mm per substep at
+/// 100 km/h and 1° of pitch), and a weight blended between the two pumps the body (0.1 s in the
+/// air at 35 km/h, 1/240 s, sphere casts); all or nothing keeps every case under 0.11° of roll.
+const PLANAR_COS: f32 = 0.999_848;
 /// A tyre bottoms out on its rim at this multiple of its static deflection.
 const TYRE_BOTTOMING: f32 = 3.0;
 /// Time constant of the static-friction anchor (s).
@@ -497,6 +507,10 @@ struct WheelFrame {
     base_length: f32,
     up_dot_n: f32,
     steer: f32,
+    /// 1 when the ground is trusted to continue along its plane within the step (this step's
+    /// normal matches the last one's: a road, a ramp, a pitched body over flat ground), 0 on a
+    /// new feature (one sample of a bump's face is no plane to extrapolate). See [`PLANAR_COS`].
+    planar: f32,
 }
 
 /// The chassis as the substeps see it: pose, axes and mass properties, constant over a step.
@@ -840,10 +854,16 @@ fn vertical_stage(
         if fr.grounded {
             let deflection =
                 a.rest_length - x + a.static_deflection - fr.base_length - ground_offset[i];
-            // Separation speed: the wheel's own speed less the ground's rise under it; the push
-            // along n that is not along the suspension goes to the body.
+            // Separation speed: the wheel's own speed less the ground's rise under it, which
+            // is the ground plane's (n·v/n·up) only where the ground is a plane (`planar`);
+            // on a new feature the cast's distance holds for the step: one sample of a bump's
+            // face would predict a rise far past its top (30° at 50 km/h: 0.27 m in a 1/30 s
+            // step against an 8 cm bump) and launch the wheel. The push along n that is not
+            // along the suspension goes to the body (at the hard point, through the links).
+            // In the solve only the planar share of that push couples (the row stays
+            // symmetric, so it adds no energy); the rest follows the solved load (below).
             let b = fr.normal * (1.0 / fr.up_dot_n) - up;
-            let mut row = VRow::new((i, 1.0), (i, 0.0), b, r, body, 1.0, &inv_mu);
+            let mut row = VRow::new((i, 1.0), (i, 0.0), b * fr.planar, r, body, 1.0, &inv_mu);
             row.bias = fr.normal.dot(fr.ground_v) / fr.up_dot_n;
             let rim = row;
             let mut row = row.soft(a.tyre_rate * deflection, a.tyre_rate, a.tyre_damping, h);
@@ -933,6 +953,14 @@ fn vertical_stage(
             let p = rows[tyre_row[i]].p;
             s.tyre[i] = p * inv_h;
             let p = p + rows.get(rim_row[i]).map_or(0.0, |r| r.p);
+            // The push along the ground normal the solve left out (on a new feature).
+            let fr = &frames[i];
+            let rest = (fr.normal * (1.0 / fr.up_dot_n) - up) * ((1.0 - fr.planar) * p);
+            if rest != Vec3A::ZERO {
+                *vp += rest * body.inv_m;
+                *wp += body.inv_i * fr.r_hp.cross(rest);
+                imp_hp[i] += rest;
+            }
             if p > 0.0 {
                 s.load[i] = p * inv_h / frames[i].up_dot_n;
                 s.grounded[i] = true;
@@ -1585,7 +1613,20 @@ pub fn step(
         cog: Vec3A::from(ch.position_world),
         g_mag: gravity.length(),
     };
-    let frames = wheel_frames(spec, &body, &input, sensed, &mut out.telemetry.faults);
+    let mut frames = wheel_frames(spec, &body, &input, sensed, &mut out.telemetry.faults);
+    for (fr, ws) in frames.iter_mut().zip(state.wheels.iter_mut()) {
+        let last = Vec3A::from(ws.ground_normal);
+        fr.planar = if fr.grounded && fr.normal.dot(last) > PLANAR_COS {
+            1.0
+        } else {
+            0.0
+        };
+        ws.ground_normal = if fr.grounded {
+            fr.normal.into()
+        } else {
+            Vec3::ZERO
+        };
+    }
 
     let n_sub = ((dt / spec.sim.max_substep).ceil() as u32).clamp(1, 64);
     let h = dt / n_sub as f32;
@@ -1886,7 +1927,10 @@ pub fn step(
             let ws = &mut state.wheels[i];
             let v_hp = vp + wp.cross(fr.r_hp);
             if fr.grounded {
-                ground_offset[i] += fr.normal.dot(v_hp - fr.ground_v) / fr.up_dot_n * h;
+                let b = fr.normal * (1.0 / fr.up_dot_n) - body.up;
+                ground_offset[i] += (body.up.dot(v_hp) + fr.planar * b.dot(v_hp)
+                    - fr.normal.dot(fr.ground_v) / fr.up_dot_n)
+                    * h;
             }
             let rate = susp.rate[i];
             ws.compression = (ws.compression + rate * h).clamp(-a.droop_travel, a.bump_travel);
@@ -1994,6 +2038,7 @@ fn state_is_finite(s: &CarState) -> bool {
                 + w.tyre_force
                 + w.bar_force)
                 .is_finite()
+                && w.ground_normal.is_finite()
         })
 }
 
