@@ -732,7 +732,8 @@ fn wall_ahead(
     let v = chassis.linear_velocity_world;
     let along = v - up * v.dot(up);
     let speed = along.length();
-    if !(speed > 5.0) {
+    // (NaN speeds compare false too.)
+    if speed.is_nan() || speed <= 5.0 {
         return false;
     }
     let (half, centre) = chassis_box(spec, options.ground_clearance);
