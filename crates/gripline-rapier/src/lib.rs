@@ -24,6 +24,7 @@
 #![warn(missing_docs)]
 
 mod car;
+mod course;
 mod world;
 
 pub use car::{
