@@ -322,9 +322,8 @@ fn steady_at_100_kmh_on_flat_ground_each_wheel_load_changes_under_half_a_percent
             let skip = (5.0 / dt) as usize;
             let mut worst = 0.0f32;
             for pair in r.loads[skip..].windows(2) {
-                for i in 0..4 {
-                    let change = (pair[1][i] - pair[0][i]).abs() / pair[0][i].max(1.0);
-                    worst = worst.max(change);
+                for (now, before) in pair[1].iter().zip(&pair[0]) {
+                    worst = worst.max((now - before).abs() / before.max(1.0));
                 }
             }
             println!(
