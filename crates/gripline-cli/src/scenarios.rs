@@ -42,8 +42,17 @@ pub enum Scenario {
     StepSteer,
     /// Parked facing uphill on a 30 % grade with the handbrake, engine idling: creep over 60 s.
     SlopeHold,
-    /// At 50 km/h over eight 8 cm bumps, then off a 0.8 m ramp: body motion, flight, recovery.
+    /// At 50 km/h over eight symmetric 8 cm bumps square on, the driver holding the line (roll,
+    /// lateral drift and the wheels' time on the ground there), then off a 0.8 m ramp: flight and
+    /// recovery. `upright` is 1 if the car ends on its four wheels, upright, on the test ground.
     Bumps,
+    /// A 10 cm kerb under the left wheels at 20 km/h, square and at 45° (roll, the largest
+    /// sideways speed), then a 15 cm deep pothole under the left wheels at 50 km/h driven
+    /// straight with no steering (how far off its line it goes).
+    Kerb,
+    /// 200 m of washboard gravel (3 cm ripples every 0.5 m) at 80 km/h: the body's heave (RMS
+    /// vertical speed) in its second and last quarters, and how far off the line it goes.
+    Washboard,
     /// Full throttle from standstill with no feathering, traction control off and then on (on
     /// even for a car without it): the driven wheels' peak slip ratio in the first 3 s of each,
     /// and 0–100 km/h with it on and off.
@@ -70,7 +79,7 @@ pub enum Scenario {
 
 impl Scenario {
     /// Every scenario, in report order.
-    pub const ALL: [Scenario; 12] = [
+    pub const ALL: [Scenario; 14] = [
         Scenario::Accel,
         Scenario::TopSpeed,
         Scenario::Braking,
@@ -78,6 +87,8 @@ impl Scenario {
         Scenario::StepSteer,
         Scenario::SlopeHold,
         Scenario::Bumps,
+        Scenario::Kerb,
+        Scenario::Washboard,
         Scenario::Launch,
         Scenario::Burnout,
         Scenario::HandbrakeTurn,
@@ -94,6 +105,8 @@ impl Scenario {
             Scenario::StepSteer => "step-steer",
             Scenario::SlopeHold => "slope-hold",
             Scenario::Bumps => "bumps",
+            Scenario::Kerb => "kerb",
+            Scenario::Washboard => "washboard",
             Scenario::Launch => "launch",
             Scenario::Burnout => "burnout",
             Scenario::HandbrakeTurn => "handbrake-turn",
@@ -330,6 +343,8 @@ pub fn run(
         Scenario::StepSteer => step_steer(spec, dt, progress),
         Scenario::SlopeHold => slope_hold(spec, dt, progress),
         Scenario::Bumps => bumps(spec, dt, progress),
+        Scenario::Kerb => kerb(spec, dt, progress),
+        Scenario::Washboard => washboard(spec, dt, progress),
         Scenario::Launch => launch(spec, dt, progress),
         Scenario::Burnout => burnout(spec, dt, progress),
         Scenario::HandbrakeTurn => handbrake_turn(spec, dt, progress),
@@ -634,39 +649,99 @@ fn slope_hold(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Ou
     )
 }
 
+/// What a straight rough-road section did to the car: measured while its centre is between
+/// `from_z` and `to_z`.
+#[derive(Default)]
+struct Rough {
+    max_roll_deg: f32,
+    max_pitch_deg: f32,
+    off_line_m: f32,
+    max_side_speed: f32,
+    grounded_steps: u32,
+    steps: u32,
+    heave: Vec<f32>,
+}
+
+impl Rough {
+    fn record(&mut self, r: &Run<'_>, s: &Sample) {
+        self.max_roll_deg = self.max_roll_deg.max(s.roll_deg.abs());
+        self.max_pitch_deg = self.max_pitch_deg.max(s.pitch_deg.abs());
+        self.off_line_m = self.off_line_m.max(s.x.abs());
+        self.max_side_speed = self.max_side_speed.max(r.body().linvel().x.abs());
+        self.grounded_steps += u32::from(s.grounded);
+        self.steps += 1;
+        self.heave.push(r.body().linvel().y);
+    }
+    fn grounded_fraction(&self) -> f64 {
+        f64::from(self.grounded_steps) / f64::from(4 * self.steps.max(1))
+    }
+}
+
+/// Upright and on its wheels on the test ground (not off its edge).
+fn upright_on_ground(r: &Run<'_>, half_width: f32) -> bool {
+    let up = (r.rot() * Vec3::Y).y;
+    up > 0.95 && r.pos().x.abs() < half_width && r.pos().y > 0.0
+}
+
+/// Straight down −Z at `kmh` holding the line x = 0 (pure pursuit 10 m ahead), recording
+/// [`Rough`] while the car's centre is between `from_z` and `to_z`, until it passes `end_z`.
+fn drive_rough(
+    r: &mut Run<'_>,
+    kmh: f32,
+    (from_z, to_z): (f32, f32),
+    end_z: f32,
+    limit_s: f32,
+) -> Rough {
+    let mut m = Rough::default();
+    let target = kmh / 3.6;
+    while r.pos().z > end_z && r.t < limit_s {
+        let ahead = Vec3::new(0.0, 0.0, r.pos().z - 10.0);
+        let input = DriverInput {
+            steer: pursue(r, ahead),
+            ..r.speed_input(target)
+        };
+        r.step(input);
+        let z = r.pos().z;
+        if z <= from_z && z >= to_z {
+            let s = r.sample();
+            m.record(r, &s);
+        }
+    }
+    m
+}
+
 fn bumps(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
     let mut w = World::new();
+    // 200 m wide: a car that leaves it has failed, not merely fallen.
     ground_box(
         &mut w,
         Vec3::new(0.0, 0.0, -200.0),
-        Vec3::new(40.0, 2.0, 600.0),
+        Vec3::new(200.0, 2.0, 600.0),
     );
-    // Eight bumps 8 cm high: cylinders of 0.6 m radius across the road, mostly buried.
-    for i in 0..8 {
-        let z = -30.0 - 5.0 * i as f32;
-        w.add_fixed(
-            ColliderBuilder::cylinder(10.0, 0.6)
-                .rotation(Vec3::new(0.0, 0.0, std::f32::consts::FRAC_PI_2))
-                .translation(Vec3::new(0.0, 0.08 - 0.6, z))
-                .friction(1.0),
-        );
-    }
+    // Eight 8 cm bumps square across the road (cylinders of 0.6 m radius, mostly buried),
+    // 5 m apart from z = −30.
+    w.add_speed_bumps(-30.0, 8, 5.0, 0.08, 0.6, 20.0);
     // A ramp rising 0.8 m over 8 m, ending in a drop.
     w.add_ramp(Vec3::new(0.0, 0.0, -100.0), 8.0, 8.0, 0.8);
     let id = w.spawn_car(spec.clone(), Vec3::ZERO, 0.0, CarOptions::default());
     w.settle(1.0, dt);
     let mut r = Run::new(w, id, dt, 14.0, progress);
-    let target = 50.0 / 3.6;
-    let (mut max_pitch, mut max_roll, mut airborne, mut off_max) = (0.0f32, 0.0f32, 0.0f32, 0u8);
+    let target = 50.0;
+    // The bumps, from the first one under the front wheels to the last one behind the rear.
+    let on_bumps = drive_rough(&mut r, target, (-27.0, -70.0), -70.0, 8.0);
+    let (mut max_pitch, mut airborne, mut off_max) = (on_bumps.max_pitch_deg, 0.0f32, 0u8);
     let mut landed_at = None;
     let mut was_air = false;
     let mut recovered = None;
     while r.t < 14.0 {
-        let input = r.speed_input(target);
+        let ahead = Vec3::new(0.0, 0.0, r.pos().z - 10.0);
+        let input = DriverInput {
+            steer: pursue(&r, ahead),
+            ..r.speed_input(target / 3.6)
+        };
         r.step(input);
         let s = r.sample();
         max_pitch = max_pitch.max(s.pitch_deg.abs());
-        max_roll = max_roll.max(s.roll_deg.abs());
         off_max = off_max.max(4 - s.grounded);
         if s.grounded == 0 {
             airborne += dt;
@@ -684,16 +759,123 @@ fn bumps(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome
             }
         }
     }
-    let up = (r.rot() * Vec3::Y).y;
+    let upright =
+        upright_on_ground(&r, 100.0) && r.world.car(r.car).telemetry().grounded_wheels == 4;
     r.finish(
         Scenario::Bumps,
         vec![
+            ("max_roll_deg", f64::from(on_bumps.max_roll_deg)),
+            ("lateral_drift_m", f64::from(on_bumps.off_line_m)),
+            ("wheels_grounded_fraction", on_bumps.grounded_fraction()),
             ("max_pitch_deg", f64::from(max_pitch)),
-            ("max_roll_deg", f64::from(max_roll)),
             ("airborne_s", f64::from(airborne)),
             ("wheels_off_max", f64::from(off_max)),
             ("recovery_s", nan_if_none(recovered)),
-            ("upright", if up > 0.95 { 1.0 } else { 0.0 }),
+            ("upright", if upright { 1.0 } else { 0.0 }),
+        ],
+    )
+}
+
+fn kerb(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
+    // Three runs on a 200 m wide ground: a 10 cm kerb under the left wheels, square and at
+    // 45°, at 20 km/h; a 15 cm deep pothole (0.6 × 0.8 m) under the left wheels at 50 km/h.
+    let mut keep = Vec::new();
+    let mut metrics = Vec::new();
+    let mut all_upright = true;
+    let mut side = 0.0f32;
+    for (n, angle) in [0.0f32, 45.0].into_iter().enumerate() {
+        let mut w = World::new();
+        ground_box(
+            &mut w,
+            Vec3::new(0.0, 0.0, -100.0),
+            Vec3::new(200.0, 2.0, 300.0),
+        );
+        w.add_kerb(-0.1, -20.0, angle, 0.10, 40.0);
+        let id = w.spawn_car(spec.clone(), Vec3::ZERO, 0.0, CarOptions::default());
+        w.settle(1.0, dt);
+        let mut cb = |f: f32| progress((f + n as f32) / 3.0);
+        let mut r = Run::new(w, id, dt, 12.0, &mut cb);
+        let m = drive_rough(&mut r, 20.0, (-15.0, -55.0), -55.0, 20.0);
+        side = side.max(m.max_side_speed);
+        all_upright &= upright_on_ground(&r, 100.0);
+        metrics.push((
+            if angle == 0.0 {
+                "square_max_roll_deg"
+            } else {
+                "angled_max_roll_deg"
+            },
+            f64::from(m.max_roll_deg),
+        ));
+        if angle == 0.0 {
+            keep = std::mem::take(&mut r.samples);
+        }
+    }
+    let mut w = World::new();
+    let left = -spec.track(gripline::Axle::Front) * 0.5;
+    w.add_ground_with_pothole((200.0, 300.0), (left, -40.0), (0.6, 0.8), 0.15);
+    let id = w.spawn_car(
+        spec.clone(),
+        Vec3::new(0.0, 0.0, 100.0),
+        0.0,
+        CarOptions::default(),
+    );
+    w.settle(1.0, dt);
+    let mut cb = |f: f32| progress((f + 2.0) / 3.0);
+    let mut r = Run::new(w, id, dt, 12.0, &mut cb);
+    // Driven straight, no steering, across it: how far off its line it goes.
+    let target = 50.0 / 3.6;
+    let x0 = r.pos().x;
+    let mut off = 0.0f32;
+    while r.pos().z > -60.0 && r.t < 30.0 {
+        r.step(r.speed_input(target));
+        if r.pos().z < 0.0 {
+            off = off.max((r.pos().x - x0).abs());
+        }
+    }
+    all_upright &= upright_on_ground(&r, 100.0);
+    metrics.push(("max_side_speed_m_s", f64::from(side)));
+    metrics.push(("pothole_off_line_m", f64::from(off)));
+    metrics.push(("upright", if all_upright { 1.0 } else { 0.0 }));
+    Outcome {
+        scenario: Scenario::Kerb,
+        metrics,
+        samples: keep,
+    }
+}
+
+fn washboard(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
+    let mut w = World::new();
+    ground_box(
+        &mut w,
+        Vec3::new(0.0, 0.0, -200.0),
+        Vec3::new(200.0, 2.0, 800.0),
+    );
+    // 3 cm ripples every 0.5 m for 200 m, from z = −30.
+    w.add_washboard(-30.0, 200.0, 8.0, 0.03, 0.5);
+    let id = w.spawn_car(
+        spec.clone(),
+        Vec3::new(0.0, 0.0, 150.0),
+        0.0,
+        CarOptions::default(),
+    );
+    w.settle(1.0, dt);
+    w.set_forward_speed(id, 80.0 / 3.6);
+    let mut r = Run::new(w, id, dt, 20.0, progress);
+    let m = drive_rough(&mut r, 80.0, (-30.0, -230.0), -240.0, 40.0);
+    let n = m.heave.len();
+    let rms = |s: &[f32]| {
+        f64::from((s.iter().map(|v| v * v).sum::<f32>() / s.len().max(1) as f32).sqrt())
+    };
+    let upright = upright_on_ground(&r, 100.0);
+    r.finish(
+        Scenario::Washboard,
+        vec![
+            ("heave_early_m_s", rms(&m.heave[n / 4..n / 2])),
+            ("heave_late_m_s", rms(&m.heave[3 * n / 4..])),
+            ("off_line_m", f64::from(m.off_line_m)),
+            ("max_roll_deg", f64::from(m.max_roll_deg)),
+            ("wheels_grounded_fraction", m.grounded_fraction()),
+            ("upright", if upright { 1.0 } else { 0.0 }),
         ],
     )
 }
