@@ -50,7 +50,7 @@ use bevy_rapier3d::prelude::{
 };
 use gripline::{Car, Corner, DriverInput, Sensed, StepOutput, Telemetry, ValidCarSpec};
 use gripline_rapier::{
-    apply_output, chassis_box, chassis_hull, sense_wheels, CarOptions, QueryCache, WheelHits,
+    apply_output, chassis_boxes, sense_wheels, CarOptions, QueryCache, WheelHits,
 };
 
 pub use gripline;
@@ -306,15 +306,14 @@ fn build_cars(
             }
             continue;
         };
-        let (half, centre) = chassis_box(&spec, car.options.ground_clearance);
-        // The same collider as the Rapier adapter's: the box with its overhangs chamfered.
-        let shape = (car.options.overhang_angle_deg > 0.0)
-            .then(|| Collider::convex_hull(&chassis_hull(&spec, &car.options)))
-            .flatten();
-        let (shape, offset) = match shape {
-            Some(s) => (s, Vec3::ZERO),
-            None => (Collider::cuboid(half.x, half.y, half.z), centre),
-        };
+        // The same collider as the Rapier adapter's: boxes with the overhangs raised.
+        let shape = Collider::compound(
+            chassis_boxes(&spec, &car.options)
+                .into_iter()
+                .map(|(c, h)| (c, Quat::IDENTITY, Collider::cuboid(h.x, h.y, h.z)))
+                .collect(),
+        );
+        let offset = Vec3::ZERO;
         let up = transform.rotation * Vec3::Y;
         transform.translation += up * spec.cg_height();
         let o = &car.options;

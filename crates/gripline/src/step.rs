@@ -7,10 +7,11 @@
 //! step splits `dt` into substeps of at most `simulation.max_substep_s`, and each substep runs
 //! these stages in this order:
 //!
-//! 1. **Suspension** (`suspension_stage`, paper §4.3): spring + damper + anti-roll bar,
-//!    measured along the body's up axis and pushing along the ground normal at each hard point;
-//!    aerodynamic drag and lift. Their push is the wheel's load W. At full bump a rigid,
-//!    inelastic bump stop (`bump_stop_stage`, a push-only contact row).
+//! 1. **Wheels' vertical motion** (`vertical_stage`, paper §4.3 with unsprung masses): after
+//!    aerodynamic drag and lift, each wheel's own mass on its tyre (a stiff push-only spring on
+//!    the ground) under the spring, damper and anti-roll bar, a rubber bump stop, rigid limits at
+//!    full bump and full droop and the tyre's rim, as rows of one implicit solve with the body.
+//!    The tyre's deflection force is the wheel's load W.
 //! 2. **Tyre kinematics** (`tyre_setup`, §3.1 and the combined-slip tyre): per wheel the slip
 //!    ratio from the wheel's own spin ω and the slip angle from the contact velocity, the
 //!    combined-slip force they ask for, brake and drive capacities; traction and stability
@@ -666,7 +667,8 @@ struct VRow {
     target: f32,
     lo: f32,
     hi: f32,
-    /// 1 / (a_eff + γ).
+    /// Effective inverse mass along the row (1/kg), and 1 / (it + γ).
+    k_eff: f32,
     inv_den: f32,
     /// Accumulated impulse (N·s).
     p: f32,
@@ -731,7 +733,8 @@ impl VRow {
         self.finish()
     }
     fn finish(mut self) -> Self {
-        let den = self.a_eff() + self.gamma;
+        self.k_eff = self.a_eff();
+        let den = self.k_eff + self.gamma;
         self.inv_den = if den > 0.0 { 1.0 / den } else { 0.0 };
         self
     }
@@ -925,7 +928,7 @@ fn vertical_stage(
             if d != 0.0 {
                 row.apply(d, &mut u, vp, wp);
                 row.p = new;
-                change = change.max((d * (row.a_eff())).abs());
+                change = change.max((d * row.k_eff).abs());
             }
         }
         if change < SOLVER_TOLERANCE {
