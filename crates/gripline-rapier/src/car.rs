@@ -247,7 +247,11 @@ pub fn chassis_boxes(spec: &ValidCarSpec, options: &CarOptions) -> Vec<(Vec3, Ve
 }
 
 fn chassis_shape(spec: &ValidCarSpec, options: &CarOptions) -> ColliderBuilder {
-    let parts = chassis_boxes(spec, options)
+    let boxes = chassis_boxes(spec, options);
+    if let [(c, h)] = boxes[..] {
+        return ColliderBuilder::cuboid(h.x, h.y, h.z).translation(c);
+    }
+    let parts = boxes
         .into_iter()
         .map(|(c, h)| {
             (
