@@ -299,6 +299,9 @@ impl Telemetry {
 /// The tyre solver stops when no row's impulse changed its velocity by more than this in an
 /// iteration (m/s): 0.1 mm/s, far below anything a car or a player can notice.
 const SOLVER_TOLERANCE: f32 = 1.0e-4;
+/// The vertical solve's (m/s per row and iteration): a wheel's or the body's vertical speed
+/// 1 mm/s off moves it 17 µm in a 1/60 s substep, and the next substep starts from there.
+const VERTICAL_TOLERANCE: f32 = 1.0e-3;
 /// Least slope of the linearised lateral tyre curve, as a share of its slope at zero slip: past
 /// the peak (where the curve is flat or falls) the row stays this stiff, which keeps the solve
 /// converging at the limit of grip; a saturated tyre then sheds this share of its zero-slip
@@ -931,7 +934,7 @@ fn vertical_stage(
                 change = change.max((d * row.k_eff).abs());
             }
         }
-        if change < SOLVER_TOLERANCE {
+        if change < VERTICAL_TOLERANCE {
             break;
         }
     }
