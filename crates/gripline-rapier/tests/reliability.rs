@@ -233,7 +233,9 @@ fn a_2_m_drop_lands_on_its_wheels_without_bouncing_away() {
         let h = spec.cg_height();
         let id = w.spawn_car(spec, Vec3::new(0.0, 2.0, 0.0), 0.0, CarOptions::default());
         let mut landed = false;
-        let mut rebound = 0.0f32;
+        // The rebound: how high it rises once the landing has stopped its fall (the tyres at
+        // full droop touch about 0.1 m above ride height, on the way down).
+        let (mut stopped, mut rebound, mut lowest) = (false, 0.0f32, f32::MAX);
         for _ in 0..(4.0 / dt).round() as usize {
             w.step(dt);
             let y = w.body(id).translation().y;
@@ -242,11 +244,15 @@ fn a_2_m_drop_lands_on_its_wheels_without_bouncing_away() {
                 landed = true;
             }
             if landed {
+                lowest = lowest.min(y - h);
+                stopped |= w.body(id).linvel().y >= 0.0;
+            }
+            if stopped {
                 rebound = rebound.max(y - h);
             }
         }
         assert!(landed, "{what}");
-        println!("{what}: rebound {rebound:.3} m above ride height");
+        println!("{what}: lowest {lowest:.3} m, then rebound {rebound:.3} m above ride height");
         assert!(
             rebound < 0.5,
             "{what}: bounced {rebound} m above ride height after landing"

@@ -320,7 +320,7 @@ const BUMP_STOP_SPEED: f32 = 0.5;
 /// air at 35 km/h, 1/240 s, sphere casts); all or nothing keeps every case under 0.11° of roll.
 const PLANAR_COS: f32 = 0.999_848;
 /// A tyre bottoms out on its rim at this multiple of its static deflection.
-const TYRE_BOTTOMING: f32 = 3.0;
+const TYRE_BOTTOMING: f32 = 2.0;
 /// Time constant of the static-friction anchor (s).
 const ANCHOR_TIME: f32 = 0.1;
 /// A tyre slower than this (m/s) on still ground takes an anchor.
@@ -880,8 +880,11 @@ fn vertical_stage(
             n += 1;
             // The rim: past TYRE_BOTTOMING × its static deflection the tyre is a rigid,
             // inelastic stop (a hard landing does not store its energy in the tyre).
+            // Reached within the substep if the wheel closes on the ground that fast (a
+            // landing car's wheel at full droop closes at its fall speed, not its travel's).
             let gap = TYRE_BOTTOMING * a.static_deflection - deflection;
-            if gap < reach {
+            let closing = (u[i] - row.bias).abs();
+            if gap < reach + closing * h * 2.0 {
                 rim_row[i] = n;
                 rows[n] = rim.limit(gap, BUMP_STOP_SPEED, h);
                 n += 1;
@@ -921,7 +924,11 @@ fn vertical_stage(
             row.apply(row.p, &mut u, vp, wp);
         }
     }
-    for _ in 0..2 * spec.sim.iterations {
+    // Rigid limits in series (the ground under a rim, the body on a bump stop) pass an impact
+    // down the chain one row per iteration: a landing gets more of them.
+    let limits = rows[..n].iter().any(|r| r.gamma == 0.0 && r.lo == 0.0);
+    let cap = if limits { 8 } else { 2 } * spec.sim.iterations;
+    for _ in 0..cap {
         let mut change = 0.0f32;
         for row in rows[..n].iter_mut() {
             let c = row.velocity(&u, *vp, *wp);

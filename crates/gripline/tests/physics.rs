@@ -898,14 +898,14 @@ fn a_hard_landing_stops_at_the_bump_stop_without_firing_the_car_back_up() {
             rebound < 0.1,
             "dt {dt}: rose {rebound} m above ride height after landing"
         );
-        // It stopped at full bump with its tyres on their rims (3× their static deflection),
+        // It stopped at full bump with its tyres on their rims (2× their static deflection),
         // not lower (the sandbox has no chassis collider to catch it).
         let bump = spec_bump_travel("boxster-s-2004");
         let spec = car("boxster-s-2004");
         let tyre = (0..4)
             .map(|i| {
                 let c = gripline::Corner::ALL[i];
-                2.0 * spec.static_wheel_loads()[i] / spec.tyre_radial_stiffness(c)
+                spec.static_wheel_loads()[i] / spec.tyre_radial_stiffness(c)
             })
             .fold(0.0f32, f32::max);
         assert!(

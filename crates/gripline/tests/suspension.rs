@@ -86,18 +86,19 @@ fn a_step_under_a_wheel_lifts_the_wheel_before_the_body_at_its_wheel_hop_frequen
         "free radius"
     );
 
-    raise.set(0.03);
+    // 15 mm: the tyre then deflects 35 mm, short of its rim (2 × 20 mm), so it rings freely.
+    raise.set(0.015);
     let mut xs = Vec::new();
     for k in 0..(0.4 / dt) as usize {
         sim.step(&DriverInput::default(), dt);
         xs.push(sim.telemetry().wheels[0].compression_m);
         if k == (0.02 / dt) as usize {
-            // 20 ms in: the wheel has risen most of the step's height into its travel, the
-            // body at that corner far less.
+            // 20 ms in: the wheel has risen half the step's height into its travel, the body
+            // at that corner far less.
             let wheel = sim.telemetry().wheels[0].compression_m - x0;
             let body = hp(&sim) - body0;
             assert!(
-                wheel > 0.015,
+                wheel > 0.0075,
                 "the wheel rose only {wheel} m into its travel"
             );
             assert!(
@@ -117,7 +118,7 @@ fn a_step_under_a_wheel_lifts_the_wheel_before_the_body_at_its_wheel_hop_frequen
         "rings at {f} Hz, by hand {f_hop} Hz"
     );
     // And the step's height ends up in the spring, shared by the body over time.
-    assert!(xs[first] > 0.025 && xs[first] < 0.035, "{}", xs[first]);
+    assert!(xs[first] > 0.0125 && xs[first] < 0.0175, "{}", xs[first]);
 }
 
 /// A step of one car at rest on flat ground, with the front-left contact's normal leaning
