@@ -81,6 +81,10 @@ pub struct DrivetrainState {
 /// is what keeps an automatic from hunting between two gears when the driver's throttle swings:
 /// a shift is only taken once the new gear has been held this long.
 pub const MIN_TIME_IN_GEAR: f32 = 1.0;
+/// Selecting a gear against the car's motion (Drive or a forward gear while rolling backwards,
+/// Reverse while rolling forwards) engages it only below this speed (m/s); faster, the box
+/// stays in neutral until the car has slowed, as a real gearbox would.
+pub const ENGAGE_SPEED: f32 = 1.0;
 /// Time constant of the shift map's throttle filter (s).
 pub const SHIFT_MAP_THROTTLE_TIME: f32 = 0.5;
 
@@ -195,14 +199,23 @@ impl DrivetrainState {
         if self.shift_target.is_none() {
             match input.selector {
                 Selector::Neutral | Selector::Park => self.start_shift(spec, Gear::Neutral),
-                Selector::Reverse => {
-                    if self.gear != Gear::Reverse && v_forward < 1.0 {
+                // A gear against the car's motion engages only below ENGAGE_SPEED; until then
+                // the box stays in neutral, so the throttle never drives the wrong way.
+                Selector::Reverse if self.gear != Gear::Reverse => {
+                    if v_forward < ENGAGE_SPEED {
                         self.start_shift(spec, Gear::Reverse);
+                    } else {
+                        self.start_shift(spec, Gear::Neutral);
                     }
                 }
+                Selector::Reverse => {}
                 Selector::Manual(n) => {
                     let n = n.clamp(1, n_gears);
-                    self.start_shift(spec, Gear::Forward(n));
+                    if matches!(self.gear, Gear::Forward(_)) || v_forward > -ENGAGE_SPEED {
+                        self.start_shift(spec, Gear::Forward(n));
+                    } else {
+                        self.start_shift(spec, Gear::Neutral);
+                    }
                 }
                 Selector::Drive => match self.gear {
                     Gear::Forward(k) if g.automatic => {
@@ -247,8 +260,10 @@ impl DrivetrainState {
                     // A manual box in Drive holds its gear; Manual(n) changes it.
                     Gear::Forward(_) => {}
                     _ => {
-                        if v_forward > -1.0 {
+                        if v_forward > -ENGAGE_SPEED {
                             self.start_shift(spec, Gear::Forward(1));
+                        } else {
+                            self.start_shift(spec, Gear::Neutral);
                         }
                     }
                 },

@@ -3,16 +3,20 @@
 /// Gear selector position.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Selector {
-    /// Forward; an automatic box shifts by itself (a manual one holds its gear).
+    /// Forward; an automatic box shifts by itself (a manual one holds its gear). From reverse or
+    /// neutral it engages first gear only below 1 m/s backwards
+    /// ([`crate::drivetrain::ENGAGE_SPEED`]); rolling backwards faster, the box waits in neutral.
     #[default]
     Drive,
-    /// Reverse; engages below 1 m/s forward.
+    /// Reverse; engages only below 1 m/s forward; rolling forward faster, the box waits in
+    /// neutral (the throttle never drives against the chosen direction).
     Reverse,
     /// Neutral: no drive torque.
     Neutral,
     /// Park: neutral with the driven wheels held (up to their grip).
     Park,
-    /// Hold forward gear n (1-based, clamped to the gearbox).
+    /// Hold forward gear n (1-based, clamped to the gearbox); from reverse or neutral, like
+    /// `Drive`, only below 1 m/s backwards.
     Manual(u8),
 }
 

@@ -754,6 +754,92 @@ fn reverse_drives_backwards() {
 }
 
 #[test]
+fn a_gear_against_the_motion_waits_in_neutral_until_the_car_is_slow() {
+    // Rolling backwards at 4 m/s with Drive selected and the throttle half down: the box stays in
+    // neutral (the throttle must not drive the car further backwards) until braking brings it
+    // under 1 m/s, then first gear engages and drives it forward. And the same the other way:
+    // Reverse selected while rolling forward at 6 m/s.
+    let cases = [
+        (-4.0f32, Selector::Drive, Gear::Forward(1)),
+        (-4.0, Selector::Manual(2), Gear::Forward(2)),
+        (6.0, Selector::Reverse, Gear::Reverse),
+    ];
+    for (v0, selector, engaged) in cases {
+        let spec = car("mustang-gt-2015");
+        let mut sim = Sandbox::new(spec, FlatGround::default());
+        // First driven the other way in its own gear, up to |v0| (at full throttle: from rest
+        // at half throttle the Mustang does not move off, a defect of traction control at a
+        // standstill noted for the next change).
+        let before = if v0 < 0.0 {
+            Selector::Reverse
+        } else {
+            Selector::Drive
+        };
+        for _ in 0..(20.0 * 60.0) as usize {
+            if sim.forward_speed() * v0.signum() >= v0.abs() {
+                break;
+            }
+            sim.step(
+                &DriverInput {
+                    throttle: 1.0,
+                    selector: before,
+                    ..Default::default()
+                },
+                1.0 / 60.0,
+            );
+        }
+        assert!(
+            sim.forward_speed() * v0.signum() >= v0.abs(),
+            "{before:?} reached only {} m/s: {:?}",
+            sim.forward_speed(),
+            sim.telemetry()
+        );
+        let mut engaged_at = None;
+        for k in 0..(8.0 * 60.0) as usize {
+            let v = sim.forward_speed();
+            // The driver brakes until the box engages, then only drives.
+            let brake = if engaged_at.is_none() { 0.3 } else { 0.0 };
+            sim.step(
+                &DriverInput {
+                    throttle: 0.5,
+                    brake,
+                    selector,
+                    ..Default::default()
+                },
+                1.0 / 60.0,
+            );
+            let gear = sim.telemetry().gear;
+            if engaged_at.is_none() {
+                if v.abs() >= gripline::drivetrain::ENGAGE_SPEED + 0.1 {
+                    assert_eq!(
+                        gear,
+                        Gear::Neutral,
+                        "{selector:?} at {v} m/s: engaged {gear:?} against the motion"
+                    );
+                }
+                // Never driven further the wrong way.
+                assert!(
+                    sim.forward_speed().abs() <= v.abs() + 1e-3,
+                    "{selector:?}: sped up the wrong way, {v} → {}",
+                    sim.forward_speed()
+                );
+                if gear == engaged {
+                    engaged_at = Some(k);
+                    assert!(v.abs() < gripline::drivetrain::ENGAGE_SPEED + 0.1, "{v}");
+                }
+            }
+        }
+        assert!(engaged_at.is_some(), "{selector:?} never engaged");
+        // And then it drives the chosen way.
+        let v = sim.forward_speed();
+        assert!(
+            v * v0 < 0.0 && v.abs() > 2.0,
+            "{selector:?}: ends at {v} m/s from {v0}"
+        );
+    }
+}
+
+#[test]
 fn the_rev_limiter_cuts_torque_but_does_not_clamp_speed() {
     let spec = car("boxster-s-2004");
     // Downhill in first: gravity pushes the engine past the redline; the limiter cuts torque.
