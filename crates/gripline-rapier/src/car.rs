@@ -859,9 +859,11 @@ pub fn apply_output(
         };
         if let Some(ground) = bodies.get_mut(parent) {
             if ground.is_dynamic() {
-                // Suspension (at the hard point) and tyre force both react at the contact.
-                let f = out.forces.suspension[i].force_world + out.forces.tyres[i].force_world;
-                ground.apply_impulse_at_point(-f * dt, hit.contact.point_world, true);
+                // What the contact takes from the ground (the tyre's load and friction), at
+                // the contact: not the body's suspension force, which carries the wheel's
+                // inertia and none of the car's internal weight-transfer couple.
+                let r = &out.ground_reactions[i];
+                ground.apply_impulse_at_point(-r.force_world * dt, r.point_world, true);
             }
         }
     }

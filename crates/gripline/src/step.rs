@@ -33,9 +33,9 @@
 //! 6. **Spin and engine** (`DrivetrainState::finish`): the wheels keep their solved spin; the
 //!    engine follows them or slips.
 //! 7. **Weight transfer** (`transfer_stage`, §4.4): the tyre forces act at the centre of
-//!    gravity's height; the moment they would have had at the ground is applied as a couple of
-//!    vertical forces at the hard points, so the body squats, dives and rolls and the springs
-//!    (and bars) carry the transferred load. The clamps of eqs. 4.1.8–4.1.9 are an optional game
+//!    gravity's height; the moment they would have had at the ground is applied as a pure
+//!    torque (the moment of a couple of vertical forces at the hard points), so the body squats,
+//!    dives and rolls and the springs (and bars) carry the transferred load. The clamps of eqs. 4.1.8–4.1.9 are an optional game
 //!    assist, off by default.
 //!
 //! Gravity is the host's. The result is both the forces at points (for a host that applies
@@ -371,8 +371,13 @@ impl Forces {
 pub struct StepOutput {
     /// Mean forces over the step (gravity excluded; the host applies it).
     pub forces: Forces,
-    /// A pure torque besides the forces (N·m): the airborne righting torque (paper §6).
+    /// A pure torque besides the forces (N·m): the weight-transfer couple (§4.4) and the
+    /// airborne righting torque (paper §6).
     pub torque_world: Vec3,
+    /// What each wheel's contact takes from the ground, in [`Corner`] order: the tyre's load
+    /// along the ground normal plus its friction force, at the contact point (N). A host pushes
+    /// the opposite onto a dynamic ground body; zero for a wheel off the ground.
+    pub ground_reactions: [ForceAtPoint; 4],
     /// Linear velocity after the step, gravity included (m/s): the paper's hand-off.
     pub linear_velocity_world: Vec3,
     /// Angular velocity after the step (rad/s): the paper's hand-off.
@@ -1467,7 +1472,7 @@ fn transfer_stage(
     frames: &[WheelFrame; 4],
     tyre_force: Vec3A,
     wp: &mut Vec3A,
-    imp_hp: &mut [Vec3A; 4],
+    imp_torque: &mut Vec3A,
     h: f32,
 ) -> (f32, [f32; 2]) {
     let m = body.m;
@@ -1490,15 +1495,16 @@ fn transfer_stage(
             a.max_lat_transfer,
         )
     });
-    // Extra load per wheel; the body is pushed down where the load grows.
+    // Extra load per wheel; the body is pushed down where the load grows. Those forces sum to
+    // zero: the couple is internal to the car, so it acts as the pure torque it is (never as
+    // forces a dynamic ground body would take the reaction of), whichever wheels are down.
     let extra = [-dl * 0.5 + df, -dl * 0.5 - df, dl * 0.5 + dr, dl * 0.5 - dr];
     let mut tau = Vec3A::ZERO;
     for i in 0..4 {
-        let f = -body.up * extra[i];
-        tau += frames[i].r_hp.cross(f);
-        imp_hp[i] += f * h;
+        tau += frames[i].r_hp.cross(-body.up * extra[i]);
     }
     *wp += body.inv_i * tau * h;
+    *imp_torque += tau * h;
     (dl, [df, dr])
 }
 
@@ -1648,6 +1654,7 @@ pub fn step(
     let mut w = Vec3A::from(ch.angular_velocity_world);
     let mut imp_hp = [Vec3A::ZERO; 4];
     let mut imp_tyre = [Vec3A::ZERO; 4];
+    let mut imp_contact = [Vec3A::ZERO; 4];
     let mut imp_drag = Vec3A::ZERO;
     let mut imp_lift = [Vec3A::ZERO; 2];
     let mut lift_points = [Vec3A::ZERO; 2];
@@ -1698,6 +1705,11 @@ pub fn step(
             &mut imp_hp,
             h,
         );
+        for i in 0..4 {
+            if susp.load[i] > 0.0 {
+                imp_contact[i] += frames[i].normal * (susp.load[i] * h);
+            }
+        }
         if susp.count == 0 && spec.airborne_drop > 0.0 {
             // Paper §6: gravity acting at a lowered centre of mass rights the car in the air.
             let tau = (-body.up * spec.airborne_drop).cross(gravity * body.m);
@@ -1892,6 +1904,7 @@ pub fn step(
             ws.solver_long_n = r.long_imp * inv_h;
             ws.solver_lat_n = r.lat_imp * inv_h;
             imp_tyre[i] += j;
+            imp_contact[i] += j;
             tyre_force += j * inv_h;
             t.longitudinal_force_n = r.long_imp * inv_h;
             t.lateral_force_n = r.lat_imp * inv_h;
@@ -1927,7 +1940,15 @@ pub fn step(
         let a_vec = (tyre_force + drag) * body.inv_m;
         accel_body = body.r_mat.transpose() * a_vec;
         transfer = if grounded_count > 0 {
-            transfer_stage(spec, &body, &frames, tyre_force, &mut wp, &mut imp_hp, h)
+            transfer_stage(
+                spec,
+                &body,
+                &frames,
+                tyre_force,
+                &mut wp,
+                &mut imp_torque,
+                h,
+            )
         } else {
             (0.0, [0.0; 2])
         };
@@ -1974,6 +1995,7 @@ pub fn step(
         w = Vec3A::ZERO;
         imp_hp = [Vec3A::ZERO; 4];
         imp_tyre = [Vec3A::ZERO; 4];
+        imp_contact = [Vec3A::ZERO; 4];
         imp_drag = Vec3A::ZERO;
         imp_lift = [Vec3A::ZERO; 2];
         imp_torque = Vec3A::ZERO;
@@ -1997,6 +2019,14 @@ pub fn step(
                 })
             .into(),
         };
+    }
+    for i in 0..4 {
+        if let (true, Some(c)) = (frames[i].grounded, sensed.contacts[i].as_ref()) {
+            out.ground_reactions[i] = ForceAtPoint {
+                force_world: (imp_contact[i] * inv_dt).into(),
+                point_world: c.point_world,
+            };
+        }
     }
     out.forces.drag = ForceAtPoint {
         force_world: (imp_drag * inv_dt).into(),

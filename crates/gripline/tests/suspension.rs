@@ -292,3 +292,46 @@ fn a_drop_onto_the_bump_stop_meets_the_rubber_before_the_rigid_limit() {
         ch.position_world.y
     );
 }
+
+#[test]
+fn the_ground_takes_the_tyre_loads_and_frictions_and_none_of_the_weight_transfer_couple() {
+    // Braking hard on flat ground: the contacts carry the weight (Σ vertical = m·g, the body's
+    // dive settled) and the braking force (Σ along the ground = the tyres' forces), at the
+    // contact points. The weight-transfer couple, h × the tyre force about the centre of gravity,
+    // is a pure torque on the body: none of it is in what a ground body would be pushed by.
+    let spec = car("mustang-gt-2015");
+    let (m, h) = (spec.mass(), spec.cg_height());
+    let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+    sim.set_forward_speed(25.0);
+    let brake = DriverInput {
+        brake: 1.0,
+        ..Default::default()
+    };
+    for _ in 0..40 {
+        sim.step(&brake, 1.0 / 60.0);
+    }
+    let out = *sim.output();
+    let ground: Vec3 = out.ground_reactions.iter().map(|r| r.force_world).sum();
+    let tyres: Vec3 = out.forces.tyres.iter().map(|f| f.force_world).sum();
+    let weight = m * STANDARD_GRAVITY;
+    assert!(tyres.z > 0.8 * weight, "braking {} N", tyres.z);
+    assert!(
+        (ground.y - weight).abs() < 0.03 * weight,
+        "the contacts carry {} N, the weight is {weight} N",
+        ground.y
+    );
+    assert!(
+        (ground.z - tyres.z).abs() < 0.01 * tyres.z && (ground.x - tyres.x).abs() < 0.01 * tyres.z,
+        "along the ground {ground:?}, the tyres {tyres:?}"
+    );
+    for r in &out.ground_reactions {
+        assert!(r.point_world.y.abs() < 1e-3, "{r:?} is not at a contact");
+    }
+    // The couple is the pure torque: h × the braking force (eq. 4.1.8 unclamped).
+    assert!(
+        (out.torque_world.x.abs() - h * tyres.z).abs() < 0.02 * h * tyres.z,
+        "couple {} N·m, h·F = {} N·m",
+        out.torque_world.x,
+        h * tyres.z
+    );
+}
