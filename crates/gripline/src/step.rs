@@ -1801,10 +1801,15 @@ pub fn step(
             spec, &input, &plan, &esc, &susp, &mut rows, &peaks, &frames, v, w, h,
         );
 
-        // 4. Static anchor, unless the engine drives a wheel harder than its brake holds it:
-        // then the car is driven away, not parked.
-        let driven_away =
-            (0..4).any(|i| rows[i].active && plan.wheel_torque[i].abs() * h > rows[i].brake_cap);
+        // 4. Static anchor, unless the engine drives a wheel harder than its brake holds it, or
+        // the driver presses the throttle in gear with no brake on (traction control then
+        // watches the wheel): then the car is driven away, not parked. (Without the second, a
+        // car at rest under part throttle stayed anchored while its clutch, still near idle,
+        // passed less than rolling resistance; its wheels crept, traction control read that as
+        // wheelspin and cut the throttle, and it never moved off.)
+        let driven_away = (0..4).any(|i| {
+            rows[i].active && (plan.wheel_torque[i].abs() * h > rows[i].brake_cap || rows[i].tcs)
+        });
         if driven_away {
             state.anchor = None;
         } else {

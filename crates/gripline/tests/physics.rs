@@ -754,6 +754,37 @@ fn reverse_drives_backwards() {
 }
 
 #[test]
+fn part_throttle_moves_every_car_off_from_rest() {
+    // Regression: at rest under part throttle the car stayed anchored while its automatic clutch,
+    // still near idle, passed less than rolling resistance; its wheels crept, traction control
+    // read that as wheelspin and cut the throttle, and the Mustang never moved off at 50 %.
+    for name in ["mustang-gt-2015", "boxster-s-2004", "boxster-s-palmer"] {
+        for throttle in [0.2, 0.5] {
+            for tcs in [true, false] {
+                let spec = car(name);
+                let mut sim = Sandbox::new(spec, FlatGround::default());
+                let input = DriverInput {
+                    throttle,
+                    assists: gripline::Assists {
+                        tcs,
+                        ..Default::default()
+                    },
+                    ..Default::default()
+                };
+                for _ in 0..(3.0 * 60.0) as usize {
+                    sim.step(&input, 1.0 / 60.0);
+                }
+                assert!(
+                    sim.forward_speed() > 2.0,
+                    "{name} at {throttle} throttle, tcs {tcs}: {} m/s after 3 s",
+                    sim.forward_speed()
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn a_gear_against_the_motion_waits_in_neutral_until_the_car_is_slow() {
     // Rolling backwards at 4 m/s with Drive selected and the throttle half down: the box stays in
     // neutral (the throttle must not drive the car further backwards) until braking brings it
@@ -767,9 +798,7 @@ fn a_gear_against_the_motion_waits_in_neutral_until_the_car_is_slow() {
     for (v0, selector, engaged) in cases {
         let spec = car("mustang-gt-2015");
         let mut sim = Sandbox::new(spec, FlatGround::default());
-        // First driven the other way in its own gear, up to |v0| (at full throttle: from rest
-        // at half throttle the Mustang does not move off, a defect of traction control at a
-        // standstill noted for the next change).
+        // First driven the other way in its own gear at half throttle, up to |v0|.
         let before = if v0 < 0.0 {
             Selector::Reverse
         } else {
@@ -781,7 +810,7 @@ fn a_gear_against_the_motion_waits_in_neutral_until_the_car_is_slow() {
             }
             sim.step(
                 &DriverInput {
-                    throttle: 1.0,
+                    throttle: 0.5,
                     selector: before,
                     ..Default::default()
                 },

@@ -303,7 +303,7 @@ fn scripted_drive() -> u64 {
 
 /// Golden hash of the scripted 20 s drive. Valid for x86_64 Linux with Rust 1.95 and the current
 /// physics; a deliberate physics change updates it (and says why in the commit).
-const GOLDEN: u64 = 0xe94d_3be0_d902_71a6;
+const GOLDEN: u64 = 0xebd8_1571_f783_be40;
 
 #[test]
 fn the_same_drive_twice_is_bit_identical_and_matches_the_golden_hash() {
