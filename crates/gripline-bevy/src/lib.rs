@@ -313,7 +313,6 @@ fn build_cars(
                 .map(|(c, h)| (c, Quat::IDENTITY, Collider::cuboid(h.x, h.y, h.z)))
                 .collect(),
         );
-        let offset = Vec3::ZERO;
         let up = transform.rotation * Vec3::Y;
         transform.translation += up * spec.cg_height();
         let o = &car.options;
@@ -331,7 +330,7 @@ fn build_cars(
         commands.entity(entity).with_children(|c| {
             c.spawn((
                 shape,
-                Transform::from_translation(offset),
+                Transform::default(),
                 ColliderMassProperties::Density(0.0),
                 Friction::coefficient(o.body_friction),
                 groups,

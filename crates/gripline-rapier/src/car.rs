@@ -178,11 +178,18 @@ pub fn chassis_box(spec: &ValidCarSpec, clearance: f32) -> (Vec3, Vec3) {
     (half, Vec3::new(0.0, (top + bottom) * 0.5, centre_z))
 }
 
-/// Corners of the chassis' outline (body frame): [`chassis_box`] with the underside of each
-/// overhang beyond its axle rising at `overhang_angle_deg` toward the bumper (never above half
-/// the body's height), as a convex hull of these 12 points would be. [`chassis_boxes`] follows it.
-pub fn chassis_hull(spec: &ValidCarSpec, options: &CarOptions) -> [Vec3; 12] {
+/// The chassis collider as boxes, each (centre, half extents) in the body frame: [`chassis_box`]
+/// when the overhang angle is 0, else three: the body between the axles from the ground
+/// clearance up, and each overhang beyond its axle from `overhang·tan(overhang_angle_deg)`
+/// above that (never more than half the body's height) up, so a bump or a ramp's foot under a
+/// bumper does not catch it. (A step at the axle rather than a slope: as one convex hull
+/// Rapier's world step cost 2.5× a box's per car; these three cost 1.6–2×.) The Rapier adapter
+/// and the Bevy plugin build the same compound from them.
+pub fn chassis_boxes(spec: &ValidCarSpec, options: &CarOptions) -> Vec<(Vec3, Vec3)> {
     let (half, centre) = chassis_box(spec, options.ground_clearance);
+    if options.overhang_angle_deg <= 0.0 {
+        return vec![(centre, half)];
+    }
     let (top, bottom) = (centre.y + half.y, centre.y - half.y);
     let (front, rear) = (centre.z - half.z, centre.z + half.z);
     let (axle_f, axle_r) = (
@@ -194,44 +201,12 @@ pub fn chassis_hull(spec: &ValidCarSpec, options: &CarOptions) -> [Vec3; 12] {
         .clamp(0.0, 60.0)
         .to_radians()
         .tan();
-    let lift = |overhang: f32| (overhang * tan).min(half.y);
-    let (lf, lr) = (lift(axle_f - front), lift(rear - axle_r));
-    let x = half.x;
-    [
-        Vec3::new(-x, top, front),
-        Vec3::new(x, top, front),
-        Vec3::new(-x, top, rear),
-        Vec3::new(x, top, rear),
-        Vec3::new(-x, bottom + lf, front),
-        Vec3::new(x, bottom + lf, front),
-        Vec3::new(-x, bottom, axle_f),
-        Vec3::new(x, bottom, axle_f),
-        Vec3::new(-x, bottom, axle_r),
-        Vec3::new(x, bottom, axle_r),
-        Vec3::new(-x, bottom + lr, rear),
-        Vec3::new(x, bottom + lr, rear),
-    ]
-}
-
-/// The chassis collider as boxes, each (centre, half extents) in the body frame: [`chassis_box`]
-/// when the overhang angle is 0, else three: the body between the axles from the ground
-/// clearance up, and each overhang from its [`chassis_hull`] lift at the bumper up (a step at
-/// the axle rather than the hull's slope: as one convex hull, Rapier's world step cost 2.5× a
-/// box's per car; these three cost 1.6–2×). The Rapier adapter and the Bevy plugin build the
-/// same compound from them.
-pub fn chassis_boxes(spec: &ValidCarSpec, options: &CarOptions) -> Vec<(Vec3, Vec3)> {
-    let (half, centre) = chassis_box(spec, options.ground_clearance);
-    if options.overhang_angle_deg <= 0.0 {
-        return vec![(centre, half)];
-    }
-    let p = chassis_hull(spec, options);
-    let (top, bottom) = (p[0].y, p[6].y);
-    let (front, rear, axle_f, axle_r) = (p[0].z, p[2].z, p[6].z, p[8].z);
+    let lift = |overhang: f32| bottom + (overhang * tan).min(half.y);
     let mut parts = Vec::with_capacity(3);
     for (z0, z1, y0) in [
         (axle_f, axle_r, bottom),
-        (front, axle_f, p[4].y),
-        (axle_r, rear, p[10].y),
+        (front, axle_f, lift(axle_f - front)),
+        (axle_r, rear, lift(rear - axle_r)),
     ] {
         if z1 - z0 > 0.01 && top - y0 > 0.01 {
             parts.push((
@@ -265,7 +240,7 @@ fn chassis_shape(spec: &ValidCarSpec, options: &CarOptions) -> ColliderBuilder {
 
 impl RapierCar {
     /// Builds the chassis body (mass and inertia from the spec, centre of mass at the body
-    /// origin) and its collider ([`chassis_hull`]), with the car resting at ride height on ground at
+    /// origin) and its collider ([`chassis_boxes`]), with the car resting at ride height on ground at
     /// `ground_point`, oriented by `rotation` (its up axis is the ground's normal there).
     pub fn spawn(
         spec: ValidCarSpec,

@@ -515,6 +515,10 @@ struct WheelFrame {
     friction: f32,
     base_length: f32,
     up_dot_n: f32,
+    /// n/(n·up) − up: the ground's push across the suspension per unit push along it (its
+    /// normal force per unit of the wheel's vertical load, less the vertical part), and the
+    /// rate the ground's distance changes with the hard point's motion beyond its own.
+    slope: Vec3A,
     steer: f32,
     /// 1 when the ground is trusted to continue along its plane within the step (this step's
     /// normal matches the last one's: a road, a ramp, a pitched body over flat ground), 0 on a
@@ -815,6 +819,8 @@ fn vertical_stage(
     }
     let mut rows = [VRow::default(); 22];
     let mut rim_row = [usize::MAX; 4];
+    // Whether a rigid limit (full bump, full droop, a rim) is in this substep's rows.
+    let mut has_limits = false;
     let mut n = 0usize;
     let mut u = [0.0f32; 4];
     let mut tyre_row = [usize::MAX; 4];
@@ -835,7 +841,7 @@ fn vertical_stage(
         } else {
             a.rebound_damping
         };
-        let force = a.preload + a.spring * x + f_rub;
+        let force = a.preload + crate::suspension::spring_force(a.spring, x) + f_rub;
         let mut row = VRow::new((i, -1.0), (i, 0.0), up, r, body, a.sprung_scale, &inv_mu).soft(
             force,
             a.spring + k_rub,
@@ -853,12 +859,14 @@ fn vertical_stage(
             let base = VRow::new((i, -1.0), (i, 0.0), up, r, body, a.sprung_scale, &inv_mu);
             let push = (a.bump_stop * (-gap) * h * base.a_eff()).min(BUMP_STOP_SPEED);
             rows[n] = base.limit(gap, push, h);
+            has_limits = true;
             n += 1;
         }
         if x - reach < -a.droop_travel {
             let gap = x + a.droop_travel;
             let base = VRow::new((i, 1.0), (i, 0.0), -up, r, body, a.sprung_scale, &inv_mu);
             rows[n] = base.limit(gap, BUMP_STOP_SPEED, h);
+            has_limits = true;
             n += 1;
         }
         // Tyre: deflection δ = (suspension length + free radius) − distance to the ground.
@@ -873,8 +881,15 @@ fn vertical_stage(
             // along the suspension goes to the body (at the hard point, through the links).
             // In the solve only the planar share of that push couples (the row stays
             // symmetric, so it adds no energy); the rest follows the solved load (below).
-            let b = fr.normal * (1.0 / fr.up_dot_n) - up;
-            let mut row = VRow::new((i, 1.0), (i, 0.0), b * fr.planar, r, body, 1.0, &inv_mu);
+            let mut row = VRow::new(
+                (i, 1.0),
+                (i, 0.0),
+                fr.slope * fr.planar,
+                r,
+                body,
+                1.0,
+                &inv_mu,
+            );
             row.bias = fr.normal.dot(fr.ground_v) / fr.up_dot_n;
             let rim = row;
             let mut row = row.soft(a.tyre_rate * deflection, a.tyre_rate, a.tyre_damping, h);
@@ -892,6 +907,7 @@ fn vertical_stage(
             if gap < reach + closing * h * 2.0 {
                 rim_row[i] = n;
                 rows[n] = rim.limit(gap, BUMP_STOP_SPEED, h);
+                has_limits = true;
                 n += 1;
             }
         }
@@ -931,8 +947,7 @@ fn vertical_stage(
     }
     // Rigid limits in series (the ground under a rim, the body on a bump stop) pass an impact
     // down the chain one row per iteration: a landing gets more of them.
-    let limits = rows[..n].iter().any(|r| r.gamma == 0.0 && r.lo == 0.0);
-    let cap = if limits { 8 } else { 2 } * spec.sim.iterations;
+    let cap = if has_limits { 8 } else { 2 } * spec.sim.iterations;
     for _ in 0..cap {
         let mut change = 0.0f32;
         for row in rows[..n].iter_mut() {
@@ -973,7 +988,7 @@ fn vertical_stage(
             let p = p + rows.get(rim_row[i]).map_or(0.0, |r| r.p);
             // The push along the ground normal the solve left out (on a new feature).
             let fr = &frames[i];
-            let rest = (fr.normal * (1.0 / fr.up_dot_n) - up) * ((1.0 - fr.planar) * p);
+            let rest = fr.slope * ((1.0 - fr.planar) * p);
             if rest != Vec3A::ZERO {
                 *vp += rest * body.inv_m;
                 *wp += body.inv_i * fr.r_hp.cross(rest);
@@ -1966,8 +1981,7 @@ pub fn step(
             let ws = &mut state.wheels[i];
             let v_hp = vp + wp.cross(fr.r_hp);
             if fr.grounded {
-                let b = fr.normal * (1.0 / fr.up_dot_n) - body.up;
-                ground_offset[i] += (body.up.dot(v_hp) + fr.planar * b.dot(v_hp)
+                ground_offset[i] += (body.up.dot(v_hp) + fr.planar * fr.slope.dot(v_hp)
                     - fr.normal.dot(fr.ground_v) / fr.up_dot_n)
                     * h;
             }
@@ -2168,6 +2182,7 @@ fn wheel_frames(
         f.friction = c.friction.clamp(0.0, 10.0);
         f.base_length = (c.distance_m.max(0.0)) - spec.axles[corner.axle().index()].radius;
         f.up_dot_n = up_dot_n;
+        f.slope = n * (1.0 / up_dot_n) - up;
     }
     frames
 }
