@@ -141,8 +141,9 @@ fn braking_to_a_standstill_ends_at_rest_without_creeping_back() {
                 back = back.max(z - furthest);
             }
             let v = w.body(id).linvel().length();
+            println!("{name} dt {dt}: stopped, rolled back {back:.2e} m");
             assert!(v < 1e-3, "{name} dt {dt}: still moving at {v} m/s");
-            // Measured worst: 1.4 mm at 1/30 s (Rapier integrates within a step while the body rocks).
+            // Rapier integrates within a step while the body rocks (docs/reliability.md, 2b).
             assert!(
                 back < 2e-3,
                 "{name} dt {dt}: rolled back {back} m after stopping"

@@ -545,6 +545,7 @@ fn parked_on_a_30_percent_grade_it_does_not_creep_by_handbrake_foot_brake_park_o
                         sim.step(&park, dt);
                     }
                     let creep = (sim.chassis().position_world - start).length();
+                    println!("{name}, {what}, facing {facing}, dt {dt}: crept {creep:.2e} m");
                     assert!(
                         creep < 0.01,
                         "{name}, {what}, facing {facing}, dt {dt}: crept {creep} m in 60 s"
@@ -572,6 +573,7 @@ fn a_braked_car_on_an_icy_slope_slides_its_locked_wheels_hold_no_more_than_mu_w(
         sim.step(&park, dt);
     }
     let v = sim.chassis().linear_velocity_world;
+    println!("on ice after 3 s: {:.2} m/s", v.length());
     let theta = 0.3f32.atan();
     // Downhill is +Z here (the plane rises toward −Z).
     assert!(v.z > 0.5, "slides downhill: {v:?}");
