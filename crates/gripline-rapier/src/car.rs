@@ -2,9 +2,10 @@
 
 use std::collections::HashMap;
 
-use glam::{Quat, Vec3};
+use glam::{Mat3, Quat, Vec3};
 use gripline::{
-    Car, ChassisState, Corner, DriverInput, Sensed, StepOutput, ValidCarSpec, WheelContact,
+    Car, ChassisState, Corner, DriverInput, GroundBody, Sensed, StepOutput, ValidCarSpec,
+    WheelContact,
 };
 use rapier3d::parry::query::{QueryDispatcher, ShapeCastHit, ShapeCastOptions};
 use rapier3d::prelude::*;
@@ -700,16 +701,16 @@ pub fn sense_wheels(
         hits[i] = hit.map(|(h, point, normal, distance)| {
             let co = colliders.get(h);
             let normal = co.map_or(normal, |c| exact_normal(c, point, normal));
-            let ground_velocity = co
-                .and_then(|c| c.parent())
-                .and_then(|p| bodies.get(p))
-                .map_or(Vec3::ZERO, |b| b.velocity_at_point(point));
+            let parent = co.and_then(|c| c.parent());
+            let ground = parent.and_then(|p| bodies.get(p).map(|b| (p, b)));
             let contact = WheelContact {
                 point_world: point,
                 normal_world: normal,
                 distance_m: distance,
-                ground_velocity_world: ground_velocity,
+                ground_velocity_world: ground
+                    .map_or(Vec3::ZERO, |(_, b)| b.velocity_at_point(point)),
                 friction: surface_factor(&options.surface, h, co),
+                ground_body: ground.and_then(|(p, b)| ground_body(p, b)),
             };
             WheelHit {
                 collider: h,
@@ -729,6 +730,40 @@ pub fn sense_wheels(
         },
         hits,
     )
+}
+
+/// A moving body under a wheel as the core sees it (`None` for a fixed body): its handle as the
+/// key, its angular velocity, and for a dynamic body its inverse mass and world inverse
+/// inertia (locked axes taken into account: a body locked in rotation is only pushed).
+fn ground_body(handle: RigidBodyHandle, b: &RigidBody) -> Option<GroundBody> {
+    if b.is_fixed() {
+        return None;
+    }
+    let (index, generation) = handle.0.into_raw_parts();
+    let mp = b.mass_properties();
+    let (inv_mass, inv_inertia) = if b.is_dynamic() {
+        let i = mp.effective_world_inv_inertia;
+        // A translation lock on some axis only (a rare setup) reads as the body's least
+        // mobile axis.
+        let inv_m = mp.effective_inv_mass.min_element();
+        (
+            inv_m,
+            Mat3::from_cols(
+                Vec3::new(i.m11, i.m12, i.m13),
+                Vec3::new(i.m12, i.m22, i.m23),
+                Vec3::new(i.m13, i.m23, i.m33),
+            ),
+        )
+    } else {
+        (0.0, Mat3::ZERO)
+    };
+    Some(GroundBody {
+        key: (u64::from(generation) << 32) | u64::from(index),
+        angular_velocity_world: b.angvel(),
+        center_of_mass_world: mp.world_com,
+        inv_mass,
+        inv_inertia_world: inv_inertia,
+    })
 }
 
 /// Whether a steep surface lies in the chassis' path: one ray from the centre of gravity along

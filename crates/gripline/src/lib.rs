@@ -88,7 +88,7 @@ pub use input::{Assists, DriverInput, Selector};
 pub use load::{load_car_file, load_car_str};
 pub use spec::CarSpec;
 pub use step::{
-    step, Anchor, Car, CarState, ChassisState, Faults, ForceAtPoint, Forces, Sensed, StepOutput,
-    Telemetry, WheelContact, WheelState, WheelTelemetry,
+    step, Anchor, Car, CarState, ChassisState, Faults, ForceAtPoint, Forces, GroundBody, Sensed,
+    StepOutput, Telemetry, WheelContact, WheelState, WheelTelemetry, PUSH_ACCELERATION,
 };
 pub use valid::{ValidCarSpec, CAST_MARGIN_M, MAX_CAR_FILE_BYTES, RAD_S_PER_RPM, STANDARD_GRAVITY};

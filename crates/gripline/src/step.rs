@@ -72,6 +72,28 @@ pub struct WheelContact {
     pub ground_velocity_world: Vec3,
     /// Surface friction factor multiplying the tyre's μ (1 = dry asphalt, 0.55 gravel, 0.35 grass).
     pub friction: f32,
+    /// The body the ground belongs to, when it can move (a platform, a trailer, another car):
+    /// a parked car's anchor moves and turns with it, and a dynamic body's response to the
+    /// tyre forces is part of the tyre rows. `None`: static ground.
+    pub ground_body: Option<GroundBody>,
+}
+
+/// The moving body under a wheel, as the host's physics sees it at the start of the step.
+/// World space. A kinematic body (a lift, a ferry, a turntable) has zero inverse mass and
+/// inertia: the car cannot push it, but rides with it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundBody {
+    /// The host's key for the body: contacts with the same key are on the same body (their
+    /// tyre rows share its response).
+    pub key: u64,
+    /// The body's angular velocity (rad/s).
+    pub angular_velocity_world: Vec3,
+    /// The body's centre of mass (m).
+    pub center_of_mass_world: Vec3,
+    /// Inverse mass (1/kg); 0 for a body the tyres cannot push.
+    pub inv_mass: f32,
+    /// Inverse inertia tensor in world axes (1/(kg·m²)); zero for a body the tyres cannot turn.
+    pub inv_inertia_world: glam::Mat3,
 }
 
 impl WheelContact {
@@ -83,6 +105,7 @@ impl WheelContact {
             distance_m,
             ground_velocity_world: Vec3::ZERO,
             friction: 1.0,
+            ground_body: None,
         }
     }
 }
@@ -165,10 +188,13 @@ pub struct WheelState {
 /// integrator does. One rigid anchor (not one per tyre) so the tyres never fight each other.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Anchor {
-    /// Centre of gravity when anchored (m).
+    /// Where the centre of gravity is held (m): where it stood when anchored, carried since
+    /// with the ground's motion.
     pub position_world: Vec3,
-    /// Orientation when anchored.
+    /// The orientation held, turned since with the ground.
     pub rotation: Quat,
+    /// The [`GroundBody::key`] of the ground it holds on to (`None`: static ground).
+    pub ground: Option<u64>,
 }
 
 /// The car's runtime state. Holds no spec values.
@@ -180,6 +206,11 @@ pub struct CarState {
     pub wheels: [WheelState; 4],
     /// The static-friction anchor, while the car stands still.
     pub anchor: Option<Anchor>,
+    /// The chassis velocities (linear, angular) the last step handed off. When the host's
+    /// next sensed velocities differ from them by more than [`PUSH_ACCELERATION`]·dt,
+    /// something outside the car pushed it (a collision, the host's own force): the car lets
+    /// go of its anchor and re-parks where the push leaves it.
+    pub handed_off: Option<(Vec3, Vec3)>,
 }
 
 /// Non-finite or out-of-contract values the step met and neutralised.
@@ -327,6 +358,10 @@ const ANCHOR_TIME: f32 = 0.1;
 const ANCHOR_SPEED: f32 = 1.0e-3;
 /// A tyre that has slid this far from its anchor lets go of it (m).
 const ANCHOR_RELEASE: f32 = 0.05;
+/// A parked car whose sensed velocity changed between steps by more than this acceleration
+/// (m/s²) beyond what its own step handed off (0.05 g) was pushed from outside: it lets go of
+/// its anchor (angular changes count at a 1 m lever).
+pub const PUSH_ACCELERATION: f32 = 0.5;
 /// ABS and stability control act above this forward speed (m/s): walking pace.
 const ASSIST_MIN_SPEED: f32 = 2.0;
 /// Traction control's throttle cut per second while its brakes hold a spinning wheel, and the
@@ -469,33 +504,83 @@ struct Row {
     lin: Vec3A,
     /// I⁻¹·(r × dir): the angular velocity change per unit impulse.
     inv_ang: Vec3A,
-    /// Inverse effective mass along the row (1/kg).
+    /// Inverse effective mass along the row (1/kg), the ground body's included.
     k: f32,
     /// The row's target velocity, ground motion included: the row drives dir·v + ang·ω to it.
     bias: f32,
+    /// On a dynamic ground body: its slot in the step's [`GroundDelta`]s (`NO_GROUND`: the
+    /// ground does not move under the impulses), and its share of the row: linear velocity
+    /// change per unit impulse (dir / m_g), the lever r_g × dir and I_g⁻¹·(r_g × dir).
+    slot: usize,
+    g_lin: Vec3A,
+    g_ang: Vec3A,
+    g_inv_ang: Vec3A,
+}
+
+/// No dynamic ground body under the wheel.
+const NO_GROUND: usize = usize::MAX;
+
+/// A dynamic ground body in the step: what the tyre impulses have done to its velocity so far
+/// this substep (the host applies the impulses; the rows see their effect meanwhile).
+#[derive(Clone, Copy, Default)]
+struct GroundDelta {
+    v: Vec3A,
+    w: Vec3A,
 }
 
 impl Row {
-    fn new(dir: Vec3A, r: Vec3A, inv_mass: f32, inv_i: &Mat3A, ground: Vec3A) -> Self {
+    fn new(dir: Vec3A, r: Vec3A, inv_mass: f32, inv_i: &Mat3A, fr: &WheelFrame) -> Self {
         let ang = r.cross(dir);
         let inv_ang = *inv_i * ang;
-        let k = inv_mass + ang.dot(inv_ang);
-        Self {
+        let mut row = Self {
             dir,
             ang,
             lin: dir * inv_mass,
             inv_ang,
-            k,
-            bias: dir.dot(ground),
+            k: inv_mass + ang.dot(inv_ang),
+            bias: dir.dot(fr.ground_v),
+            slot: NO_GROUND,
+            ..Default::default()
+        };
+        if let Some((slot, inv_mg, inv_ig)) = fr.ground_dyn {
+            // The ground gets −dir·λ at the contact: its point there moves back by
+            // (1/m_g + (r_g × dir)·I_g⁻¹·(r_g × dir))·λ along the row.
+            let mut g_ang = fr.ground_r.cross(dir);
+            let mut g_inv_ang = inv_ig * g_ang;
+            // An inverse inertia that is not positive along this row (not a real body's) is
+            // left out: the ground then only translates.
+            if !(g_ang.dot(g_inv_ang) >= 0.0) {
+                g_ang = Vec3A::ZERO;
+                g_inv_ang = Vec3A::ZERO;
+            }
+            row.slot = slot;
+            row.g_lin = dir * inv_mg;
+            row.g_ang = g_ang;
+            row.g_inv_ang = g_inv_ang;
+            row.k += inv_mg + g_ang.dot(g_inv_ang);
+        }
+        row
+    }
+    /// Velocity along the row relative to its target (the ground's response so far included).
+    #[inline]
+    fn velocity(&self, v: Vec3A, w: Vec3A, g: &[GroundDelta; 4]) -> f32 {
+        let own = self.dir.dot(v) + self.ang.dot(w) - self.bias;
+        if self.slot == NO_GROUND {
+            own
+        } else {
+            let d = &g[self.slot];
+            own - self.dir.dot(d.v) - self.g_ang.dot(d.w)
         }
     }
-    /// Velocity along the row relative to its target.
-    fn velocity(&self, v: Vec3A, w: Vec3A) -> f32 {
-        self.dir.dot(v) + self.ang.dot(w) - self.bias
-    }
-    fn apply(&self, j: f32, v: &mut Vec3A, w: &mut Vec3A) {
+    #[inline]
+    fn apply(&self, j: f32, v: &mut Vec3A, w: &mut Vec3A, g: &mut [GroundDelta; 4]) {
         *v += self.lin * j;
         *w += self.inv_ang * j;
+        if self.slot != NO_GROUND {
+            let d = &mut g[self.slot];
+            d.v -= self.g_lin * j;
+            d.w -= self.g_inv_ang * j;
+        }
     }
 }
 
@@ -524,6 +609,14 @@ struct WheelFrame {
     /// normal matches the last one's: a road, a ramp, a pitched body over flat ground), 0 on a
     /// new feature (one sample of a bump's face is no plane to extrapolate). See [`PLANAR_COS`].
     planar: f32,
+    /// The contact point relative to the centre of gravity at the step's start.
+    point: Vec3A,
+    /// The moving ground's key, angular velocity and, for a dynamic body, its slot with its
+    /// inverse mass and inertia, and the contact relative to its centre of mass.
+    ground_key: Option<u64>,
+    ground_w: Vec3A,
+    ground_dyn: Option<(usize, f32, Mat3A)>,
+    ground_r: Vec3A,
 }
 
 /// The chassis as the substeps see it: pose, axes and mass properties, constant over a step.
@@ -1068,8 +1161,8 @@ fn tyre_setup(
     let mut rows = TyreRows {
         active: true,
         radius: a.radius,
-        long: Row::new(fr.fwd, fr.r_app, body.inv_m, &body.inv_i, fr.ground_v),
-        lat: Row::new(fr.left, fr.r_app, body.inv_m, &body.inv_i, fr.ground_v),
+        long: Row::new(fr.fwd, fr.r_app, body.inv_m, &body.inv_i, fr),
+        lat: Row::new(fr.left, fr.r_app, body.inv_m, &body.inv_i, fr),
         limit_long: mu_long * load * h,
         limit_lat: mu_lat * load * h,
         ..Default::default()
@@ -1146,8 +1239,27 @@ fn tyre_setup(
     (rows, kp)
 }
 
-/// Stage 4: the static anchor. Once every grounded tyre stands still on still ground, the rows
-/// aim to bring the car back to that pose; a tyre that slides ANCHOR_RELEASE away lets go.
+/// Where a point `p` moving at `v_p` in a ground turning at `omega` is after `h`: the exact
+/// rigid motion over the step (a chord of the arc, not its tangent, so a car parked off a
+/// turntable's centre does not spiral out).
+fn carried(p: Vec3A, v_p: Vec3A, omega: Vec3A, h: f32) -> Vec3A {
+    let rate = omega.length();
+    let theta = rate * h;
+    if !(theta > 1.0e-7) {
+        return p + v_p * h;
+    }
+    let axis = omega / rate;
+    let along = axis * axis.dot(v_p);
+    let across = v_p - along;
+    let half = Quat::from_axis_angle(axis.into(), 0.5 * theta);
+    let chord = (0.5 * theta).sin() / (0.5 * theta);
+    p + along * h + Vec3A::from(half * Vec3::from(across)) * (h * chord)
+}
+
+/// Stage 4: the static anchor. Once every grounded tyre stands still on its ground (all on
+/// one ground: static, or one moving body), the rows aim to bring the car back to that pose;
+/// the pose moves and turns with the ground, and a tyre that slides ANCHOR_RELEASE away from it
+/// lets go (the ground accelerating beyond what the tyres hold, or a push).
 #[allow(clippy::too_many_arguments)]
 fn anchor_stage(
     spec: &ValidCarSpec,
@@ -1159,11 +1271,13 @@ fn anchor_stage(
     v: Vec3A,
     w: Vec3A,
     anchor_rate: f32,
-    inv_h: f32,
+    h: f32,
 ) {
     let mut any = false;
     let mut all_still = true;
     let mut any_fast = false;
+    let mut reference: Option<&WheelFrame> = None;
+    let mut one_ground = true;
     for i in 0..4 {
         if !rows[i].active {
             continue;
@@ -1172,22 +1286,36 @@ fn anchor_stage(
         let fr = &frames[i];
         let vc = v + w.cross(fr.r_app) - fr.ground_v;
         let speed = (fr.fwd.dot(vc).powi(2) + fr.left.dot(vc).powi(2)).sqrt();
-        all_still &= speed < ANCHOR_SPEED && fr.ground_v.length_squared() < 1e-6;
+        all_still &= speed < ANCHOR_SPEED;
         any_fast |= speed > spec.sim.static_speed;
+        match reference {
+            None => reference = Some(fr),
+            Some(r) => one_ground &= r.ground_key == fr.ground_key,
+        }
     }
-    if !any || any_fast {
+    let (Some(reference), true, false) = (reference, one_ground, !any || any_fast) else {
         state.anchor = None;
         return;
-    }
-    let Some(a) = state.anchor else {
-        if all_still {
-            state.anchor = Some(Anchor {
+    };
+    let mut a = match state.anchor {
+        Some(a) if a.ground == reference.ground_key => a,
+        Some(_) => {
+            state.anchor = None;
+            return;
+        }
+        None if all_still => {
+            let mut a = Anchor {
                 position_world: cog_now.into(),
                 rotation: body.rot,
-            });
+                ground: reference.ground_key,
+            };
+            carry_anchor(&mut a, body, reference, h);
+            state.anchor = Some(a);
+            return;
         }
-        return;
+        None => return,
     };
+    let inv_h = 1.0 / h;
     let mut targets = [(0.0f32, 0.0f32); 4];
     for i in 0..4 {
         if !rows[i].active {
@@ -1214,6 +1342,24 @@ fn anchor_stage(
     for i in 0..4 {
         rows[i].long.bias += targets[i].0;
         rows[i].lat.bias += targets[i].1;
+    }
+    // Then carried with the ground to the substep's end, where the next substep compares.
+    carry_anchor(&mut a, body, reference, h);
+    state.anchor = Some(a);
+}
+
+/// Moves an anchor with the ground under `reference` over `h`: the ground's velocity at the
+/// anchor is the contact's plus the ground's turn about the contact.
+fn carry_anchor(a: &mut Anchor, body: &Body, reference: &WheelFrame, h: f32) {
+    if reference.ground_key.is_none() && reference.ground_v == Vec3A::ZERO {
+        return;
+    }
+    let p = Vec3A::from(a.position_world);
+    let v_a = reference.ground_v + reference.ground_w.cross(p - (body.cog + reference.point));
+    a.position_world = carried(p, v_a, reference.ground_w, h).into();
+    let turn = reference.ground_w * h;
+    if turn.length_squared() > 0.0 {
+        a.rotation = (Quat::from_scaled_axis(turn.into()) * a.rotation).normalize();
     }
 }
 
@@ -1353,6 +1499,7 @@ fn solve_stage(
     spins: &mut [f32; 4],
     vp: &mut Vec3A,
     wp: &mut Vec3A,
+    g: &mut [GroundDelta; 4],
 ) -> u32 {
     let coupled = coupled_columns(wm);
     let mut iterations = 0;
@@ -1365,14 +1512,14 @@ fn solve_stage(
             let wii = wm[i][i];
             // Tyre along + brake.
             let v_row = if r.active {
-                r.long.velocity(*vp, *wp)
+                r.long.velocity(*vp, *wp, g)
             } else {
                 0.0
             };
             let (x, y) = solve_long_and_brake(r, spins[i], wii, v_row);
             let (dx, dy) = (x - r.long_imp, y - r.brake_imp);
             if r.active {
-                r.long.apply(dx, vp, wp);
+                r.long.apply(dx, vp, wp, g);
             }
             apply_spin(spins, wm, coupled[i], i, -r.radius * dx - dy);
             r.long_imp = x;
@@ -1384,10 +1531,10 @@ fn solve_stage(
                 continue;
             }
             // Tyre across.
-            let vel = r.lat.velocity(*vp, *wp);
+            let vel = r.lat.velocity(*vp, *wp, g);
             let new = r.lat_imp - (vel + r.gamma_lat * r.lat_imp - r.target_lat) * r.inv_lat;
             let d = new - r.lat_imp;
-            r.lat.apply(d, vp, wp);
+            r.lat.apply(d, vp, wp, g);
             r.lat_imp = new;
             change = change.max((d * r.lat.k).abs());
             // Friction ellipse: (λx/Lx)² + (λy/Ly)² ≤ 1.
@@ -1397,8 +1544,8 @@ fn solve_stage(
                 let s = 1.0 / q.sqrt();
                 let (nx, ny) = (r.long_imp * s, r.lat_imp * s);
                 let (ddx, ddy) = (nx - r.long_imp, ny - r.lat_imp);
-                r.long.apply(ddx, vp, wp);
-                r.lat.apply(ddy, vp, wp);
+                r.long.apply(ddx, vp, wp, g);
+                r.lat.apply(ddy, vp, wp, g);
                 apply_spin(spins, wm, coupled[i], i, -r.radius * ddx);
                 change = change
                     .max((ddx * r.long.k).abs())
@@ -1662,6 +1809,32 @@ pub fn step(
         };
     }
 
+    // Dynamic ground bodies: one slot per body (by key) for what the tyre impulses do to it.
+    let mut ground_keys = [0u64; 4];
+    let mut n_ground = 0usize;
+    for fr in frames.iter_mut() {
+        if let (Some(key), Some(d)) = (fr.ground_key, fr.ground_dyn.as_mut()) {
+            d.0 = match ground_keys[..n_ground].iter().position(|&k| k == key) {
+                Some(slot) => slot,
+                None => {
+                    ground_keys[n_ground] = key;
+                    n_ground += 1;
+                    n_ground - 1
+                }
+            };
+        }
+    }
+    let mut ground_delta = [GroundDelta::default(); 4];
+    // Pushed from outside since the last step (a collision, a host force): the anchor lets go,
+    // so the car stays where the push leaves it instead of springing back.
+    if let Some((lin, ang)) = state.handed_off {
+        let dv = Vec3::from(ch.linear_velocity_world) - lin;
+        let dw = Vec3::from(ch.angular_velocity_world) - ang;
+        if dv.length().max(dw.length()) > PUSH_ACCELERATION * dt {
+            state.anchor = None;
+        }
+    }
+
     let n_sub = ((dt / spec.sim.max_substep).ceil() as u32).clamp(1, 64);
     let h = dt / n_sub as f32;
     let inv_h = n_sub as f32 / dt;
@@ -1839,7 +2012,7 @@ pub fn step(
                 v,
                 w,
                 anchor_rate,
-                inv_h,
+                h,
             );
         }
 
@@ -1856,8 +2029,8 @@ pub fn step(
             let x = (ws.solver_long_n * h).clamp(-r.limit_long, r.limit_long);
             let y = (ws.solver_lat_n * h).clamp(-r.limit_lat, r.limit_lat);
             if x.is_finite() && y.is_finite() {
-                r.long.apply(x, &mut vp, &mut wp);
-                r.lat.apply(y, &mut vp, &mut wp);
+                r.long.apply(x, &mut vp, &mut wp, &mut ground_delta);
+                r.lat.apply(y, &mut vp, &mut wp, &mut ground_delta);
                 apply_spin(&mut spins, &wm, true, i, -r.radius * x);
                 r.long_imp = x;
                 r.lat_imp = y;
@@ -1877,7 +2050,20 @@ pub fn step(
             &mut spins,
             &mut vp,
             &mut wp,
+            &mut ground_delta,
         );
+        // The ground bodies move as the tyre impulses pushed them (the host applies the
+        // impulses after the step; the next substep's rows start from the moved ground).
+        if n_ground > 0 {
+            for fr in frames.iter_mut() {
+                if let Some((slot, _, _)) = fr.ground_dyn {
+                    let d = &ground_delta[slot];
+                    fr.ground_v += d.v + d.w.cross(fr.ground_r);
+                    fr.ground_w += d.w;
+                }
+            }
+            ground_delta = [GroundDelta::default(); 4];
+        }
         // Differentials: a held one lets go when its sides ask more than it passes; a slipping
         // one grips again when their speeds meet.
         for (k, l) in locks.iter_mut().enumerate() {
@@ -2060,6 +2246,7 @@ pub fn step(
     out.torque_world = (imp_torque * inv_dt).into();
     out.linear_velocity_world = v.into();
     out.angular_velocity_world = w.into();
+    state.handed_off = Some((out.linear_velocity_world, out.angular_velocity_world));
     for i in 0..4 {
         wheel_tel[i].abs_active = abs_hits[i];
         wheel_tel[i].esc_active = esc_hits[i];
@@ -2183,6 +2370,28 @@ fn wheel_frames(
         f.base_length = (c.distance_m.max(0.0)) - spec.axles[corner.axle().index()].radius;
         f.up_dot_n = up_dot_n;
         f.slope = n * (1.0 / up_dot_n) - up;
+        f.point = Vec3A::from(c.point_world) - body.cog;
+        if let Some(g) = &c.ground_body {
+            let gw = Vec3A::from(g.angular_velocity_world);
+            let r = Vec3A::from(c.point_world - g.center_of_mass_world);
+            let ii = Mat3A::from(g.inv_inertia_world);
+            let fine = gw.is_finite()
+                && r.is_finite()
+                && r.length_squared() < 1.0e8
+                && g.inv_mass.is_finite()
+                && g.inv_mass >= 0.0
+                && ii.is_finite();
+            if fine {
+                f.ground_key = Some(g.key);
+                f.ground_w = gw;
+                f.ground_r = r;
+                if g.inv_mass > 0.0 || ii != Mat3A::ZERO {
+                    f.ground_dyn = Some((NO_GROUND, g.inv_mass.min(1.0e3), ii));
+                }
+            } else {
+                faults.contact = true;
+            }
+        }
     }
     frames
 }

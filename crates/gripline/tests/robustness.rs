@@ -3,10 +3,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use glam::{Quat, Vec3};
+use glam::{Mat3, Quat, Vec3};
 use gripline::sandbox::{FlatGround, Sandbox};
 use gripline::{
-    step, CarSpec, CarState, ChassisState, DriverInput, Selector, Sensed, WheelContact,
+    step, CarSpec, CarState, ChassisState, DriverInput, GroundBody, Selector, Sensed, WheelContact,
 };
 use proptest::prelude::*;
 
@@ -75,12 +75,32 @@ fn vec3(range: f32) -> impl Strategy<Value = Vec3> {
 fn contact() -> impl Strategy<Value = Option<WheelContact>> {
     prop_oneof![
         1 => Just(None),
-        4 => (vec3(5.0), vec3(1.0), special(), vec3(50.0), special()).prop_map(|(p, n, d, v, f)| Some(WheelContact {
+        4 => (vec3(5.0), vec3(1.0), special(), vec3(50.0), special(), ground_body()).prop_map(|(p, n, d, v, f, g)| Some(WheelContact {
             point_world: p,
             normal_world: n,
             distance_m: d,
             ground_velocity_world: v,
             friction: f,
+            ground_body: g,
+        })),
+    ]
+}
+
+/// A moving body under a wheel: none, kinematic, a light or heavy dynamic one, or nonsense
+/// (negative or non-finite mass and inertia, an inertia that is no body's).
+fn ground_body() -> impl Strategy<Value = Option<GroundBody>> {
+    prop_oneof![
+        2 => Just(None),
+        3 => (0u64..3, vec3(3.0), vec3(5.0), special(), vec3(2.0), vec3(2.0)).prop_map(|(key, w, c, m, d, off)| Some(GroundBody {
+            key,
+            angular_velocity_world: w,
+            center_of_mass_world: c,
+            inv_mass: m,
+            inv_inertia_world: Mat3::from_cols(
+                Vec3::new(d.x, off.x, off.y),
+                Vec3::new(off.x, d.y, off.z),
+                Vec3::new(off.y, off.z, d.z),
+            ),
         })),
     ]
 }
