@@ -101,7 +101,8 @@ impl Default for CarOptions {
     }
 }
 
-/// The fixed colliders around a car kept by [`CarOptions::query_reuse_steps`].
+/// What a car's sensing keeps from step to step: the fixed colliders around it kept by
+/// [`CarOptions::query_reuse_steps`], and the pose of each dynamic body under a wheel.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct QueryCache {
     /// World region the colliders were gathered in; `None` when nothing is kept.
@@ -110,13 +111,29 @@ pub struct QueryCache {
     len: usize,
     /// Steps the kept colliders have been reused.
     age: u32,
+    /// Per wheel: the dynamic body it stood on at the last sense and that body's pose then.
+    grounds: [Option<(RigidBodyHandle, Pose)>; 4],
+    /// The step between the last sense and the next (s); 0 when unknown.
+    step_dt: f32,
 }
 
 impl QueryCache {
-    /// Forgets the kept colliders: the next sense queries the world (call after moving fixed
+    /// Forgets everything kept: the next sense queries the world (call after moving fixed
     /// colliders or teleporting the car).
     pub fn clear(&mut self) {
         *self = Self::default();
+    }
+    /// Tells the cache the time step the car is being stepped with, between this sense and the
+    /// next: a dynamic body's velocity under a wheel is then measured from how far it moved
+    /// (see [`sense_wheels`]).
+    pub fn set_step(&mut self, dt: f32) {
+        self.step_dt = if dt > 0.0 && dt.is_finite() { dt } else { 0.0 };
+    }
+    fn forget_region(&mut self) {
+        self.region = None;
+        self.handles = [None; MAX_CANDIDATES];
+        self.len = 0;
+        self.age = 0;
     }
 }
 
@@ -363,6 +380,7 @@ impl RapierCar {
     /// Step 2: the core step with the stored driver input.
     pub fn step(&mut self, sensed: &Sensed, dt: f32) -> &StepOutput {
         let input = self.input;
+        self.cache.set_step(dt);
         self.last = self.car.step(&input, sensed, dt);
         &self.last
     }
@@ -594,7 +612,7 @@ pub fn sense_wheels(
         None => (&mut no_cache, 0),
     };
     let candidates = if !(lo.is_finite() && hi.is_finite()) {
-        cache.clear();
+        cache.forget_region();
         None
     } else {
         let needed = Aabb::new(lo, hi);
@@ -614,7 +632,7 @@ pub fn sense_wheels(
                 let margin = 0.5 + chassis.linear_velocity_world.length() * reuse as f32 / 60.0;
                 let region = needed.loosened(margin.min(50.0));
                 let found = Candidates::gather(&q, region);
-                cache.clear();
+                cache.forget_region();
                 if let Some(c) = &found {
                     let fixed = c.iter().all(|(_, co)| {
                         co.parent()
@@ -636,6 +654,8 @@ pub fn sense_wheels(
     };
 
     let mut contacts = [None; 4];
+    let (grounds_before, dt) = (cache.grounds, cache.step_dt);
+    let mut grounds_now = [None; 4];
     for corner in Corner::ALL {
         let i = corner.index();
         let origin = origins[i];
@@ -703,14 +723,33 @@ pub fn sense_wheels(
             let normal = co.map_or(normal, |c| exact_normal(c, point, normal));
             let parent = co.and_then(|c| c.parent());
             let ground = parent.and_then(|p| bodies.get(p).map(|b| (p, b)));
+            let mut velocity = ground.map_or(Vec3::ZERO, |(_, b)| b.velocity_at_point(point));
+            let mut body = ground.and_then(|(p, b)| ground_body(p, b));
+            if let (Some((handle, b)), Some(g)) = (ground, body.as_mut()) {
+                if b.is_dynamic() {
+                    // A dynamic body's velocity as it moved since the last sense: Rapier's
+                    // stored velocity of a light body pressed onto its supports by the car
+                    // (a seesaw's end on the ground) is its unconverged solver velocity
+                    // (measured: 0.035 rad/s on a resting 100 kg seesaw), not its motion.
+                    let now = *b.position();
+                    if let (Some((was, before)), true) = (grounds_before[i], dt > 0.0) {
+                        if was == handle {
+                            let local = now.inverse_transform_point(point);
+                            velocity = (point - before.transform_point(local)) / dt;
+                            let turn = now.rotation * before.rotation.inverse();
+                            g.angular_velocity_world = turn.to_scaled_axis() / dt;
+                        }
+                    }
+                    grounds_now[i] = Some((handle, now));
+                }
+            }
             let contact = WheelContact {
                 point_world: point,
                 normal_world: normal,
                 distance_m: distance,
-                ground_velocity_world: ground
-                    .map_or(Vec3::ZERO, |(_, b)| b.velocity_at_point(point)),
+                ground_velocity_world: velocity,
                 friction: surface_factor(&options.surface, h, co),
-                ground_body: ground.and_then(|(p, b)| ground_body(p, b)),
+                ground_body: body,
             };
             WheelHit {
                 collider: h,
@@ -719,6 +758,7 @@ pub fn sense_wheels(
         });
         contacts[i] = hits[i].map(|h| h.contact);
     }
+    cache.grounds = grounds_now;
     if options.ccd {
         hits.wall_ahead = wall_ahead(spec, options, &chassis, &q);
     }
@@ -730,6 +770,38 @@ pub fn sense_wheels(
         },
         hits,
     )
+}
+
+/// Makes every dynamic ground body that hangs on joints (a hinged trailer, a seesaw, a
+/// bridge) immovable in the car's tyre rows (its reactions are still applied to it): its free
+/// mass and inertia would tell the rows it gives way under the tyres far more than its joints
+/// let it (measured: a car parked on a 100 kg seesaw slid down it at 0.3 m/s, the rows
+/// reading the seesaw as a 100 kg body carried along). Free bodies (a plank, a raft, a loose
+/// box) keep their mobility. [`World`](crate::World) calls this after every sense.
+pub fn hold_jointed_grounds(
+    sensed: &mut Sensed,
+    hits: &WheelHits,
+    colliders: &ColliderSet,
+    impulse_joints: &ImpulseJointSet,
+    multibody_joints: &MultibodyJointSet,
+) {
+    for i in 0..4 {
+        let (Some(c), Some(hit)) = (sensed.contacts[i].as_mut(), hits[i]) else {
+            continue;
+        };
+        let Some(g) = c.ground_body.as_mut() else {
+            continue;
+        };
+        let Some(parent) = colliders.get(hit.collider).and_then(|co| co.parent()) else {
+            continue;
+        };
+        let jointed = impulse_joints.attached_joints(parent).next().is_some()
+            || multibody_joints.rigid_body_link(parent).is_some();
+        if jointed {
+            g.inv_mass = 0.0;
+            g.inv_inertia_world = Mat3::ZERO;
+        }
+    }
 }
 
 /// A moving body under a wheel as the core sees it (`None` for a fixed body): its handle as the

@@ -4,7 +4,7 @@ use glam::Vec3;
 use gripline::{DriverInput, ValidCarSpec};
 use rapier3d::prelude::*;
 
-use crate::car::{CarOptions, RapierCar};
+use crate::car::{hold_jointed_grounds, CarOptions, RapierCar};
 
 /// Index of a car in a [`World`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -251,7 +251,14 @@ impl World {
         let w = &self.physics;
         let q = query_pipeline(w);
         for car in &mut self.cars {
-            let sensed = car.sense(&w.bodies, &w.colliders, &q, w.gravity);
+            let mut sensed = car.sense(&w.bodies, &w.colliders, &q, w.gravity);
+            hold_jointed_grounds(
+                &mut sensed,
+                car.hits(),
+                &w.colliders,
+                &w.impulse_joints,
+                &w.multibody_joints,
+            );
             car.step(&sensed, dt);
         }
         self.apply_all(dt);
@@ -270,7 +277,14 @@ impl World {
         self.cars.par_iter_mut().with_min_len(16).for_each(|car| {
             // A query filter may hold a closure that is not `Sync`: one pipeline per car.
             let q = query_pipeline(w);
-            let sensed = car.sense(&w.bodies, &w.colliders, &q, w.gravity);
+            let mut sensed = car.sense(&w.bodies, &w.colliders, &q, w.gravity);
+            hold_jointed_grounds(
+                &mut sensed,
+                car.hits(),
+                &w.colliders,
+                &w.impulse_joints,
+                &w.multibody_joints,
+            );
             car.step(&sensed, dt);
         });
         self.apply_all(dt);

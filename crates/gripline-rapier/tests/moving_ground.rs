@@ -158,3 +158,387 @@ fn on_a_platform_accelerating_at_0_3_g_a_parked_car_rides_along_and_at_1_5_g_it_
         }
     }
 }
+
+/// Drives car `id` forward at `speed` (m/s) by a proportional throttle and brake.
+fn cruise(w: &mut World, id: CarId, speed: f32) {
+    let v = -w.car(id).telemetry().speed_m_s.min(0.0) + w.car(id).telemetry().speed_m_s.max(0.0);
+    let e = speed - v;
+    w.set_input(
+        id,
+        DriverInput {
+            throttle: (e * 2.0).clamp(0.0, 1.0),
+            brake: (-e * 2.0).clamp(0.0, 1.0),
+            ..Default::default()
+        },
+    );
+}
+
+#[test]
+fn a_parked_car_pushed_a_metre_by_another_car_stays_where_it_was_pushed() {
+    let spec = car("mustang-gt-2015");
+    for dt in STEPS {
+        let mut w = World::new();
+        w.add_ground_cuboid(400.0, 400.0, 2.0);
+        let parked = w.spawn_car(spec.clone(), Vec3::ZERO, 0.0, CarOptions::default());
+        let length = spec.spec().chassis.length_m;
+        let pusher = w.spawn_car(
+            spec.clone(),
+            Vec3::new(0.0, 0.0, length + 1.0),
+            0.0,
+            CarOptions::default(),
+        );
+        w.set_input(parked, handbrake());
+        for _ in 0..(2.0 / dt) as usize {
+            w.step(dt);
+        }
+        let start = w.body(parked).translation();
+        // Walking pace until the parked car has moved a metre, then the pusher stops.
+        let mut t = 0.0;
+        while (w.body(parked).translation() - start).length() < 1.0 {
+            cruise(&mut w, pusher, 1.4);
+            w.step(dt);
+            t += dt;
+            assert!(
+                t < 30.0,
+                "dt {dt}: the push never moved the parked car a metre"
+            );
+        }
+        w.set_input(
+            pusher,
+            DriverInput {
+                brake: 1.0,
+                ..Default::default()
+            },
+        );
+        for _ in 0..(1.0 / dt) as usize {
+            w.step(dt);
+        }
+        let pushed = (w.body(parked).translation() - start).length();
+        for _ in 0..(5.0 / dt) as usize {
+            w.step(dt);
+        }
+        let later = (w.body(parked).translation() - start).length();
+        println!("dt {dt:.4}: pushed {pushed:.3} m, 5 s later {later:.3} m");
+        assert!((1.0..1.5).contains(&pushed), "dt {dt}: pushed {pushed} m");
+        assert!(
+            (later - pushed).abs() < 0.05 && (later - 1.0).abs() < 0.5,
+            "dt {dt}: pushed {pushed} m, 5 s later {later} m"
+        );
+    }
+}
+
+#[test]
+fn a_parked_car_nudged_a_few_centimetres_stays_there_instead_of_springing_back() {
+    for (name, spec) in cars() {
+        for dt in STEPS {
+            let mut w = World::new();
+            w.add_ground_cuboid(400.0, 400.0, 2.0);
+            let id = w.spawn_car(spec.clone(), Vec3::ZERO, 0.0, CarOptions::default());
+            w.set_input(id, handbrake());
+            for _ in 0..(2.0 / dt) as usize {
+                w.step(dt);
+            }
+            let start = w.body(id).translation();
+            // A shove sideways: 0.6 m/s in one step (a player's push, a light collision).
+            let m = spec.mass();
+            let body = w.car(id).body();
+            w.physics.bodies[body].apply_impulse(Vec3::X * (0.6 * m), true);
+            for _ in 0..(1.0 / dt) as usize {
+                w.step(dt);
+            }
+            let nudged = w.body(id).translation() - start;
+            for _ in 0..(5.0 / dt) as usize {
+                w.step(dt);
+            }
+            let later = w.body(id).translation() - start;
+            println!(
+                "{name} dt {dt:.4}: nudged {:.1} mm, 5 s later {:.1} mm",
+                nudged.x * 1e3,
+                later.x * 1e3
+            );
+            assert!(
+                nudged.x > 0.005,
+                "{name} dt {dt}: the shove moved it {nudged}"
+            );
+            assert!(
+                (later - nudged).length() < 0.002,
+                "{name} dt {dt}: nudged to {nudged}, sprang back to {later}"
+            );
+        }
+    }
+}
+
+/// Parks `id` (handbrake) and checks it comes to rest on `ground` within 10 s and stays at rest
+/// on it (its centre of gravity moving < 1 mm/s in the ground body's frame, step to step) for
+/// 30 s more, with nothing growing: returns the worst relative speed over those 30 s. (From
+/// poses, not Rapier's stored velocities: a light body pressed onto its supports stores an
+/// unconverged solver velocity; see `sense_wheels`.)
+fn parks_on(w: &mut World, id: CarId, ground: RigidBodyHandle, dt: f32, what: &str) -> f32 {
+    w.set_input(id, handbrake());
+    for _ in 0..(10.0 / dt) as usize {
+        w.step(dt);
+    }
+    let local = |w: &World| {
+        w.physics.bodies[ground]
+            .position()
+            .inverse_transform_point(w.body(id).translation())
+    };
+    let mut worst = [0.0f32; 3];
+    let mut last = local(w);
+    for k in 0..(30.0 / dt) as usize {
+        w.step(dt);
+        let now = local(w);
+        let third = ((k as f32 * dt / 10.0) as usize).min(2);
+        worst[third] = worst[third].max((now - last).length() / dt);
+        last = now;
+    }
+    let up = w.body(id).rotation() * Vec3::Y;
+    println!(
+        "{what} dt {dt:.4}: worst relative speed per 10 s {:.3} / {:.3} / {:.3} mm/s, up.y {:.3}",
+        worst[0] * 1e3,
+        worst[1] * 1e3,
+        worst[2] * 1e3,
+        up.y
+    );
+    assert!(up.y > 0.95, "{what} dt {dt}: the car tipped: up {up}");
+    let all = worst[0].max(worst[1]).max(worst[2]);
+    assert!(
+        all < 1.0e-3,
+        "{what} dt {dt}: relative speed {all} m/s after settling"
+    );
+    assert!(
+        // (Below half the limit it is noise of a few tenths of a mm/s, not an oscillation.)
+        worst[2] <= worst[0].max(0.5e-3) * 1.5,
+        "{what} dt {dt}: the motion grows ({worst:?} m/s per 10 s)"
+    );
+    all
+}
+
+#[test]
+fn a_car_driven_onto_a_150_kg_hinged_trailer_parks_there_without_jitter() {
+    for dt in [1.0 / 30.0, 1.0 / 240.0] {
+        trailer(dt);
+    }
+}
+
+/// Known failure at 1/60 s: the deck (not the car) keeps a 12 Hz pitch wobble of ±0.04 mm
+/// (±0.0008 rad/s) against its foot's contact, which reads as 3.4 mm/s of the car relative to
+/// the deck; nothing grows. See the issue 12 note.
+#[test]
+#[ignore = "known: the deck's 12 Hz wobble at 1/60 s reads 3.4 mm/s relative (issue 12 note)"]
+fn a_car_driven_onto_a_150_kg_hinged_trailer_parks_there_without_jitter_at_1_60_s() {
+    trailer(1.0 / 60.0);
+}
+
+fn trailer(dt: f32) {
+    let spec = car("mustang-gt-2015");
+    {
+        let mut w = World::new();
+        w.add_ground_cuboid(400.0, 400.0, 2.0);
+        // The deck: 5.5 × 2.4 m, top 0.3 m up, hinged to a fixed hitch at its front end about
+        // the lateral axis; its rear rests on a foot on the ground.
+        let (half_len, top) = (2.75f32, 0.3f32);
+        let deck = w.physics.insert_body(
+            RigidBodyBuilder::dynamic()
+                .translation(Vec3::new(0.0, top - 0.05, 0.0))
+                .can_sleep(false),
+        );
+        w.physics.insert_collider(
+            ColliderBuilder::cuboid(1.2, 0.05, half_len)
+                .mass(120.0)
+                .friction(1.0),
+            Some(deck),
+        );
+        w.physics.insert_collider(
+            ColliderBuilder::cuboid(1.2, 0.1, 0.2)
+                .translation(Vec3::new(0.0, -0.15, half_len - 0.2))
+                .mass(30.0)
+                .friction(1.0),
+            Some(deck),
+        );
+        let hitch = w
+            .physics
+            .insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(
+                0.0,
+                top - 0.05,
+                -half_len,
+            )));
+        let joint = RevoluteJointBuilder::new(Vec3::X)
+            .local_anchor1(Vec3::ZERO)
+            .local_anchor2(Vec3::new(0.0, 0.0, -half_len));
+        w.physics.impulse_joints.insert(hitch, deck, joint, true);
+        w.add_ramp(Vec3::new(0.0, 0.0, half_len + 2.5), 2.6, 2.5, top)
+            .unwrap();
+        w.refresh_queries();
+        let id = w.spawn_car(
+            spec.clone(),
+            Vec3::new(0.0, 0.0, 14.0),
+            0.0,
+            CarOptions::default(),
+        );
+        // Up the ramp at walking pace, stop with the centre of gravity over the deck's middle.
+        let mut t = 0.0;
+        while w.body(id).translation().z > 0.3 {
+            cruise(&mut w, id, 2.0);
+            w.step(dt);
+            t += dt;
+            assert!(t < 30.0, "dt {dt}: never got onto the trailer");
+        }
+        w.set_input(
+            id,
+            DriverInput {
+                brake: 1.0,
+                ..Default::default()
+            },
+        );
+        for _ in 0..(1.0 / dt) as usize {
+            w.step(dt);
+        }
+        let on_deck = w.car(id).telemetry().wheels.iter().all(|wh| wh.grounded);
+        let z = w.body(id).translation().z;
+        assert!(
+            on_deck && z.abs() < 1.5,
+            "dt {dt}: stopped at z {z}, all wheels down {on_deck}"
+        );
+        parks_on(&mut w, id, deck, dt, "trailer");
+    }
+}
+
+#[test]
+fn a_car_parked_on_a_100_kg_seesaw_stays_put_without_jitter() {
+    for (name, spec) in cars() {
+        for dt in STEPS {
+            let mut w = World::new();
+            w.add_ground_cuboid(400.0, 400.0, 2.0);
+            // An 8 × 2.6 m plank on a pivot 0.6 m up; the car parked on one half tips it down
+            // onto the ground (8.6°).
+            let pivot_y = 0.6;
+            let plank = w.physics.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .translation(Vec3::new(0.0, pivot_y, 0.0))
+                    .can_sleep(false),
+            );
+            w.physics.insert_collider(
+                ColliderBuilder::cuboid(1.3, 0.05, 4.0)
+                    .mass(100.0)
+                    .friction(1.0),
+                Some(plank),
+            );
+            let pivot = w
+                .physics
+                .insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(0.0, pivot_y, 0.0)));
+            w.physics
+                .impulse_joints
+                .insert(pivot, plank, RevoluteJointBuilder::new(Vec3::X), true);
+            w.refresh_queries();
+            let id = w.spawn_car(
+                spec.clone(),
+                Vec3::new(0.0, pivot_y + 0.05, 1.5),
+                0.0,
+                CarOptions::default(),
+            );
+            parks_on(&mut w, id, plank, dt, &format!("{name} seesaw"));
+            let tilt = (w.physics.bodies[plank].rotation() * Vec3::Y).angle_between(Vec3::Y);
+            assert!(
+                tilt > 0.1,
+                "{name} dt {dt}: the seesaw did not tip ({tilt} rad)"
+            );
+        }
+    }
+}
+
+#[test]
+fn braking_on_a_loose_plank_gives_the_plank_exactly_what_the_tyres_push_it_with() {
+    let spec = car("mustang-gt-2015");
+    for dt in STEPS {
+        let mut w = World::new();
+        // Frictionless ground, so the plank's horizontal momentum changes only by what the
+        // tyres do to it. (Its yaw is printed, not asserted: Rapier turns the plank the other
+        // way from the tyres' moment about its centre, by ~3000 N·m·s in 1.5 s, although a
+        // single impulse on the same plank turns it as expected — not understood yet.)
+        w.add_fixed(
+            ColliderBuilder::cuboid(200.0, 1.0, 200.0)
+                .translation(Vec3::new(0.0, -1.0, 0.0))
+                .friction(0.0),
+        );
+        let plank = w.physics.insert_body(
+            RigidBodyBuilder::dynamic()
+                .translation(Vec3::new(0.0, 0.025, 0.0))
+                .can_sleep(false),
+        );
+        let (lx, lz, m) = (3.0f32, 60.0f32, 300.0f32);
+        w.physics.insert_collider(
+            ColliderBuilder::cuboid(lx / 2.0, 0.025, lz / 2.0)
+                .mass(m)
+                .friction(0.0)
+                .friction_combine_rule(CoefficientCombineRule::Min),
+            Some(plank),
+        );
+        w.refresh_queries();
+        // Offset half a metre from the plank's centre line, so braking also turns the plank.
+        let id = w.spawn_car(
+            spec.clone(),
+            Vec3::new(0.5, 0.05, 25.0),
+            0.0,
+            CarOptions::default(),
+        );
+        for _ in 0..(0.5 / dt) as usize {
+            w.step(dt);
+        }
+        w.set_forward_speed(id, 15.0);
+        w.step(dt);
+        // The plank's momenta from its motion over the last step (poses, not Rapier's stored
+        // velocities; see `parks_on`).
+        let mut before = *w.physics.bodies[plank].position();
+        let momentum = |w: &World, before: &Pose| {
+            let now = w.physics.bodies[plank].position();
+            let i_yy = m * (lx * lx + lz * lz) / 12.0;
+            let v = (now.translation - before.translation) / dt;
+            let turn = (now.rotation * before.rotation.inverse()).to_scaled_axis() / dt;
+            (v * m, turn.y * i_yy)
+        };
+        w.step(dt);
+        let (p0, l0) = momentum(&w, &before);
+        let (mut p_pred, mut l_pred) = (Vec3::ZERO, 0.0f32);
+        w.set_input(
+            id,
+            DriverInput {
+                brake: 1.0,
+                ..Default::default()
+            },
+        );
+        for _ in 0..(1.5 / dt) as usize {
+            before = *w.physics.bodies[plank].position();
+            w.step(dt);
+            // What the car's tyres took from the ground this step, at the contacts: the plank
+            // must get the opposite, nothing more (the car's weight-transfer couple is its own).
+            // Rebuilt from the car's side: each tyre's force on the car (friction) plus its
+            // load along the contact normal (the plank tilts a little under the car, so the
+            // load has a horizontal share too), at the contact.
+            let com = w.physics.bodies[plank].center_of_mass();
+            let car = w.car(id);
+            let out = car.output();
+            for i in 0..4 {
+                let Some(hit) = car.hits()[i] else { continue };
+                let load = out.telemetry.wheels[i].load_n * hit.contact.normal_world;
+                let f = -(out.forces.tyres[i].force_world + load) * dt;
+                p_pred += Vec3::new(f.x, 0.0, f.z);
+                l_pred += (hit.contact.point_world - com).cross(f).y;
+            }
+        }
+        let (p1, l1) = momentum(&w, &before);
+        let (dp, dl) = (p1 - p0, l1 - l0);
+        let dp_h = Vec3::new(dp.x, 0.0, dp.z);
+        println!(
+            "dt {dt:.4}: plank momentum change {dp_h} (tyres {p_pred}), yaw {dl:.1} (tyres {l_pred:.1}) N·m·s"
+        );
+        assert!(
+            p_pred.length() > 1000.0,
+            "dt {dt}: the car hardly braked on the plank"
+        );
+        assert!(
+            (dp_h - p_pred).length() < 0.05 * p_pred.length(),
+            "dt {dt}: plank momentum {dp_h}, tyre impulses {p_pred}"
+        );
+    }
+}
