@@ -75,11 +75,16 @@ pub enum Scenario {
     /// limited-slip ones (the car's own if it has them, else preload 50 N·m, lock 0.4) and once
     /// with locked ones.
     SplitMu,
+    /// Parked with the handbrake on a 12 × 12 m kinematic platform that starts moving (its
+    /// speed eased from 0 in 1 s) along the car at 0.1, 0.3 and 1 m/s, then on one turning at
+    /// 10°/s with the car 2 m off its axis, 10 s each: `relative_drift_m` is the farthest the
+    /// car's centre of gravity moved relative to the platform in any of the four.
+    Platform,
 }
 
 impl Scenario {
     /// Every scenario, in report order.
-    pub const ALL: [Scenario; 14] = [
+    pub const ALL: [Scenario; 15] = [
         Scenario::Accel,
         Scenario::TopSpeed,
         Scenario::Braking,
@@ -94,6 +99,7 @@ impl Scenario {
         Scenario::HandbrakeTurn,
         Scenario::AbsBrakeInTurn,
         Scenario::SplitMu,
+        Scenario::Platform,
     ];
     /// Command-line name (`top-speed`).
     pub fn name(self) -> &'static str {
@@ -112,6 +118,7 @@ impl Scenario {
             Scenario::HandbrakeTurn => "handbrake-turn",
             Scenario::AbsBrakeInTurn => "abs-brake-in-turn",
             Scenario::SplitMu => "split-mu",
+            Scenario::Platform => "platform",
         }
     }
     /// JSON key (`top_speed`).
@@ -350,6 +357,71 @@ pub fn run(
         Scenario::HandbrakeTurn => handbrake_turn(spec, dt, progress),
         Scenario::AbsBrakeInTurn => abs_brake_in_turn(spec, dt, progress),
         Scenario::SplitMu => split_mu(spec, dt, progress),
+        Scenario::Platform => platform(spec, dt, progress),
+    }
+}
+
+fn platform(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
+    let cases: [(&str, Vec3, Vec3, Vec3); 4] = [
+        ("drift_0_1_m_s_m", Vec3::ZERO, Vec3::NEG_Z * 0.1, Vec3::ZERO),
+        ("drift_0_3_m_s_m", Vec3::ZERO, Vec3::NEG_Z * 0.3, Vec3::ZERO),
+        ("drift_1_m_s_m", Vec3::ZERO, Vec3::NEG_Z * 1.0, Vec3::ZERO),
+        (
+            "drift_turntable_m",
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::ZERO,
+            Vec3::Y * 10f32.to_radians(),
+        ),
+    ];
+    let mut metrics = Vec::new();
+    let mut worst = 0.0f32;
+    let mut all_upright = true;
+    let steps = (10.0 / dt).round() as usize;
+    for (n, (name, offset, v, omega)) in cases.into_iter().enumerate() {
+        let mut w = World::new();
+        ground_box(&mut w, Vec3::ZERO, Vec3::new(400.0, 2.0, 400.0));
+        let top = Vec3::new(0.0, 0.3, 0.0);
+        let deck = w.add_kinematic_platform(top, 6.0, 6.0);
+        let id = w.spawn_car(spec.clone(), top + offset, 0.0, CarOptions::default());
+        w.set_input(
+            id,
+            DriverInput {
+                handbrake: 1.0,
+                ..Default::default()
+            },
+        );
+        for _ in 0..(2.0 / dt).round() as usize {
+            w.step(dt);
+        }
+        let local = |w: &World| {
+            w.physics.bodies[deck]
+                .position()
+                .inverse_transform_point(w.body(id).translation())
+        };
+        let start = local(&w);
+        let mut drift = 0.0f32;
+        for k in 0..steps {
+            let x = (k as f32 * dt).min(1.0);
+            let ease = x * x * (3.0 - 2.0 * x);
+            let b = &mut w.physics.bodies[deck];
+            b.set_linvel(v * ease, true);
+            b.set_angvel(omega * ease, true);
+            w.step(dt);
+            drift = drift.max((local(&w) - start).length());
+            if k % 60 == 0 {
+                progress((n as f32 + k as f32 / steps as f32) / cases.len() as f32);
+            }
+        }
+        all_upright &= (w.body(id).rotation() * Vec3::Y).y > 0.95;
+        worst = worst.max(drift);
+        metrics.push((name, f64::from(drift)));
+    }
+    metrics.insert(0, ("relative_drift_m", f64::from(worst)));
+    metrics.push(("upright", if all_upright { 1.0 } else { 0.0 }));
+    Outcome {
+        scenario: Scenario::Platform,
+        metrics,
+        samples: Vec::new(),
     }
 }
 

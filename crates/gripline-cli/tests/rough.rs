@@ -87,3 +87,23 @@ fn washboard_at_80_kmh_does_not_build_up_or_throw_any_car_off_its_line() {
         assert_eq!(m(o, "upright"), 1.0, "{what}: {:?}", o.metrics);
     });
 }
+
+#[test]
+fn the_platform_scenario_keeps_every_parked_car_within_1_cm_of_its_spot_on_the_platform() {
+    each(Scenario::Platform, |what, o| {
+        assert_eq!(m(o, "upright"), 1.0, "{what}: not upright");
+        let d = m(o, "relative_drift_m");
+        assert!(d < 0.01, "{what}: drifted {d} m relative to the platform");
+        // The worst case is one of the four cases it reports.
+        let cases = [
+            "drift_0_1_m_s_m",
+            "drift_0_3_m_s_m",
+            "drift_1_m_s_m",
+            "drift_turntable_m",
+        ];
+        assert!(
+            cases.iter().any(|c| m(o, c) == d),
+            "{what}: worst {d} is none of the cases"
+        );
+    });
+}

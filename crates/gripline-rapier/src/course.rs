@@ -8,6 +8,28 @@ use rapier3d::prelude::*;
 use crate::world::World;
 
 impl World {
+    /// A kinematic (velocity-driven) platform: a 0.3 m thick box `half_x` × `half_z` (half
+    /// sizes, m) whose top face's centre is at `top`, with friction 1 — a ferry deck, a lift, a
+    /// turntable. Drive it with `set_linvel` / `set_angvel` on the returned body.
+    pub fn add_kinematic_platform(
+        &mut self,
+        top: Vec3,
+        half_x: f32,
+        half_z: f32,
+    ) -> RigidBodyHandle {
+        let body = self
+            .physics
+            .insert_body(RigidBodyBuilder::kinematic_velocity_based().translation(top));
+        self.physics.insert_collider(
+            ColliderBuilder::cuboid(half_x, 0.15, half_z)
+                .translation(Vec3::new(0.0, -0.15, 0.0))
+                .friction(1.0),
+            Some(body),
+        );
+        self.refresh_queries();
+        body
+    }
+
     /// `count` speed bumps square across the road, `width` wide: cylinders of `radius` buried
     /// so that their crest is `height` above the ground, the first crest at z = `first_z`, the
     /// next ones every `spacing` toward −Z.
