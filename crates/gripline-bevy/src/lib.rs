@@ -50,7 +50,8 @@ use bevy_rapier3d::prelude::{
 };
 use gripline::{Car, Corner, DriverInput, Sensed, StepOutput, Telemetry, ValidCarSpec};
 use gripline_rapier::{
-    apply_output, chassis_boxes, sense_wheels, CarOptions, QueryCache, WheelHits,
+    apply_output, chassis_boxes, hold_jointed_grounds, sense_wheels, CarOptions, QueryCache,
+    WheelHits,
 };
 
 pub use gripline;
@@ -365,7 +366,7 @@ fn sense(
     for (mut car, handle) in &mut cars {
         let car = &mut *car;
         let Some(core) = &car.core else { continue };
-        let (sensed, hits) = sense_wheels(
+        let (mut sensed, hits) = sense_wheels(
             core.spec(),
             handle.0,
             &car.options,
@@ -374,6 +375,13 @@ fn sense(
             &q,
             gravity,
             Some(&mut car.cache),
+        );
+        hold_jointed_grounds(
+            &mut sensed,
+            &hits,
+            colliders,
+            &ctx.joints.impulse_joints,
+            &ctx.joints.multibody_joints,
         );
         car.sensed = Some(sensed);
         car.hits = hits;
@@ -388,6 +396,7 @@ fn step(mut cars: Query<(&mut GriplineCar, &CarInput, &mut CarTelemetry)>, time:
         let (Some(core), Some(sensed)) = (&mut car.core, car.sensed.take()) else {
             continue;
         };
+        car.cache.set_step(dt);
         car.last = core.step(&input.0, &sensed, dt);
         telemetry.0 = car.last.telemetry;
     }

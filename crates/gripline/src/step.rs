@@ -549,7 +549,8 @@ impl Row {
             let mut g_inv_ang = inv_ig * g_ang;
             // An inverse inertia that is not positive along this row (not a real body's) is
             // left out: the ground then only translates.
-            if !(g_ang.dot(g_inv_ang) >= 0.0) {
+            let along = g_ang.dot(g_inv_ang);
+            if along.is_nan() || along < 0.0 {
                 g_ang = Vec3A::ZERO;
                 g_inv_ang = Vec3A::ZERO;
             }
@@ -1245,7 +1246,7 @@ fn tyre_setup(
 fn carried(p: Vec3A, v_p: Vec3A, omega: Vec3A, h: f32) -> Vec3A {
     let rate = omega.length();
     let theta = rate * h;
-    if !(theta > 1.0e-7) {
+    if theta.is_nan() || theta <= 1.0e-7 {
         return p + v_p * h;
     }
     let axis = omega / rate;
@@ -1828,8 +1829,8 @@ pub fn step(
     // Pushed from outside since the last step (a collision, a host force): the anchor lets go,
     // so the car stays where the push leaves it instead of springing back.
     if let Some((lin, ang)) = state.handed_off {
-        let dv = Vec3::from(ch.linear_velocity_world) - lin;
-        let dw = Vec3::from(ch.angular_velocity_world) - ang;
+        let dv = ch.linear_velocity_world - lin;
+        let dw = ch.angular_velocity_world - ang;
         if dv.length().max(dw.length()) > PUSH_ACCELERATION * dt {
             state.anchor = None;
         }
