@@ -251,14 +251,7 @@ impl World {
         let w = &self.physics;
         let q = query_pipeline(w);
         for car in &mut self.cars {
-            let mut sensed = car.sense(&w.bodies, &w.colliders, &q, w.gravity);
-            hold_jointed_grounds(
-                &mut sensed,
-                car.hits(),
-                &w.colliders,
-                &w.impulse_joints,
-                &w.multibody_joints,
-            );
+            let sensed = sense_in(car, w, &q);
             car.step(&sensed, dt);
         }
         self.apply_all(dt);
@@ -277,14 +270,7 @@ impl World {
         self.cars.par_iter_mut().with_min_len(16).for_each(|car| {
             // A query filter may hold a closure that is not `Sync`: one pipeline per car.
             let q = query_pipeline(w);
-            let mut sensed = car.sense(&w.bodies, &w.colliders, &q, w.gravity);
-            hold_jointed_grounds(
-                &mut sensed,
-                car.hits(),
-                &w.colliders,
-                &w.impulse_joints,
-                &w.multibody_joints,
-            );
+            let sensed = sense_in(car, w, &q);
             car.step(&sensed, dt);
         });
         self.apply_all(dt);
@@ -297,10 +283,7 @@ impl World {
         }
         let w = &self.physics;
         let q = query_pipeline(w);
-        self.cars
-            .iter_mut()
-            .map(|c| c.sense(&w.bodies, &w.colliders, &q, w.gravity))
-            .collect()
+        self.cars.iter_mut().map(|c| sense_in(c, w, &q)).collect()
     }
 
     /// Steps with neutral input for `seconds`, so the cars settle on their springs.
@@ -352,4 +335,18 @@ pub fn wedge(at: Vec3, width: f32, length: f32, height: f32) -> (Vec<Vec3>, Vec<
         [1, 4, 5],
     ];
     (v, idx)
+}
+
+/// A car's sense in the world: its casts, with jointed ground bodies held immovable in its
+/// tyre rows ([`hold_jointed_grounds`]).
+fn sense_in(car: &mut RapierCar, w: &PhysicsWorld, q: &QueryPipeline) -> gripline::Sensed {
+    let mut sensed = car.sense(&w.bodies, &w.colliders, q, w.gravity);
+    hold_jointed_grounds(
+        &mut sensed,
+        car.hits(),
+        &w.colliders,
+        &w.impulse_joints,
+        &w.multibody_joints,
+    );
+    sensed
 }
