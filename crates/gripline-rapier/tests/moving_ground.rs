@@ -451,21 +451,25 @@ fn braking_on_a_loose_plank_gives_the_plank_exactly_what_the_tyres_push_it_with(
     let spec = car("mustang-gt-2015");
     for dt in STEPS {
         let mut w = World::new();
-        // Frictionless ground, so the plank's horizontal momentum changes only by what the
-        // tyres do to it. (Its yaw is printed, not asserted: Rapier turns the plank the other
-        // way from the tyres' moment about its centre, by ~3000 N·m·s in 1.5 s, although a
-        // single impulse on the same plank turns it as expected — not understood yet.)
+        // Frictionless ground, so the plank's horizontal momentum and its yaw change only by
+        // what the tyres do to it. (Free to roll, a light plank under a car's weight is pressed
+        // into the ground on one side every step; Rapier's contacts then keep a spurious roll
+        // velocity into the ground, and integrating it with the yaw turns the plank by
+        // thousands of N·m·s that no force explains — measured with a 3 m wide 300 kg plank.)
         w.add_fixed(
             ColliderBuilder::cuboid(200.0, 1.0, 200.0)
                 .translation(Vec3::new(0.0, -1.0, 0.0))
                 .friction(0.0),
         );
+        // It may slide and turn flat on the ground, not tip: locked about the horizontal axes
+        // (the inverse inertia gripline reads from Rapier says so too).
         let plank = w.physics.insert_body(
             RigidBodyBuilder::dynamic()
                 .translation(Vec3::new(0.0, 0.025, 0.0))
+                .locked_axes(LockedAxes::ROTATION_LOCKED_X | LockedAxes::ROTATION_LOCKED_Z)
                 .can_sleep(false),
         );
-        let (lx, lz, m) = (3.0f32, 60.0f32, 300.0f32);
+        let (lx, lz, m) = (8.0f32, 40.0f32, 300.0f32);
         w.physics.insert_collider(
             ColliderBuilder::cuboid(lx / 2.0, 0.025, lz / 2.0)
                 .mass(m)
@@ -474,17 +478,17 @@ fn braking_on_a_loose_plank_gives_the_plank_exactly_what_the_tyres_push_it_with(
             Some(plank),
         );
         w.refresh_queries();
-        // Offset half a metre from the plank's centre line, so braking also turns the plank.
+        // Heading 10° off the plank's axis, 15 m behind its centre: braking turns the plank.
         let id = w.spawn_car(
             spec.clone(),
-            Vec3::new(0.5, 0.05, 25.0),
-            0.0,
+            Vec3::new(0.0, 0.05, 15.0),
+            10f32.to_radians(),
             CarOptions::default(),
         );
         for _ in 0..(0.5 / dt) as usize {
             w.step(dt);
         }
-        w.set_forward_speed(id, 15.0);
+        w.set_forward_speed(id, 12.0);
         w.step(dt);
         // The plank's momenta from its motion over the last step (poses, not Rapier's stored
         // velocities; see `parks_on`).
@@ -528,6 +532,10 @@ fn braking_on_a_loose_plank_gives_the_plank_exactly_what_the_tyres_push_it_with(
         let (p1, l1) = momentum(&w, &before);
         let (dp, dl) = (p1 - p0, l1 - l0);
         let dp_h = Vec3::new(dp.x, 0.0, dp.z);
+        assert!(
+            w.car(id).telemetry().wheels.iter().all(|wh| wh.grounded),
+            "dt {dt}: the car left the plank"
+        );
         println!(
             "dt {dt:.4}: plank momentum change {dp_h} (tyres {p_pred}), yaw {dl:.1} (tyres {l_pred:.1}) N·m·s"
         );
@@ -538,6 +546,10 @@ fn braking_on_a_loose_plank_gives_the_plank_exactly_what_the_tyres_push_it_with(
         assert!(
             (dp_h - p_pred).length() < 0.05 * p_pred.length(),
             "dt {dt}: plank momentum {dp_h}, tyre impulses {p_pred}"
+        );
+        assert!(
+            (dl - l_pred).abs() < 0.05 * l_pred.abs() && l_pred.abs() > 500.0,
+            "dt {dt}: plank yaw momentum {dl}, tyre impulses {l_pred} N·m·s"
         );
     }
 }
