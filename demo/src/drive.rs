@@ -4,7 +4,7 @@
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 use gripline::{DriverInput, Selector};
-use gripline_bevy::{CarInput, CarTelemetry, GriplineCar, GriplineSet};
+use gripline_bevy::{CarInput, CarTelemetry, GriplineCar, GriplineCarState, GriplineSet};
 
 use crate::scene::{Road, START};
 use crate::Args;
@@ -161,7 +161,15 @@ fn drive(
     args: Res<Args>,
     time: Res<Time>,
     road: Option<Res<Road>>,
-    mut cars: Query<(&mut CarInput, &CarTelemetry, &Transform, &GriplineCar), With<PlayerCar>>,
+    mut cars: Query<
+        (
+            &mut CarInput,
+            &CarTelemetry,
+            &Transform,
+            Option<&GriplineCarState>,
+        ),
+        With<PlayerCar>,
+    >,
 ) {
     let dt = time.delta_secs();
     let Ok((mut input, tel, at, car)) = cars.single_mut() else {
@@ -171,7 +179,7 @@ fn drive(
     let (throttle_key, brake_key, steer_target) = if args.autodrive {
         driver.auto_t += dt;
         let (t, b) = autodrive_pedals(driver.auto_t);
-        let steer = match (&road, car.core()) {
+        let steer = match (&road, car.map(|c| c.core())) {
             (Some(road), Some(core)) => {
                 let s = core.spec();
                 let max = s
@@ -249,7 +257,10 @@ fn reset_and_cycle(
     assets: Res<AssetServer>,
     road: Option<Res<Road>>,
     mut driver: ResMut<Driver>,
-    mut cars: Query<(Entity, &mut Transform, &mut Velocity, &mut GriplineCar), With<PlayerCar>>,
+    mut cars: Query<
+        (Entity, &mut Transform, &mut Velocity, &mut GriplineCarState),
+        With<PlayerCar>,
+    >,
 ) {
     if input.just_pressed(KeyCode::KeyR) {
         if let (Ok((_, mut t, mut v, mut car)), Some(road)) = (cars.single_mut(), road) {
@@ -257,7 +268,7 @@ fn reset_and_cycle(
             let i = road.nearest(t.translation);
             let p = road.points[i];
             let dir = road.tangent(i);
-            let h = car.core().map_or(0.5, |c| c.spec().cg_height());
+            let h = car.core().spec().cg_height();
             *t = Transform::from_translation(p + Vec3::Y * (h + 0.3)).looking_to(dir, Vec3::Y);
             *v = Velocity::zero();
             car.reset_state();

@@ -5,7 +5,7 @@ use std::collections::VecDeque;
 use bevy::prelude::*;
 use bevy_egui::{egui, EguiContexts, EguiPrimaryContextPass};
 use gripline::{CarSpec, Corner};
-use gripline_bevy::{CarTelemetry, GriplineCar};
+use gripline_bevy::{CarTelemetry, GriplineCarState};
 
 use crate::drive::PlayerCar;
 
@@ -234,15 +234,13 @@ fn scaled(base: &CarSpec, t: &Tuning) -> CarSpec {
 fn tuning_window(
     mut ctx: EguiContexts,
     mut t: ResMut<Tuning>,
-    mut cars: Query<&mut GriplineCar, With<PlayerCar>>,
+    mut cars: Query<&mut GriplineCarState, With<PlayerCar>>,
 ) -> Result {
     let ctx = ctx.ctx_mut()?;
     let Ok(mut car) = cars.single_mut() else {
         return Ok(());
     };
-    let Some(core) = car.core() else {
-        return Ok(());
-    };
+    let core = car.core();
     let name = core.spec().name().to_string();
     if t.base.as_ref().is_none_or(|(n, _)| *n != name) {
         *t = Tuning {

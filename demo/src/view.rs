@@ -3,7 +3,7 @@
 use bevy::input::mouse::AccumulatedMouseMotion;
 use bevy::prelude::*;
 use gripline::Corner;
-use gripline_bevy::{CarTelemetry, GriplineCar, WheelVisual};
+use gripline_bevy::{CarTelemetry, GriplineCarState, WheelVisual};
 
 use crate::drive::{Driver, PlayerCar};
 
@@ -60,13 +60,12 @@ fn spawn_camera(mut commands: Commands) {
 /// Gives a freshly built car its body and wheel meshes.
 fn dress_cars(
     mut commands: Commands,
-    cars: Query<(Entity, &GriplineCar), Without<Dressed>>,
+    cars: Query<(Entity, &GriplineCarState), Without<Dressed>>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
     for (e, car) in &cars {
-        let Some(core) = car.core() else { continue };
-        let spec = core.spec();
+        let spec = car.core().spec();
         let c = &spec.spec().chassis;
         let h = spec.cg_height();
         let paint = materials.add(StandardMaterial {
@@ -333,7 +332,7 @@ fn spawn_hud(mut commands: Commands) {
 
 fn hud(
     driver: Res<Driver>,
-    cars: Query<(&CarTelemetry, &GriplineCar), With<PlayerCar>>,
+    cars: Query<(&CarTelemetry, &GriplineCarState), With<PlayerCar>>,
     mut texts: Query<(&mut Text, &HudText)>,
     mut bars: Query<(&mut Node, &HudBar)>,
 ) {
@@ -342,9 +341,7 @@ fn hud(
     };
     let t = tel.0;
     let rpm = gripline::engine::rpm(t.engine_speed_rad_s);
-    let redline = car
-        .core()
-        .map_or(7000.0, |c| gripline::engine::rpm(c.spec().redline()));
+    let redline = gripline::engine::rpm(car.core().spec().redline());
     for (mut text, which) in &mut texts {
         text.0 = match which {
             HudText::Speed => format!("{:.0} km/h", t.speed_m_s.abs() * 3.6),

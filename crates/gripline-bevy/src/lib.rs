@@ -9,9 +9,14 @@
 //! bevy_rapier's `PhysicsSet::SyncBackend`. [`CarTelemetry`] holds the last step's telemetry;
 //! children with a [`WheelVisual`] follow suspension travel, steer and spin.
 //!
-//! Car files are assets ([`CarAsset`], loaded by [`CarFileLoader`] from `.toml`); a file with an
-//! error is logged with its field path and the car is not built. Editing a loaded car file
-//! re-applies it to the running car (with Bevy's `file_watcher` feature).
+//! [`GriplineCar`] is what you configure (where the spec comes from, build options); the plugin
+//! adds the car's runtime, [`GriplineCarState`] (the core car, its last output and contacts),
+//! when it builds the car. Car files are assets ([`CarAsset`], loaded by [`CarFileLoader`] from
+//! `.toml`); a file with an error leaves the entity in place with a [`CarLoadError`] (its field
+//! path and reason) and sends a [`CarLoadFailed`] message; the car is built once the file loads.
+//! Editing a loaded car file re-applies it to the running car, its mass and its collider (with
+//! Bevy's `file_watcher` feature). A user's `ExternalForce` and `ExternalImpulse` on a car's body
+//! add to gripline's forces.
 //!
 //! ```no_run
 //! use bevy::prelude::*;
@@ -45,8 +50,9 @@ use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
 use bevy::prelude::*;
 use bevy_rapier3d::plugin::{PhysicsSet, RapierConfiguration, WriteRapierContext};
 use bevy_rapier3d::prelude::{
-    AdditionalMassProperties, Ccd, Collider, ColliderMassProperties, CollisionGroups, Friction,
-    Group, MassProperties, RapierRigidBodyHandle, RigidBody, Sleeping, Velocity,
+    AdditionalMassProperties, Ccd, Collider, ColliderMassProperties, CollisionGroups,
+    ExternalForce, Friction, Group, MassProperties, RapierRigidBodyHandle, RigidBody, Sleeping,
+    Velocity,
 };
 use gripline::{Car, Corner, DriverInput, Sensed, StepOutput, Telemetry, ValidCarSpec};
 use gripline_rapier::{
@@ -81,7 +87,9 @@ impl GriplinePlugin {
     }
 }
 
-/// The three stages of gripline's step contract, in order, before bevy_rapier's backend sync.
+/// The three stages of gripline's step contract, in order: sensing and stepping before
+/// bevy_rapier's backend sync, applying after it (after it has written the users' own
+/// `ExternalForce`s, which the apply adds to) and before the simulation step.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum GriplineSet {
     /// Build new cars; cast every wheel against the Rapier world.
@@ -96,11 +104,18 @@ impl Plugin for GriplinePlugin {
     fn build(&self, app: &mut App) {
         app.init_asset::<CarAsset>()
             .register_asset_loader(CarFileLoader)
+            .add_message::<CarLoadFailed>()
             .configure_sets(
                 self.schedule,
-                (GriplineSet::Sense, GriplineSet::Step, GriplineSet::Apply)
-                    .chain()
-                    .before(PhysicsSet::SyncBackend),
+                (
+                    (GriplineSet::Sense, GriplineSet::Step)
+                        .chain()
+                        .before(PhysicsSet::SyncBackend),
+                    GriplineSet::Apply
+                        .after(GriplineSet::Step)
+                        .after(PhysicsSet::SyncBackend)
+                        .before(PhysicsSet::StepSimulation),
+                ),
             )
             .add_systems(
                 self.schedule,
@@ -189,9 +204,10 @@ pub enum CarSource {
     Spec(Box<ValidCarSpec>),
 }
 
-/// A gripline car. Spawn it with a [`Transform`] at the ground point under the car; once its
-/// spec is available the plugin lifts it to ride height and adds the rigid body, mass
-/// properties and chassis collider.
+/// A gripline car, as you configure it. Spawn it with a [`Transform`] at the ground point
+/// under the car; once its spec is available the plugin lifts it to ride height and adds the
+/// rigid body, mass properties, the chassis collider (a child entity) and the car's runtime,
+/// [`GriplineCarState`].
 #[derive(Component, Debug, Clone)]
 #[require(Transform, CarInput, CarTelemetry)]
 pub struct GriplineCar {
@@ -199,11 +215,6 @@ pub struct GriplineCar {
     pub source: CarSource,
     /// How the car is built and senses the ground.
     pub options: CarOptions,
-    core: Option<Car>,
-    hits: WheelHits,
-    sensed: Option<Sensed>,
-    last: StepOutput,
-    cache: QueryCache,
 }
 
 impl GriplineCar {
@@ -219,11 +230,6 @@ impl GriplineCar {
         Self {
             source,
             options: CarOptions::default(),
-            core: None,
-            hits: WheelHits::default(),
-            sensed: None,
-            last: StepOutput::default(),
-            cache: QueryCache::default(),
         }
     }
     /// With build options (wheel cast, surfaces, ...).
@@ -231,21 +237,33 @@ impl GriplineCar {
         self.options = options;
         self
     }
-    /// The core car, once built.
-    pub fn core(&self) -> Option<&Car> {
-        self.core.as_ref()
+}
+
+/// A built car's runtime, added by the plugin next to its [`GriplineCar`]: the core car and
+/// what its last step sensed and produced.
+#[derive(Component, Debug, Clone)]
+pub struct GriplineCarState {
+    core: Car,
+    hits: WheelHits,
+    sensed: Option<Sensed>,
+    last: StepOutput,
+    cache: QueryCache,
+    collider: Entity,
+}
+
+impl GriplineCarState {
+    /// The core car.
+    pub fn core(&self) -> &Car {
+        &self.core
     }
-    /// Replaces the spec of the running car (e.g. from a tuning panel), keeping its state.
+    /// Replaces the spec of the running car (e.g. from a tuning panel), keeping its state. (Its
+    /// mass and collider stay as built; a reloaded car file updates those too.)
     pub fn set_spec(&mut self, spec: ValidCarSpec) {
-        if let Some(c) = &mut self.core {
-            c.set_spec(spec);
-        }
+        self.core.set_spec(spec);
     }
     /// Resets the core state (neutral, idle, wheels still); move the body yourself.
     pub fn reset_state(&mut self) {
-        if let Some(c) = &mut self.core {
-            c.reset();
-        }
+        self.core.reset();
         self.cache.clear();
     }
     /// The last step's output (forces at points, velocities, telemetry).
@@ -256,6 +274,25 @@ impl GriplineCar {
     pub fn hits(&self) -> &WheelHits {
         &self.hits
     }
+    /// The chassis collider's entity (a child of the car).
+    pub fn collider(&self) -> Entity {
+        self.collider
+    }
+}
+
+/// On a car whose car file failed to load: the file, the field path and the reason. The
+/// entity stays; the car is built (and this removed) once the file loads, e.g. after a fix
+/// with Bevy's file watcher on.
+#[derive(Component, Debug, Clone, PartialEq, Eq)]
+pub struct CarLoadError(pub String);
+
+/// Sent once when a car's file fails to load (see [`CarLoadError`]).
+#[derive(Message, Debug, Clone, PartialEq, Eq)]
+pub struct CarLoadFailed {
+    /// The car's entity.
+    pub entity: Entity,
+    /// The file, the field path and the reason.
+    pub error: String,
 }
 
 /// The driver's input for a car, read every step.
@@ -287,63 +324,91 @@ fn spec_of(car: &GriplineCar, specs: &Assets<CarAsset>) -> Option<ValidCarSpec> 
     }
 }
 
-/// Builds the bodies of cars whose spec became available; logs and removes cars whose car file failed.
+/// The chassis collider of a car, as a child of `car`: the same boxes as the Rapier adapter's,
+/// with the overhangs raised.
+fn spawn_collider(
+    commands: &mut Commands,
+    car: Entity,
+    spec: &ValidCarSpec,
+    options: &CarOptions,
+) -> Entity {
+    let shape = Collider::compound(
+        chassis_boxes(spec, options)
+            .into_iter()
+            .map(|(c, h)| (c, Quat::IDENTITY, Collider::cuboid(h.x, h.y, h.z)))
+            .collect(),
+    );
+    let groups = CollisionGroups::new(
+        Group::from_bits_truncate(options.groups.memberships.bits()),
+        Group::from_bits_truncate(options.groups.filter.bits()),
+    );
+    commands
+        .spawn((
+            shape,
+            Transform::default(),
+            ColliderMassProperties::Density(0.0),
+            Friction::coefficient(options.body_friction),
+            groups,
+            ChildOf(car),
+        ))
+        .id()
+}
+
+/// Builds the bodies of cars whose spec became available; marks cars whose car file failed
+/// with a [`CarLoadError`] and sends a [`CarLoadFailed`].
+#[allow(clippy::type_complexity)]
 fn build_cars(
     mut commands: Commands,
-    mut cars: Query<(Entity, &mut GriplineCar, &mut Transform)>,
+    mut cars: Query<
+        (Entity, &GriplineCar, &mut Transform, Option<&CarLoadError>),
+        Without<GriplineCarState>,
+    >,
     specs: Res<Assets<CarAsset>>,
     server: Res<AssetServer>,
+    mut failed: MessageWriter<CarLoadFailed>,
 ) {
-    for (entity, mut car, mut transform) in &mut cars {
-        if car.core.is_some() {
-            continue;
-        }
-        let Some(spec) = spec_of(&car, &specs) else {
+    for (entity, car, mut transform, had_error) in &mut cars {
+        let Some(spec) = spec_of(car, &specs) else {
             if let CarSource::Asset(h) = &car.source {
-                if let LoadState::Failed(err) = server.load_state(h) {
-                    error!("gripline: car not built: {err}");
-                    commands.entity(entity).despawn();
+                if let (LoadState::Failed(err), None) = (server.load_state(h), had_error) {
+                    let error = err.to_string();
+                    error!("gripline: car not built: {error}");
+                    commands.entity(entity).insert(CarLoadError(error.clone()));
+                    failed.write(CarLoadFailed { entity, error });
                 }
             }
             continue;
         };
-        // The same collider as the Rapier adapter's: boxes with the overhangs raised.
-        let shape = Collider::compound(
-            chassis_boxes(&spec, &car.options)
-                .into_iter()
-                .map(|(c, h)| (c, Quat::IDENTITY, Collider::cuboid(h.x, h.y, h.z)))
-                .collect(),
-        );
         let up = transform.rotation * Vec3::Y;
         transform.translation += up * spec.cg_height();
-        let o = &car.options;
-        let groups = CollisionGroups::new(
-            Group::from_bits_truncate(o.groups.memberships.bits()),
-            Group::from_bits_truncate(o.groups.filter.bits()),
-        );
-        commands.entity(entity).insert((
+        let collider = spawn_collider(&mut commands, entity, &spec, &car.options);
+        let mut e = commands.entity(entity);
+        e.insert((
             RigidBody::Dynamic,
             mass_properties(&spec),
             Velocity::default(),
             Sleeping::disabled(),
-            Ccd { enabled: o.ccd },
+            Ccd {
+                enabled: car.options.ccd,
+            },
+            GriplineCarState {
+                core: Car::new(spec),
+                hits: WheelHits::default(),
+                sensed: None,
+                last: StepOutput::default(),
+                cache: QueryCache::default(),
+                collider,
+            },
         ));
-        commands.entity(entity).with_children(|c| {
-            c.spawn((
-                shape,
-                Transform::default(),
-                ColliderMassProperties::Density(0.0),
-                Friction::coefficient(o.body_friction),
-                groups,
-            ));
-        });
-        car.core = Some(Car::new(spec));
+        if had_error.is_some() {
+            e.remove::<CarLoadError>();
+        }
     }
 }
 
 /// [`GriplineSet::Sense`]: wheel casts against the Rapier world.
 fn sense(
-    mut cars: Query<(&mut GriplineCar, &RapierRigidBodyHandle)>,
+    mut cars: Query<(&GriplineCar, &mut GriplineCarState, &RapierRigidBodyHandle)>,
     ctx: WriteRapierContext,
     config: Query<&RapierConfiguration>,
 ) {
@@ -363,13 +428,12 @@ fn sense(
         colliders,
         bevy_rapier3d::rapier::prelude::QueryFilter::default(),
     );
-    for (mut car, handle) in &mut cars {
+    for (config, mut car, handle) in &mut cars {
         let car = &mut *car;
-        let Some(core) = &car.core else { continue };
         let (mut sensed, hits) = sense_wheels(
-            core.spec(),
+            car.core.spec(),
             handle.0,
-            &car.options,
+            &config.options,
             bodies,
             colliders,
             &q,
@@ -389,22 +453,28 @@ fn sense(
 }
 
 /// [`GriplineSet::Step`]: the core step.
-fn step(mut cars: Query<(&mut GriplineCar, &CarInput, &mut CarTelemetry)>, time: Res<Time>) {
+fn step(mut cars: Query<(&mut GriplineCarState, &CarInput, &mut CarTelemetry)>, time: Res<Time>) {
     let dt = time.delta_secs();
     for (mut car, input, mut telemetry) in &mut cars {
         let car = &mut *car;
-        let (Some(core), Some(sensed)) = (&mut car.core, car.sensed.take()) else {
+        let Some(sensed) = car.sensed.take() else {
             continue;
         };
         car.cache.set_step(dt);
-        car.last = core.step(&input.0, &sensed, dt);
+        car.last = car.core.step(&input.0, &sensed, dt);
         telemetry.0 = car.last.telemetry;
     }
 }
 
-/// [`GriplineSet::Apply`]: forces onto the chassis, reactions onto dynamic ground.
+/// [`GriplineSet::Apply`]: forces onto the chassis (with the user's own `ExternalForce`, which
+/// bevy_rapier wrote into the body only when it changed, and which gripline's reset would
+/// otherwise erase), reactions onto dynamic ground.
 fn apply(
-    cars: Query<(&GriplineCar, &RapierRigidBodyHandle)>,
+    cars: Query<(
+        &GriplineCarState,
+        &RapierRigidBodyHandle,
+        Option<&ExternalForce>,
+    )>,
     mut ctx: WriteRapierContext,
     time: Res<Time>,
 ) {
@@ -414,18 +484,30 @@ fn apply(
     let dt = time.delta_secs();
     let colliders = &ctx.colliders.colliders;
     let bodies = &mut ctx.rigidbody_set.bodies;
-    for (car, handle) in &cars {
-        if car.core.is_some() {
-            apply_output(&car.last, handle.0, &car.hits, bodies, colliders, dt);
+    for (car, handle, user) in &cars {
+        apply_output(&car.last, handle.0, &car.hits, bodies, colliders, dt);
+        if let (Some(f), Some(rb)) = (user, bodies.get_mut(handle.0)) {
+            if f.force != Vec3::ZERO {
+                rb.add_force(f.force, true);
+            }
+            if f.torque != Vec3::ZERO {
+                rb.add_torque(f.torque, true);
+            }
         }
     }
 }
 
-/// Re-applies an edited car file to the cars built from it.
+/// Re-applies an edited car file to the cars built from it: spec, mass and collider.
 fn reload_cars(
+    mut commands: Commands,
     mut events: MessageReader<AssetEvent<CarAsset>>,
     specs: Res<Assets<CarAsset>>,
-    mut cars: Query<(&mut GriplineCar, &mut AdditionalMassProperties)>,
+    mut cars: Query<(
+        Entity,
+        &GriplineCar,
+        &mut GriplineCarState,
+        &mut AdditionalMassProperties,
+    )>,
 ) {
     for ev in events.read() {
         let AssetEvent::Modified { id } = ev else {
@@ -434,11 +516,13 @@ fn reload_cars(
         let Some(asset) = specs.get(*id) else {
             continue;
         };
-        for (mut car, mut mass) in &mut cars {
-            if matches!(&car.source, CarSource::Asset(h) if h.id() == *id) {
+        for (entity, config, mut car, mut mass) in &mut cars {
+            if matches!(&config.source, CarSource::Asset(h) if h.id() == *id) {
                 info!("gripline: reloaded {}", asset.0.name());
                 car.set_spec(asset.0.clone());
                 *mass = mass_properties(&asset.0);
+                commands.entity(car.collider).despawn();
+                car.collider = spawn_collider(&mut commands, entity, &asset.0, &config.options);
             }
         }
     }
@@ -446,12 +530,11 @@ fn reload_cars(
 
 /// Moves wheel visuals to their suspension length, steer angle and spin.
 fn update_wheel_visuals(
-    cars: Query<(&GriplineCar, &CarTelemetry, &Children)>,
+    cars: Query<(&GriplineCarState, &CarTelemetry, &Children)>,
     mut wheels: Query<(&WheelVisual, &mut Transform)>,
 ) {
     for (car, telemetry, children) in &cars {
-        let Some(core) = &car.core else { continue };
-        let spec = core.spec();
+        let spec = car.core.spec();
         for child in children.iter() {
             let Ok((wheel, mut t)) = wheels.get_mut(child) else {
                 continue;
@@ -471,11 +554,10 @@ fn update_wheel_visuals(
 }
 
 #[cfg(feature = "debug-draw")]
-fn debug_draw(cars: Query<(&GriplineCar, &GlobalTransform)>, mut gizmos: Gizmos) {
+fn debug_draw(cars: Query<(&GriplineCarState, &GlobalTransform)>, mut gizmos: Gizmos) {
     use bevy::color::palettes::css::{LIME, ORANGE, RED, YELLOW};
     for (car, gt) in &cars {
-        let Some(core) = &car.core else { continue };
-        let spec = core.spec();
+        let spec = car.core.spec();
         for corner in Corner::ALL {
             let i = corner.index();
             let origin = gt.transform_point(spec.hardpoint(corner));

@@ -9,7 +9,10 @@ use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use bevy_rapier3d::prelude::*;
 use gripline::DriverInput;
-use gripline_bevy::{CarInput, CarTelemetry, GriplineCar, GriplinePlugin, WheelVisual};
+use gripline_bevy::{
+    CarInput, CarLoadError, CarLoadFailed, CarTelemetry, GriplineCar, GriplineCarState,
+    GriplinePlugin, WheelVisual,
+};
 
 /// These tests run one at a time: with several Bevy apps stepping in parallel in one process,
 /// a car in one of them was found about 4 m up after settling in half the runs (not understood
@@ -90,10 +93,9 @@ fn a_car_from_a_car_file_settles_accelerates_and_turns() {
     let (t, tel) = car_state(&mut app, car);
     let h = app
         .world()
-        .get::<GriplineCar>(car)
-        .unwrap()
-        .core()
+        .get::<GriplineCarState>(car)
         .expect("built")
+        .core()
         .spec()
         .cg_height();
     assert!(
@@ -107,10 +109,9 @@ fn a_car_from_a_car_file_settles_accelerates_and_turns() {
     let wt = app.world().get::<Transform>(wheel).unwrap().translation;
     let spec = app
         .world()
-        .get::<GriplineCar>(car)
+        .get::<GriplineCarState>(car)
         .unwrap()
         .core()
-        .unwrap()
         .spec()
         .clone();
     let hp = spec.hardpoint(gripline::Corner::FrontLeft);
@@ -165,8 +166,16 @@ fn a_car_built_from_a_spec_drives_too() {
     assert!((t.translation.x - 5.0).abs() < 0.2);
 }
 
+/// Collects the plugin's [`CarLoadFailed`] messages.
+#[derive(Resource, Default)]
+struct Failures(Vec<CarLoadFailed>);
+
+fn collect_failures(mut r: MessageReader<CarLoadFailed>, mut f: ResMut<Failures>) {
+    f.0.extend(r.read().cloned());
+}
+
 #[test]
-fn a_bad_car_file_is_logged_with_its_field_and_builds_nothing() {
+fn a_bad_car_file_leaves_the_entity_with_its_error_and_a_message_and_builds_nothing() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = std::env::temp_dir().join(format!("gripline-bevy-{}", std::process::id()));
     std::fs::create_dir_all(dir.join("cars")).unwrap();
@@ -178,6 +187,8 @@ fn a_bad_car_file_is_logged_with_its_field_and_builds_nothing() {
     )
     .unwrap();
     let mut app = app(dir.to_str().unwrap());
+    app.init_resource::<Failures>()
+        .add_systems(Update, collect_failures);
     let (handle, car) = spawn_car(&mut app, "cars/bad.toml");
     run(&mut app, 60);
     match app.world().resource::<AssetServer>().load_state(&handle) {
@@ -190,10 +201,25 @@ fn a_bad_car_file_is_logged_with_its_field_and_builds_nothing() {
         }
         other => panic!("expected a failed load, got {other:?}"),
     }
+    // The entity stays, with the error on it, and the game got one message naming it.
+    let error = app
+        .world()
+        .get::<CarLoadError>(car)
+        .expect("the car entity keeps a CarLoadError");
     assert!(
-        app.world().get_entity(car).is_err(),
-        "the car entity was removed"
+        error.0.contains("chassis.mass_kg: -5 must be positive"),
+        "{}",
+        error.0
     );
+    let failures = &app.world().resource::<Failures>().0;
+    assert_eq!(
+        failures.len(),
+        1,
+        "one message, not one per frame: {failures:?}"
+    );
+    assert_eq!(failures[0].entity, car);
+    assert_eq!(failures[0].error, error.0);
+    assert!(app.world().get::<GriplineCarState>(car).is_none());
     assert_eq!(
         app.world_mut()
             .query::<&RigidBody>()
@@ -206,17 +232,61 @@ fn a_bad_car_file_is_logged_with_its_field_and_builds_nothing() {
 }
 
 #[test]
-fn an_edited_car_file_is_re_applied_to_the_running_car() {
+fn a_users_external_force_adds_to_the_cars_own_forces() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut app = app(&workspace());
+    let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
+    run(&mut app, 120);
+    let (t0, _) = car_state(&mut app, car);
+    // A tow: 2 kN forward, in neutral with no brakes, for 2 s. Rolling resistance takes
+    // about C_rr·m·g ≈ 0.012 × 17.3 kN ≈ 0.2 kN of it.
+    let m = 1761.0f32;
+    let push = 2000.0f32;
+    app.world_mut().entity_mut(car).insert((
+        ExternalForce {
+            force: Vec3::NEG_Z * push,
+            torque: Vec3::ZERO,
+        },
+        CarInput(DriverInput {
+            selector: gripline::Selector::Neutral,
+            ..Default::default()
+        }),
+    ));
+    run(&mut app, 120);
+    let (t1, tel) = car_state(&mut app, car);
+    let v = app.world().get::<Velocity>(car).unwrap().linear;
+    let ideal = push / m * 2.0;
+    println!(
+        "after 2 s of a {push} N tow: {:.3} m/s (frictionless {ideal:.3})",
+        -v.z
+    );
+    // The tow moved the car (it was erased after its first step before)...
+    assert!(
+        -v.z > 0.8 * ideal && -v.z < ideal,
+        "{} m/s after 2 s; the tow alone gives {ideal} m/s",
+        -v.z
+    );
+    // ...and the car's own forces still hold it up on its springs (erased otherwise).
+    assert_eq!(tel.0.grounded_wheels, 4);
+    assert!(
+        (t1.translation.y - t0.translation.y).abs() < 0.02,
+        "ride height moved from {} to {}",
+        t0.translation.y,
+        t1.translation.y
+    );
+}
+
+#[test]
+fn an_edited_car_file_is_re_applied_to_the_running_car_its_mass_and_collider() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
     let (handle, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
     run(&mut app, 30);
     let mass = |app: &App| {
         app.world()
-            .get::<GriplineCar>(car)
-            .unwrap()
-            .core()
+            .get::<GriplineCarState>(car)
             .expect("built")
+            .core()
             .spec()
             .mass()
     };
@@ -230,7 +300,9 @@ fn an_edited_car_file_is_re_applied_to_the_running_car() {
         .0
         .spec()
         .clone();
+    let collider_before = app.world().get::<GriplineCarState>(car).unwrap().collider();
     spec.chassis.mass_kg = 1900.0;
+    spec.chassis.length_m += 0.5;
     let edited = gripline_bevy::CarAsset(spec.validate().unwrap());
     app.world_mut()
         .resource_mut::<Assets<gripline_bevy::CarAsset>>()
@@ -242,4 +314,56 @@ fn an_edited_car_file_is_re_applied_to_the_running_car() {
         AdditionalMassProperties::MassProperties(m) => assert_eq!(m.mass, 1900.0),
         other => panic!("{other:?}"),
     }
+    // The collider was rebuilt for the longer body: the old child is gone, the new one is
+    // half a metre longer.
+    let state = app.world().get::<GriplineCarState>(car).unwrap();
+    let collider = state.collider();
+    assert_ne!(collider, collider_before);
+    assert!(app.world().get_entity(collider_before).is_err());
+    let extent_z = |app: &App, e: Entity| {
+        let c = app.world().get::<Collider>(e).unwrap();
+        let aabb = c.raw.compute_local_aabb();
+        aabb.maxs.z - aabb.mins.z
+    };
+    let expected = state.core().spec().spec().chassis.length_m;
+    let got = extent_z(&app, collider);
+    assert!(
+        (got - expected).abs() < 0.05,
+        "collider {got} m long for a {expected} m body"
+    );
+}
+
+#[test]
+fn a_users_external_impulse_adds_to_the_cars_own_forces() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut app = app(&workspace());
+    let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
+    app.world_mut()
+        .entity_mut(car)
+        .insert(CarInput(DriverInput {
+            selector: gripline::Selector::Neutral,
+            ..Default::default()
+        }));
+    run(&mut app, 120);
+    // A shove of 1 m/s forward, once: the parked car lets go of its anchor and rolls on.
+    let m = 1761.0f32;
+    app.world_mut().entity_mut(car).insert(ExternalImpulse {
+        impulse: Vec3::NEG_Z * m,
+        torque_impulse: Vec3::ZERO,
+    });
+    run(&mut app, 1);
+    let v1 = -app.world().get::<Velocity>(car).unwrap().linear.z;
+    run(&mut app, 60);
+    let v2 = -app.world().get::<Velocity>(car).unwrap().linear.z;
+    let tel = app.world().get::<CarTelemetry>(car).unwrap().0;
+    println!("shoved: {v1:.3} m/s, 1 s later {v2:.3} m/s");
+    assert!(
+        (v1 - 1.0).abs() < 0.05,
+        "{v1} m/s right after a 1 m/s shove"
+    );
+    assert!(
+        v2 > 0.8 && v2 < v1,
+        "{v2} m/s a second later (rolling on, slowing a little)"
+    );
+    assert_eq!(tel.grounded_wheels, 4);
 }
