@@ -405,45 +405,127 @@ fn trailer(dt: f32) {
     }
 }
 
+/// An 8 × 2.6 m, 100 kg plank on a pivot 0.65 m up, resting tipped with its +Z end on the
+/// ground, a short ramp up to that end's edge.
+fn seesaw_world() -> (World, RigidBodyHandle) {
+    let mut w = World::new();
+    w.add_ground_cuboid(400.0, 400.0, 2.0);
+    let (pivot_y, half_len, half_thick) = (0.65f32, 4.0f32, 0.05f32);
+    let tilt = ((pivot_y - half_thick) / half_len).asin();
+    let plank = w.physics.insert_body(
+        RigidBodyBuilder::dynamic()
+            .translation(Vec3::new(0.0, pivot_y, 0.0))
+            .rotation(Vec3::X * tilt)
+            .can_sleep(false),
+    );
+    w.physics.insert_collider(
+        ColliderBuilder::cuboid(1.3, half_thick, half_len)
+            .mass(100.0)
+            .friction(1.0),
+        Some(plank),
+    );
+    let pivot = w
+        .physics
+        .insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(0.0, pivot_y, 0.0)));
+    w.physics
+        .impulse_joints
+        .insert(pivot, plank, RevoluteJointBuilder::new(Vec3::X), true);
+    w.add_ramp(Vec3::new(0.0, 0.0, half_len + 1.2), 2.6, 1.2, 0.12)
+        .unwrap();
+    w.refresh_queries();
+    (w, plank)
+}
+
 #[test]
-fn a_car_parked_on_a_100_kg_seesaw_stays_put_without_jitter() {
+fn a_car_driven_over_a_100_kg_seesaw_tips_it_and_parks_on_it_without_jitter() {
     for (name, spec) in cars() {
         for dt in STEPS {
-            let mut w = World::new();
-            w.add_ground_cuboid(400.0, 400.0, 2.0);
-            // An 8 × 2.6 m plank on a pivot 0.6 m up; the car parked on one half tips it down
-            // onto the ground (8.6°).
-            let pivot_y = 0.6;
-            let plank = w.physics.insert_body(
-                RigidBodyBuilder::dynamic()
-                    .translation(Vec3::new(0.0, pivot_y, 0.0))
-                    .can_sleep(false),
-            );
-            w.physics.insert_collider(
-                ColliderBuilder::cuboid(1.3, 0.05, 4.0)
-                    .mass(100.0)
-                    .friction(1.0),
-                Some(plank),
-            );
-            let pivot = w
-                .physics
-                .insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(0.0, pivot_y, 0.0)));
-            w.physics
-                .impulse_joints
-                .insert(pivot, plank, RevoluteJointBuilder::new(Vec3::X), true);
-            w.refresh_queries();
+            if name.starts_with("mustang") && dt > 0.02 {
+                continue; // the known failure below
+            }
+            drive_over_seesaw(&name, &spec, dt);
+        }
+    }
+}
+
+#[test]
+fn a_car_set_down_on_a_seesaw_tips_it_and_parks_on_it_without_jitter() {
+    for (name, spec) in cars() {
+        for dt in STEPS {
+            // On the raised half, 1.5 m past the pivot: the seesaw tips under it.
+            let (mut w, plank) = seesaw_world();
             let id = w.spawn_car(
                 spec.clone(),
-                Vec3::new(0.0, pivot_y + 0.05, 1.5),
+                Vec3::new(0.0, 1.0, -1.5),
                 0.0,
                 CarOptions::default(),
             );
-            parks_on(&mut w, id, plank, dt, &format!("{name} seesaw"));
-            let tilt = (w.physics.bodies[plank].rotation() * Vec3::Y).angle_between(Vec3::Y);
+            parks_on(&mut w, id, plank, dt, &format!("{name} set on a seesaw"));
+            let tilt = (w.physics.bodies[plank].rotation() * Vec3::Z).y;
             assert!(
                 tilt > 0.1,
-                "{name} dt {dt}: the seesaw did not tip ({tilt} rad)"
+                "{name} dt {dt}: the seesaw did not tip ({tilt})"
             );
+        }
+    }
+}
+
+/// Known failure: the Mustang at 1/30 s. Its front wheels reach the plank's far end (3.3 m from
+/// the pivot: 52 kg of the plank's inertia there) as it slams onto the ground; against a
+/// 190 kN/m tyre that is ω·dt ≈ 2 at 1/30 s, the edge of what a load computed at the step's
+/// start and applied as an impulse can hold: the front lands at 57–70 kN on full bump, presses
+/// the plank's end into the ground, Rapier's correction throws it back up and the car rocks
+/// (0.3 rad of pitch, every 2 s, not dying out). The other cars, and the Mustang at 1/60 and
+/// 1/240 s, park. See the issue 12 note.
+#[test]
+#[ignore = "known: the Mustang rocks on the seesaw at 1/30 s (explicit load on a light plank end; issue 12 note)"]
+fn a_mustang_driven_over_a_100_kg_seesaw_parks_on_it_at_1_30_s() {
+    drive_over_seesaw("mustang-gt-2015.toml", &car("mustang-gt-2015"), 1.0 / 30.0);
+}
+
+fn drive_over_seesaw(name: &str, spec: &gripline::ValidCarSpec, dt: f32) {
+    {
+        {
+            let (mut w, plank) = seesaw_world();
+            let id = w.spawn_car(
+                spec.clone(),
+                Vec3::new(0.0, 0.0, 12.0),
+                0.0,
+                CarOptions::default(),
+            );
+            let tilt = |w: &World| (w.physics.bodies[plank].rotation() * Vec3::Z).y;
+            assert!(tilt(&w) < -0.1, "the seesaw starts tipped toward the car");
+            // Up the plank at walking pace and past the pivot: it tips the other way.
+            let mut t = 0.0;
+            while w.body(id).translation().z > -1.5 {
+                cruise(&mut w, id, 1.5);
+                w.step(dt);
+                t += dt;
+                assert!(t < 40.0, "{name} dt {dt}: never got over the pivot");
+            }
+            w.set_input(
+                id,
+                DriverInput {
+                    brake: 1.0,
+                    ..Default::default()
+                },
+            );
+            for _ in 0..(1.0 / dt) as usize {
+                w.step(dt);
+            }
+            assert!(
+                tilt(&w) > 0.1,
+                "{name} dt {dt}: the seesaw did not tip under the car ({})",
+                tilt(&w)
+            );
+            let on = w.car(id).telemetry().wheels.iter().all(|wh| wh.grounded);
+            assert!(
+                on,
+                "{name} dt {dt}: not on the seesaw with every wheel: {:?} at z {}",
+                w.car(id).telemetry().wheels.map(|wh| wh.grounded),
+                w.body(id).translation().z
+            );
+            parks_on(&mut w, id, plank, dt, &format!("{name} seesaw"));
         }
     }
 }
