@@ -504,84 +504,102 @@ struct Row {
     lin: Vec3A,
     /// I⁻¹·(r × dir): the angular velocity change per unit impulse.
     inv_ang: Vec3A,
-    /// Inverse effective mass along the row (1/kg), the ground body's included.
+    /// Inverse effective mass along the row (1/kg), a dynamic ground body's included.
     k: f32,
     /// The row's target velocity, ground motion included: the row drives dir·v + ang·ω to it.
     bias: f32,
-    /// On a dynamic ground body: its slot in the step's [`GroundDelta`]s (`NO_GROUND`: the
-    /// ground does not move under the impulses), and its share of the row: linear velocity
-    /// change per unit impulse (dir / m_g), the lever r_g × dir and I_g⁻¹·(r_g × dir).
-    slot: usize,
-    g_lin: Vec3A,
-    g_ang: Vec3A,
-    g_inv_ang: Vec3A,
 }
 
-/// No dynamic ground body under the wheel.
-const NO_GROUND: usize = usize::MAX;
+impl Row {
+    fn new(dir: Vec3A, r: Vec3A, inv_mass: f32, inv_i: &Mat3A, ground: Vec3A) -> Self {
+        let ang = r.cross(dir);
+        let inv_ang = *inv_i * ang;
+        let k = inv_mass + ang.dot(inv_ang);
+        Self {
+            dir,
+            ang,
+            lin: dir * inv_mass,
+            inv_ang,
+            k,
+            bias: dir.dot(ground),
+        }
+    }
+    /// Velocity along the row relative to its target.
+    #[inline]
+    fn velocity(&self, v: Vec3A, w: Vec3A) -> f32 {
+        self.dir.dot(v) + self.ang.dot(w) - self.bias
+    }
+    #[inline]
+    fn apply(&self, j: f32, v: &mut Vec3A, w: &mut Vec3A) {
+        *v += self.lin * j;
+        *w += self.inv_ang * j;
+    }
+}
+
+/// A dynamic ground body under a wheel: its slot among the step's bodies (wheels on the same
+/// body share one), inverse mass and world inverse inertia, and the contact relative to its
+/// centre of mass.
+#[derive(Clone, Copy)]
+struct DynGround {
+    slot: usize,
+    inv_m: f32,
+    inv_i: Mat3A,
+    r: Vec3A,
+}
 
 /// A dynamic ground body in the step: what the tyre impulses have done to its velocity so far
-/// this substep (the host applies the impulses; the rows see their effect meanwhile).
+/// (the host applies the impulses; the rows see their effect meanwhile).
 #[derive(Clone, Copy, Default)]
 struct GroundDelta {
     v: Vec3A,
     w: Vec3A,
 }
 
-impl Row {
-    fn new(dir: Vec3A, r: Vec3A, inv_mass: f32, inv_i: &Mat3A, fr: &WheelFrame) -> Self {
-        let ang = r.cross(dir);
-        let inv_ang = *inv_i * ang;
-        let mut row = Self {
-            dir,
+/// A tyre row's coupling to the dynamic ground body under it: the ground gets −dir·λ at the
+/// contact, so its point there moves back by (1/m_g + (r_g × dir)·I_g⁻¹·(r_g × dir))·λ along
+/// the row. All zero (slot 0) for a wheel on ground the impulses do not move.
+#[derive(Clone, Copy, Default)]
+struct GroundCoupling {
+    slot: usize,
+    /// dir / m_g, the lever r_g × dir and I_g⁻¹·(r_g × dir).
+    lin: Vec3A,
+    ang: Vec3A,
+    inv_ang: Vec3A,
+}
+
+impl GroundCoupling {
+    /// The coupling of `row` (direction `dir`) to `g`; adds the ground's share to the row's
+    /// inverse effective mass.
+    fn new(row: &mut Row, g: &DynGround) -> Self {
+        let dir = row.dir;
+        let mut ang = g.r.cross(dir);
+        let mut inv_ang = g.inv_i * ang;
+        // An inverse inertia that is not positive along this row (not a real body's) is left
+        // out: the ground then only translates.
+        let along = ang.dot(inv_ang);
+        if along.is_nan() || along < 0.0 {
+            ang = Vec3A::ZERO;
+            inv_ang = Vec3A::ZERO;
+        }
+        row.k += g.inv_m + ang.dot(inv_ang);
+        Self {
+            slot: g.slot,
+            lin: dir * g.inv_m,
             ang,
-            lin: dir * inv_mass,
             inv_ang,
-            k: inv_mass + ang.dot(inv_ang),
-            bias: dir.dot(fr.ground_v),
-            slot: NO_GROUND,
-            ..Default::default()
-        };
-        if let Some((slot, inv_mg, inv_ig)) = fr.ground_dyn {
-            // The ground gets −dir·λ at the contact: its point there moves back by
-            // (1/m_g + (r_g × dir)·I_g⁻¹·(r_g × dir))·λ along the row.
-            let mut g_ang = fr.ground_r.cross(dir);
-            let mut g_inv_ang = inv_ig * g_ang;
-            // An inverse inertia that is not positive along this row (not a real body's) is
-            // left out: the ground then only translates.
-            let along = g_ang.dot(g_inv_ang);
-            if along.is_nan() || along < 0.0 {
-                g_ang = Vec3A::ZERO;
-                g_inv_ang = Vec3A::ZERO;
-            }
-            row.slot = slot;
-            row.g_lin = dir * inv_mg;
-            row.g_ang = g_ang;
-            row.g_inv_ang = g_inv_ang;
-            row.k += inv_mg + g_ang.dot(g_inv_ang);
-        }
-        row
-    }
-    /// Velocity along the row relative to its target (the ground's response so far included).
-    #[inline]
-    fn velocity(&self, v: Vec3A, w: Vec3A, g: &[GroundDelta; 4]) -> f32 {
-        let own = self.dir.dot(v) + self.ang.dot(w) - self.bias;
-        if self.slot == NO_GROUND {
-            own
-        } else {
-            let d = &g[self.slot];
-            own - self.dir.dot(d.v) - self.g_ang.dot(d.w)
         }
     }
+    /// The ground's velocity along the row so far this step.
     #[inline]
-    fn apply(&self, j: f32, v: &mut Vec3A, w: &mut Vec3A, g: &mut [GroundDelta; 4]) {
-        *v += self.lin * j;
-        *w += self.inv_ang * j;
-        if self.slot != NO_GROUND {
-            let d = &mut g[self.slot];
-            d.v -= self.g_lin * j;
-            d.w -= self.g_inv_ang * j;
-        }
+    fn velocity(&self, dir: Vec3A, g: &[GroundDelta; 4]) -> f32 {
+        let d = &g[self.slot];
+        dir.dot(d.v) + self.ang.dot(d.w)
+    }
+    #[inline]
+    fn apply(&self, j: f32, g: &mut [GroundDelta; 4]) {
+        let d = &mut g[self.slot];
+        d.v -= self.lin * j;
+        d.w -= self.inv_ang * j;
     }
 }
 
@@ -612,12 +630,9 @@ struct WheelFrame {
     planar: f32,
     /// The contact point relative to the centre of gravity at the step's start.
     point: Vec3A,
-    /// The moving ground's key, angular velocity and, for a dynamic body, its slot with its
-    /// inverse mass and inertia, and the contact relative to its centre of mass.
+    /// The moving ground's key and angular velocity.
     ground_key: Option<u64>,
     ground_w: Vec3A,
-    ground_dyn: Option<(usize, f32, Mat3A)>,
-    ground_r: Vec3A,
 }
 
 /// The chassis as the substeps see it: pose, axes and mass properties, constant over a step.
@@ -1162,8 +1177,8 @@ fn tyre_setup(
     let mut rows = TyreRows {
         active: true,
         radius: a.radius,
-        long: Row::new(fr.fwd, fr.r_app, body.inv_m, &body.inv_i, fr),
-        lat: Row::new(fr.left, fr.r_app, body.inv_m, &body.inv_i, fr),
+        long: Row::new(fr.fwd, fr.r_app, body.inv_m, &body.inv_i, fr.ground_v),
+        lat: Row::new(fr.left, fr.r_app, body.inv_m, &body.inv_i, fr.ground_v),
         limit_long: mu_long * load * h,
         limit_lat: mu_lat * load * h,
         ..Default::default()
@@ -1492,7 +1507,7 @@ fn solve_long_and_brake(t: &TyreRows, spin: f32, wii: f32, v_row: f32) -> (f32, 
 /// and the wheel spins (whose mobility carries the engine and the locked differentials).
 /// Returns the iterations used.
 #[allow(clippy::too_many_arguments)]
-fn solve_stage(
+fn solve_stage<const GROUND: bool>(
     spec: &ValidCarSpec,
     rows: &mut [TyreRows; 4],
     clutch: &mut Option<ClutchRow>,
@@ -1500,7 +1515,7 @@ fn solve_stage(
     spins: &mut [f32; 4],
     vp: &mut Vec3A,
     wp: &mut Vec3A,
-    g: &mut [GroundDelta; 4],
+    (couplings, g): (&[[GroundCoupling; 2]; 4], &mut [GroundDelta; 4]),
 ) -> u32 {
     let coupled = coupled_columns(wm);
     let mut iterations = 0;
@@ -1512,15 +1527,20 @@ fn solve_stage(
             let r = &mut rows[i];
             let wii = wm[i][i];
             // Tyre along + brake.
-            let v_row = if r.active {
-                r.long.velocity(*vp, *wp, g)
-            } else {
+            let v_row = if !r.active {
                 0.0
+            } else if GROUND {
+                r.long.velocity(*vp, *wp) - couplings[i][0].velocity(r.long.dir, g)
+            } else {
+                r.long.velocity(*vp, *wp)
             };
             let (x, y) = solve_long_and_brake(r, spins[i], wii, v_row);
             let (dx, dy) = (x - r.long_imp, y - r.brake_imp);
             if r.active {
-                r.long.apply(dx, vp, wp, g);
+                r.long.apply(dx, vp, wp);
+                if GROUND {
+                    couplings[i][0].apply(dx, g);
+                }
             }
             apply_spin(spins, wm, coupled[i], i, -r.radius * dx - dy);
             r.long_imp = x;
@@ -1532,10 +1552,17 @@ fn solve_stage(
                 continue;
             }
             // Tyre across.
-            let vel = r.lat.velocity(*vp, *wp, g);
+            let vel = if GROUND {
+                r.lat.velocity(*vp, *wp) - couplings[i][1].velocity(r.lat.dir, g)
+            } else {
+                r.lat.velocity(*vp, *wp)
+            };
             let new = r.lat_imp - (vel + r.gamma_lat * r.lat_imp - r.target_lat) * r.inv_lat;
             let d = new - r.lat_imp;
-            r.lat.apply(d, vp, wp, g);
+            r.lat.apply(d, vp, wp);
+            if GROUND {
+                couplings[i][1].apply(d, g);
+            }
             r.lat_imp = new;
             change = change.max((d * r.lat.k).abs());
             // Friction ellipse: (λx/Lx)² + (λy/Ly)² ≤ 1.
@@ -1545,8 +1572,12 @@ fn solve_stage(
                 let s = 1.0 / q.sqrt();
                 let (nx, ny) = (r.long_imp * s, r.lat_imp * s);
                 let (ddx, ddy) = (nx - r.long_imp, ny - r.lat_imp);
-                r.long.apply(ddx, vp, wp, g);
-                r.lat.apply(ddy, vp, wp, g);
+                r.long.apply(ddx, vp, wp);
+                r.lat.apply(ddy, vp, wp);
+                if GROUND {
+                    couplings[i][0].apply(ddx, g);
+                    couplings[i][1].apply(ddy, g);
+                }
                 apply_spin(spins, wm, coupled[i], i, -r.radius * ddx);
                 change = change
                     .max((ddx * r.long.k).abs())
@@ -1795,7 +1826,8 @@ pub fn step(
         cog: Vec3A::from(ch.position_world),
         g_mag: gravity.length(),
     };
-    let mut frames = wheel_frames(spec, &body, &input, sensed, &mut out.telemetry.faults);
+    let (mut frames, dyn_grounds, n_ground) =
+        wheel_frames(spec, &body, &input, sensed, &mut out.telemetry.faults);
     for (fr, ws) in frames.iter_mut().zip(state.wheels.iter_mut()) {
         let last = Vec3A::from(ws.ground_normal);
         fr.planar = if fr.grounded && fr.normal.dot(last) > PLANAR_COS {
@@ -1810,21 +1842,6 @@ pub fn step(
         };
     }
 
-    // Dynamic ground bodies: one slot per body (by key) for what the tyre impulses do to it.
-    let mut ground_keys = [0u64; 4];
-    let mut n_ground = 0usize;
-    for fr in frames.iter_mut() {
-        if let (Some(key), Some(d)) = (fr.ground_key, fr.ground_dyn.as_mut()) {
-            d.0 = match ground_keys[..n_ground].iter().position(|&k| k == key) {
-                Some(slot) => slot,
-                None => {
-                    ground_keys[n_ground] = key;
-                    n_ground += 1;
-                    n_ground - 1
-                }
-            };
-        }
-    }
     let mut ground_delta = [GroundDelta::default(); 4];
     // Pushed from outside since the last step (a collision, a host force): the anchor lets go,
     // so the car stays where the push leaves it instead of springing back.
@@ -1913,6 +1930,7 @@ pub fn step(
             spins[i] = state.wheels[i].spin;
         }
         let mut rows = [TyreRows::default(); 4];
+        let mut couplings = [[GroundCoupling::default(); 2]; 4];
         let mut peaks = [0.1f32; 4];
         for corner in Corner::ALL {
             let i = corner.index();
@@ -1932,6 +1950,12 @@ pub fn step(
                 );
                 rows[i] = r;
                 peaks[i] = kp;
+                if let Some(g) = &dyn_grounds[i] {
+                    couplings[i] = [
+                        GroundCoupling::new(&mut rows[i].long, g),
+                        GroundCoupling::new(&mut rows[i].lat, g),
+                    ];
+                }
             } else {
                 wheel_tel[i].slip_ratio = 0.0;
                 wheel_tel[i].slip_angle_rad = 0.0;
@@ -2030,8 +2054,12 @@ pub fn step(
             let x = (ws.solver_long_n * h).clamp(-r.limit_long, r.limit_long);
             let y = (ws.solver_lat_n * h).clamp(-r.limit_lat, r.limit_lat);
             if x.is_finite() && y.is_finite() {
-                r.long.apply(x, &mut vp, &mut wp, &mut ground_delta);
-                r.lat.apply(y, &mut vp, &mut wp, &mut ground_delta);
+                r.long.apply(x, &mut vp, &mut wp);
+                r.lat.apply(y, &mut vp, &mut wp);
+                if n_ground > 0 {
+                    couplings[i][0].apply(x, &mut ground_delta);
+                    couplings[i][1].apply(y, &mut ground_delta);
+                }
                 apply_spin(&mut spins, &wm, true, i, -r.radius * x);
                 r.long_imp = x;
                 r.lat_imp = y;
@@ -2043,23 +2071,36 @@ pub fn step(
             .drivetrain
             .clutch_row(spec, &plan, h)
             .map(|(engine, cap)| ClutchRow::new(spec, &plan, &wm, engine, cap));
-        let iterations = solve_stage(
-            spec,
-            &mut rows,
-            &mut clutch,
-            &wm,
-            &mut spins,
-            &mut vp,
-            &mut wp,
-            &mut ground_delta,
-        );
+        let iterations = if n_ground > 0 {
+            solve_stage::<true>(
+                spec,
+                &mut rows,
+                &mut clutch,
+                &wm,
+                &mut spins,
+                &mut vp,
+                &mut wp,
+                (&couplings, &mut ground_delta),
+            )
+        } else {
+            solve_stage::<false>(
+                spec,
+                &mut rows,
+                &mut clutch,
+                &wm,
+                &mut spins,
+                &mut vp,
+                &mut wp,
+                (&couplings, &mut ground_delta),
+            )
+        };
         // The ground bodies move as the tyre impulses pushed them (the host applies the
         // impulses after the step; the next substep's rows start from the moved ground).
         if n_ground > 0 {
-            for fr in frames.iter_mut() {
-                if let Some((slot, _, _)) = fr.ground_dyn {
-                    let d = &ground_delta[slot];
-                    fr.ground_v += d.v + d.w.cross(fr.ground_r);
+            for (fr, g) in frames.iter_mut().zip(dyn_grounds.iter()) {
+                if let Some(g) = g {
+                    let d = &ground_delta[g.slot];
+                    fr.ground_v += d.v + d.w.cross(g.r);
                     fr.ground_w += d.w;
                 }
             }
@@ -2299,7 +2340,10 @@ fn wheel_frames(
     input: &DriverInput,
     sensed: &Sensed,
     faults: &mut Faults,
-) -> [WheelFrame; 4] {
+) -> ([WheelFrame; 4], [Option<DynGround>; 4], usize) {
+    let mut dyn_grounds = [None; 4];
+    let mut keys = [0u64; 4];
+    let mut n_ground = 0usize;
     let steer_f = axle_steer(spec, Axle::Front, input.steer);
     let steer_r = axle_steer(spec, Axle::Rear, input.steer);
     let steer = [steer_f[0], steer_f[1], steer_r[0], steer_r[1]];
@@ -2385,16 +2429,29 @@ fn wheel_frames(
             if fine {
                 f.ground_key = Some(g.key);
                 f.ground_w = gw;
-                f.ground_r = r;
                 if g.inv_mass > 0.0 || ii != Mat3A::ZERO {
-                    f.ground_dyn = Some((NO_GROUND, g.inv_mass.min(1.0e3), ii));
+                    // One slot per body: wheels on the same one share its response.
+                    let slot = match keys[..n_ground].iter().position(|&k| k == g.key) {
+                        Some(slot) => slot,
+                        None => {
+                            keys[n_ground] = g.key;
+                            n_ground += 1;
+                            n_ground - 1
+                        }
+                    };
+                    dyn_grounds[i] = Some(DynGround {
+                        slot,
+                        inv_m: g.inv_mass.min(1.0e3),
+                        inv_i: ii,
+                        r,
+                    });
                 }
             } else {
                 faults.contact = true;
             }
         }
     }
-    frames
+    (frames, dyn_grounds, n_ground)
 }
 
 /// Traction control, throttle side: while its brakes hold a driven wheel at the target slip
