@@ -56,8 +56,8 @@ use bevy_rapier3d::prelude::{
 };
 use gripline::{Car, Corner, DriverInput, Sensed, StepOutput, Telemetry, ValidCarSpec};
 use gripline_rapier::{
-    apply_output, chassis_boxes, hold_jointed_grounds, sense_wheels, CarOptions, QueryCache,
-    WheelHits,
+    apply_output, chassis_boxes, hold_jointed_grounds, sense_wheels, CarOptions, GroundForces,
+    QueryCache, WheelHits,
 };
 
 pub use gripline;
@@ -126,6 +126,7 @@ impl Plugin for GriplinePlugin {
                 ),
             )
             .add_systems(Update, reload_cars)
+            .add_observer(release_ground_forces)
             .add_systems(
                 PostUpdate,
                 update_wheel_visuals.before(TransformSystems::Propagate),
@@ -248,6 +249,7 @@ pub struct GriplineCarState {
     sensed: Option<Sensed>,
     last: StepOutput,
     cache: QueryCache,
+    ground_forces: GroundForces,
     collider: Entity,
 }
 
@@ -397,6 +399,7 @@ fn build_cars(
                 sensed: None,
                 last: StepOutput::default(),
                 cache: QueryCache::default(),
+                ground_forces: GroundForces::default(),
                 collider,
             },
         ));
@@ -470,8 +473,8 @@ fn step(mut cars: Query<(&mut GriplineCarState, &CarInput, &mut CarTelemetry)>, 
 /// bevy_rapier wrote into the body only when it changed, and which gripline's reset would
 /// otherwise erase), reactions onto dynamic ground.
 fn apply(
-    cars: Query<(
-        &GriplineCarState,
+    mut cars: Query<(
+        &mut GriplineCarState,
         &RapierRigidBodyHandle,
         Option<&ExternalForce>,
     )>,
@@ -484,8 +487,17 @@ fn apply(
     let dt = time.delta_secs();
     let colliders = &ctx.colliders.colliders;
     let bodies = &mut ctx.rigidbody_set.bodies;
-    for (car, handle, user) in &cars {
-        apply_output(&car.last, handle.0, &car.hits, bodies, colliders, dt);
+    for (mut car, handle, user) in &mut cars {
+        let car = &mut *car;
+        apply_output(
+            &car.last,
+            handle.0,
+            &car.hits,
+            bodies,
+            colliders,
+            dt,
+            &mut car.ground_forces,
+        );
         if let (Some(f), Some(rb)) = (user, bodies.get_mut(handle.0)) {
             if f.force != Vec3::ZERO {
                 rb.add_force(f.force, true);
@@ -495,6 +507,19 @@ fn apply(
             }
         }
     }
+}
+
+/// A car going away (despawned, or its runtime removed) takes back the forces its last step
+/// left on the dynamic bodies under its wheels.
+fn release_ground_forces(
+    removed: On<Remove, GriplineCarState>,
+    mut cars: Query<&mut GriplineCarState>,
+    mut ctx: WriteRapierContext,
+) {
+    let (Ok(mut car), Ok(mut ctx)) = (cars.get_mut(removed.entity), ctx.single_mut()) else {
+        return;
+    };
+    car.ground_forces.release(&mut ctx.rigidbody_set.bodies);
 }
 
 /// Re-applies an edited car file to the cars built from it: spec, mass and collider.

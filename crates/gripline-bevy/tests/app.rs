@@ -367,3 +367,52 @@ fn a_users_external_impulse_adds_to_the_cars_own_forces() {
     );
     assert_eq!(tel.grounded_wheels, 4);
 }
+
+#[test]
+fn a_car_on_a_dynamic_deck_pushes_it_and_takes_its_push_back_when_despawned() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut app = app(&workspace());
+    // A 300 kg deck lying on the ground, the car set down on it.
+    let deck = app
+        .world_mut()
+        .spawn((
+            RigidBody::Dynamic,
+            Collider::cuboid(2.0, 0.05, 4.0),
+            ColliderMassProperties::Mass(300.0),
+            Friction::coefficient(1.0),
+            Transform::from_xyz(0.0, 0.05, 0.0),
+        ))
+        .id();
+    let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
+    app.world_mut()
+        .get_mut::<Transform>(car)
+        .unwrap()
+        .translation
+        .y = 0.1;
+    run(&mut app, 120);
+    let user_force = |app: &mut App| {
+        let handle = app.world().get::<RapierRigidBodyHandle>(deck).unwrap().0;
+        let mut q = app
+            .world_mut()
+            .query::<&bevy_rapier3d::plugin::context::RapierRigidBodySet>();
+        let set = q.single(app.world()).unwrap();
+        set.bodies.get(handle).unwrap().user_force()
+    };
+    let on = user_force(&mut app);
+    let tel = app.world().get::<CarTelemetry>(car).unwrap().0;
+    assert_eq!(tel.grounded_wheels, 4, "the car stands on the deck");
+    // The car's weight on the deck, as a force Rapier spreads over its substeps.
+    let weight = 1761.0 * 9.81;
+    assert!(
+        (-on.y - weight).abs() < 0.05 * weight,
+        "the deck carries {} N of a {weight} N car",
+        -on.y
+    );
+    app.world_mut().entity_mut(car).despawn();
+    run(&mut app, 2);
+    let off = user_force(&mut app);
+    assert!(
+        off.length() < 1.0,
+        "the deck keeps {off} N of a car that is gone"
+    );
+}

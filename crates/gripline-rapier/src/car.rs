@@ -137,6 +137,30 @@ impl QueryCache {
     }
 }
 
+/// What a car's apply added to the dynamic bodies under its wheels at the last step, as
+/// forces: each apply takes them back before adding the new ones, since Rapier keeps a body's
+/// forces until they are reset (and gripline must not reset forces it did not add). Forces,
+/// not impulses, so Rapier spreads them over its substeps as it does the chassis': an impulse
+/// of a car's landing load (57 kN for 1/30 s) on a light plank's end drove it into the ground,
+/// and Rapier's correction threw it back up at the car, which then rocked on a seesaw forever.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GroundForces {
+    added: [Option<(RigidBodyHandle, Vec3, Vec3)>; 4],
+}
+
+impl GroundForces {
+    /// Takes back what was added (call when the car is removed, so the ground bodies under it
+    /// do not keep its last push).
+    pub fn release(&mut self, bodies: &mut RigidBodySet) {
+        for (handle, force, torque) in self.added.iter_mut().filter_map(Option::take) {
+            if let Some(ground) = bodies.get_mut(handle) {
+                ground.add_force(-force, false);
+                ground.add_torque(-torque, false);
+            }
+        }
+    }
+}
+
 /// What a wheel cast hit, kept for applying reactions.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WheelHit {
@@ -182,6 +206,7 @@ pub struct RapierCar {
     input: DriverInput,
     last: StepOutput,
     cache: QueryCache,
+    ground_forces: GroundForces,
 }
 
 /// Half extents and centre (body frame) of the box that bounds the chassis collider: the body
@@ -296,6 +321,7 @@ impl RapierCar {
             input: DriverInput::default(),
             last: StepOutput::default(),
             cache: QueryCache::default(),
+            ground_forces: GroundForces::default(),
         }
     }
 
@@ -386,8 +412,16 @@ impl RapierCar {
     }
 
     /// Step 3, apply: see [`apply_output`].
-    pub fn apply(&self, bodies: &mut RigidBodySet, colliders: &ColliderSet, dt: f32) {
-        apply_output(&self.last, self.body, &self.hits, bodies, colliders, dt);
+    pub fn apply(&mut self, bodies: &mut RigidBodySet, colliders: &ColliderSet, dt: f32) {
+        apply_output(
+            &self.last,
+            self.body,
+            &self.hits,
+            bodies,
+            colliders,
+            dt,
+            &mut self.ground_forces,
+        );
     }
 
     /// Sense, step and apply in one call, before the world's own step.
@@ -894,7 +928,8 @@ fn exact_normal(co: &Collider, point: Vec3, normal: Vec3) -> Vec3 {
 
 /// Step 3 of the contract: the step's forces onto the chassis `body` as Rapier forces for the
 /// coming world step (gravity stays Rapier's; the chassis' user forces are replaced each step),
-/// and their reactions as impulses on dynamic bodies under the wheels.
+/// and their reactions as forces on dynamic bodies under the wheels (last step's taken back
+/// first: see [`GroundForces`], one per car, kept between calls).
 pub fn apply_output(
     out: &StepOutput,
     body: RigidBodyHandle,
@@ -902,10 +937,12 @@ pub fn apply_output(
     bodies: &mut RigidBodySet,
     colliders: &ColliderSet,
     dt: f32,
+    ground_forces: &mut GroundForces,
 ) {
     if !(dt > 0.0 && dt.is_finite()) {
         return;
     }
+    ground_forces.release(bodies);
     if let Some(rb) = bodies.get_mut(body) {
         // As forces, not impulses: Rapier then integrates them over its substeps exactly as
         // it integrates gravity, so the velocity the core predicted is the one Rapier ends
@@ -940,12 +977,16 @@ pub fn apply_output(
             continue;
         };
         if let Some(ground) = bodies.get_mut(parent) {
-            if ground.is_dynamic() {
+            let r = &out.ground_reactions[i];
+            if ground.is_dynamic() && r.force_world != Vec3::ZERO {
                 // What the contact takes from the ground (the tyre's load and friction), at
                 // the contact: not the body's suspension force, which carries the wheel's
                 // inertia and none of the car's internal weight-transfer couple.
-                let r = &out.ground_reactions[i];
-                ground.apply_impulse_at_point(-r.force_world * dt, r.point_world, true);
+                let force = -r.force_world;
+                let torque = (r.point_world - ground.mass_properties().world_com).cross(force);
+                ground.add_force(force, true);
+                ground.add_torque(torque, true);
+                ground_forces.added[i] = Some((parent, force, torque));
             }
         }
     }

@@ -235,7 +235,7 @@ impl World {
     /// Every car's forces onto its body (after all cars have sensed and stepped).
     fn apply_all(&mut self, dt: f32) {
         let w = &mut self.physics;
-        for car in &self.cars {
+        for car in &mut self.cars {
             car.apply(&mut w.bodies, &w.colliders, dt);
         }
     }

@@ -274,8 +274,9 @@ fn a_parked_car_nudged_a_few_centimetres_stays_there_instead_of_springing_back()
 /// oscillation). Returns the worst creep speed. From poses, not Rapier's stored velocities (a
 /// light body pressed onto its supports stores an unconverged solver velocity; see
 /// `sense_wheels`). Per second, because Rapier alone keeps a hinged deck resting on a foot
-/// wobbling at 12 Hz by ±0.04 mm at 1/60 s (0.0016 rad/s with nothing on it): step to step
-/// that reads up to 3.4 mm/s of the car against the deck, though neither goes anywhere.
+/// wobbling at 1/60 and 1/240 s (0.0016 rad/s with nothing on it, 0.035 rad/s under a steady
+/// 17 kN force, measured): step to step that reads up to 25 mm/s of the car against the deck
+/// (a wobble of a few tenths of a millimetre), though neither goes anywhere.
 fn parks_on(w: &mut World, id: CarId, ground: RigidBodyHandle, dt: f32, what: &str) -> f32 {
     w.set_input(id, handbrake());
     for _ in 0..(10.0 / dt) as usize {
@@ -440,9 +441,6 @@ fn seesaw_world() -> (World, RigidBodyHandle) {
 fn a_car_driven_over_a_100_kg_seesaw_tips_it_and_parks_on_it_without_jitter() {
     for (name, spec) in cars() {
         for dt in STEPS {
-            if name.starts_with("mustang") && dt > 0.02 {
-                continue; // the known failure below
-            }
             drive_over_seesaw(&name, &spec, dt);
         }
     }
@@ -468,19 +466,6 @@ fn a_car_set_down_on_a_seesaw_tips_it_and_parks_on_it_without_jitter() {
             );
         }
     }
-}
-
-/// Known failure: the Mustang at 1/30 s. Its front wheels reach the plank's far end (3.3 m from
-/// the pivot: 52 kg of the plank's inertia there) as it slams onto the ground; against a
-/// 190 kN/m tyre that is ω·dt ≈ 2 at 1/30 s, the edge of what a load computed at the step's
-/// start and applied as an impulse can hold: the front lands at 57–70 kN on full bump, presses
-/// the plank's end into the ground, Rapier's correction throws it back up and the car rocks
-/// (0.3 rad of pitch, every 2 s, not dying out). The other cars, and the Mustang at 1/60 and
-/// 1/240 s, park. See the issue 12 note.
-#[test]
-#[ignore = "known: the Mustang rocks on the seesaw at 1/30 s (explicit load on a light plank end; issue 12 note)"]
-fn a_mustang_driven_over_a_100_kg_seesaw_parks_on_it_at_1_30_s() {
-    drive_over_seesaw("mustang-gt-2015.toml", &car("mustang-gt-2015"), 1.0 / 30.0);
 }
 
 fn drive_over_seesaw(name: &str, spec: &gripline::ValidCarSpec, dt: f32) {
