@@ -173,6 +173,28 @@ fn cruise(w: &mut World, id: CarId, speed: f32) {
     );
 }
 
+/// Drives `id` toward −Z at `speed` until its centre of gravity passes `z`, then brakes for 1 s
+/// (within 40 s, or the test fails naming `what`).
+fn drive_to(w: &mut World, id: CarId, speed: f32, z: f32, dt: f32, what: &str) {
+    let mut t = 0.0;
+    while w.body(id).translation().z > z {
+        cruise(w, id, speed);
+        w.step(dt);
+        t += dt;
+        assert!(t < 40.0, "dt {dt}: never got {what}");
+    }
+    w.set_input(
+        id,
+        DriverInput {
+            brake: 1.0,
+            ..Default::default()
+        },
+    );
+    for _ in 0..(1.0 / dt) as usize {
+        w.step(dt);
+    }
+}
+
 #[test]
 fn a_parked_car_pushed_a_metre_by_another_car_stays_where_it_was_pushed() {
     let spec = car("mustang-gt-2015");
@@ -379,23 +401,7 @@ fn trailer(dt: f32) {
             CarOptions::default(),
         );
         // Up the ramp at walking pace, stop with the centre of gravity over the deck's middle.
-        let mut t = 0.0;
-        while w.body(id).translation().z > 0.3 {
-            cruise(&mut w, id, 2.0);
-            w.step(dt);
-            t += dt;
-            assert!(t < 30.0, "dt {dt}: never got onto the trailer");
-        }
-        w.set_input(
-            id,
-            DriverInput {
-                brake: 1.0,
-                ..Default::default()
-            },
-        );
-        for _ in 0..(1.0 / dt) as usize {
-            w.step(dt);
-        }
+        drive_to(&mut w, id, 2.0, 0.3, dt, "onto the trailer");
         let on_deck = w.car(id).telemetry().wheels.iter().all(|wh| wh.grounded);
         let z = w.body(id).translation().z;
         assert!(
@@ -481,23 +487,7 @@ fn drive_over_seesaw(name: &str, spec: &gripline::ValidCarSpec, dt: f32) {
             let tilt = |w: &World| (w.physics.bodies[plank].rotation() * Vec3::Z).y;
             assert!(tilt(&w) < -0.1, "the seesaw starts tipped toward the car");
             // Up the plank at walking pace and past the pivot: it tips the other way.
-            let mut t = 0.0;
-            while w.body(id).translation().z > -1.5 {
-                cruise(&mut w, id, 1.5);
-                w.step(dt);
-                t += dt;
-                assert!(t < 40.0, "{name} dt {dt}: never got over the pivot");
-            }
-            w.set_input(
-                id,
-                DriverInput {
-                    brake: 1.0,
-                    ..Default::default()
-                },
-            );
-            for _ in 0..(1.0 / dt) as usize {
-                w.step(dt);
-            }
+            drive_to(&mut w, id, 1.5, -1.5, dt, &format!("{name} over the pivot"));
             assert!(
                 tilt(&w) > 0.1,
                 "{name} dt {dt}: the seesaw did not tip under the car ({})",

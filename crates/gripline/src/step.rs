@@ -2071,29 +2071,22 @@ pub fn step(
             .drivetrain
             .clutch_row(spec, &plan, h)
             .map(|(engine, cap)| ClutchRow::new(spec, &plan, &wm, engine, cap));
-        let iterations = if n_ground > 0 {
-            solve_stage::<true>(
-                spec,
-                &mut rows,
-                &mut clutch,
-                &wm,
-                &mut spins,
-                &mut vp,
-                &mut wp,
-                (&couplings, &mut ground_delta),
-            )
+        // Compiled with and without the coupling to dynamic ground: static ground pays nothing.
+        let solve = if n_ground > 0 {
+            solve_stage::<true>
         } else {
-            solve_stage::<false>(
-                spec,
-                &mut rows,
-                &mut clutch,
-                &wm,
-                &mut spins,
-                &mut vp,
-                &mut wp,
-                (&couplings, &mut ground_delta),
-            )
+            solve_stage::<false>
         };
+        let iterations = solve(
+            spec,
+            &mut rows,
+            &mut clutch,
+            &wm,
+            &mut spins,
+            &mut vp,
+            &mut wp,
+            (&couplings, &mut ground_delta),
+        );
         // The ground bodies move as the tyre impulses pushed them (the host applies the
         // impulses after the step; the next substep's rows start from the moved ground).
         if n_ground > 0 {
