@@ -2071,22 +2071,27 @@ pub fn step(
             .drivetrain
             .clutch_row(spec, &plan, h)
             .map(|(engine, cap)| ClutchRow::new(spec, &plan, &wm, engine, cap));
-        // Compiled with and without the coupling to dynamic ground: static ground pays nothing.
-        let solve = if n_ground > 0 {
-            solve_stage::<true>
+        // Compiled with and without the coupling to dynamic ground: static ground pays nothing
+        // (a function pointer to either ran slower in criterion: 1.52 against 1.36 µs cruising).
+        macro_rules! solve {
+            ($ground:literal) => {
+                solve_stage::<$ground>(
+                    spec,
+                    &mut rows,
+                    &mut clutch,
+                    &wm,
+                    &mut spins,
+                    &mut vp,
+                    &mut wp,
+                    (&couplings, &mut ground_delta),
+                )
+            };
+        }
+        let iterations = if n_ground > 0 {
+            solve!(true)
         } else {
-            solve_stage::<false>
+            solve!(false)
         };
-        let iterations = solve(
-            spec,
-            &mut rows,
-            &mut clutch,
-            &wm,
-            &mut spins,
-            &mut vp,
-            &mut wp,
-            (&couplings, &mut ground_delta),
-        );
         // The ground bodies move as the tyre impulses pushed them (the host applies the
         // impulses after the step; the next substep's rows start from the moved ground).
         if n_ground > 0 {
