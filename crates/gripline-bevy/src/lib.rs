@@ -16,7 +16,10 @@
 //! path and reason) and sends a [`CarLoadFailed`] message; the car is built once the file loads.
 //! Editing a loaded car file re-applies it to the running car, its mass and its collider (with
 //! Bevy's `file_watcher` feature). A user's `ExternalForce` and `ExternalImpulse` on a car's body
-//! add to gripline's forces.
+//! add to gripline's forces. Every step's events (gear changes, lock-ups, slides, landings,
+//! assists: [`gripline::events`]) arrive as [`CarEventMessage`]s with the car's entity, and the
+//! per-wheel slide speed, slip power and load for sound and effects are in [`CarTelemetry`]
+//! (`examples/events.rs` wires them to sound).
 //!
 //! ```no_run
 //! use bevy::prelude::*;
@@ -105,6 +108,7 @@ impl Plugin for GriplinePlugin {
         app.init_asset::<CarAsset>()
             .register_asset_loader(CarFileLoader)
             .add_message::<CarLoadFailed>()
+            .add_message::<CarEventMessage>()
             .configure_sets(
                 self.schedule,
                 (
@@ -282,6 +286,16 @@ impl GriplineCarState {
     }
 }
 
+/// One of a car's events (a gear change, a lock-up, a slide, a landing...; see
+/// [`gripline::events`]), sent in [`GriplineSet::Step`] for every event of every step.
+#[derive(Message, Debug, Clone, Copy, PartialEq)]
+pub struct CarEventMessage {
+    /// The car's entity.
+    pub entity: Entity,
+    /// What happened.
+    pub event: gripline::events::CarEvent,
+}
+
 /// On a car whose car file failed to load: the file, the field path and the reason. The
 /// entity stays; the car is built (and this removed) once the file loads, e.g. after a fix
 /// with Bevy's file watcher on.
@@ -456,9 +470,13 @@ fn sense(
 }
 
 /// [`GriplineSet::Step`]: the core step.
-fn step(mut cars: Query<(&mut GriplineCarState, &CarInput, &mut CarTelemetry)>, time: Res<Time>) {
+fn step(
+    mut cars: Query<(Entity, &mut GriplineCarState, &CarInput, &mut CarTelemetry)>,
+    time: Res<Time>,
+    mut events: MessageWriter<CarEventMessage>,
+) {
     let dt = time.delta_secs();
-    for (mut car, input, mut telemetry) in &mut cars {
+    for (entity, mut car, input, mut telemetry) in &mut cars {
         let car = &mut *car;
         let Some(sensed) = car.sensed.take() else {
             continue;
@@ -466,6 +484,12 @@ fn step(mut cars: Query<(&mut GriplineCarState, &CarInput, &mut CarTelemetry)>, 
         car.cache.set_step(dt);
         car.last = car.core.step(&input.0, &sensed, dt);
         telemetry.0 = car.last.telemetry;
+        events.write_batch(
+            car.last
+                .events
+                .iter()
+                .map(|&event| CarEventMessage { entity, event }),
+        );
     }
 }
 

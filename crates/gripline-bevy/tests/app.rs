@@ -416,3 +416,44 @@ fn a_car_on_a_dynamic_deck_pushes_it_and_takes_its_push_back_when_despawned() {
         "the deck keeps {off} N of a car that is gone"
     );
 }
+
+/// Collects the plugin's car event messages.
+#[derive(Resource, Default)]
+struct CarEvents(Vec<gripline_bevy::CarEventMessage>);
+
+fn collect_events(mut r: MessageReader<gripline_bevy::CarEventMessage>, mut f: ResMut<CarEvents>) {
+    f.0.extend(r.read().copied());
+}
+
+#[test]
+fn a_cars_events_arrive_as_messages_with_its_entity() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut app = app(&workspace());
+    app.init_resource::<CarEvents>()
+        .add_systems(FixedPostUpdate, collect_events);
+    let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
+    run(&mut app, 60);
+    app.world_mut().get_mut::<CarInput>(car).unwrap().0 = DriverInput {
+        throttle: 1.0,
+        ..Default::default()
+    };
+    run(&mut app, 300);
+    let events = &app.world().resource::<CarEvents>().0;
+    let shifts: Vec<_> = events
+        .iter()
+        .filter_map(|m| match m.event {
+            gripline::events::CarEvent::GearChanged { from, to } => Some((m.entity, from, to)),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        shifts.contains(&(car, gripline::Gear::Forward(1), gripline::Gear::Forward(2))),
+        "no 1→2 shift message for the car in 5 s at full throttle: {events:?}"
+    );
+    // The per-wheel values for sound and effects are in the telemetry component.
+    let tel = app.world().get::<CarTelemetry>(car).unwrap().0;
+    assert!(tel
+        .wheels
+        .iter()
+        .all(|w| w.load_n > 0.0 && w.slide_speed_m_s.is_finite()));
+}

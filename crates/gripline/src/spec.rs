@@ -479,8 +479,16 @@ pub struct EngineSpec {
     /// linearly with speed: engine braking. 0 turns it off (as in the paper).
     #[serde(default)]
     pub engine_brake_torque_nm: f32,
+    /// Number of cylinders (1–16) of a four-stroke engine: its firing frequency is
+    /// rpm/60 × cylinders/2, what an engine sound is pitched at ([`crate::sound`]). Not used by
+    /// the physics.
+    #[serde(default = "default_cylinders")]
+    pub cylinders: u32,
 }
 
+fn default_cylinders() -> u32 {
+    4
+}
 fn default_engine_inertia() -> f32 {
     0.2
 }
@@ -509,6 +517,7 @@ impl Default for EngineSpec {
             clutch_torque_nm: None,
             anti_stall: true,
             engine_brake_torque_nm: 30.0,
+            cylinders: default_cylinders(),
         }
     }
 }

@@ -49,6 +49,7 @@
 use glam::{Mat3A, Quat, Vec3, Vec3A};
 
 use crate::drivetrain::{DrivePlan, DrivetrainState, Gear};
+use crate::events::{CarReading, EventState, Events, WheelReading};
 use crate::fastmath::{atan, exp, sin_cos, wrap_angle};
 use crate::forces::rolling_resistance_coefficient;
 use crate::frame::{Axle, Corner, FORWARD, RIGHT, UP};
@@ -211,6 +212,8 @@ pub struct CarState {
     /// something outside the car pushed it (a collision, the host's own force): the car lets
     /// go of its anchor and re-parks where the push leaves it.
     pub handed_off: Option<(Vec3, Vec3)>,
+    /// What the event stream remembers between steps (its hysteresis).
+    pub events: EventState,
 }
 
 /// Non-finite or out-of-contract values the step met and neutralised.
@@ -271,6 +274,12 @@ pub struct WheelTelemetry {
     pub abs_active: bool,
     /// Stability control braked this wheel this step.
     pub esc_active: bool,
+    /// How fast the contact patch slips over the road (m/s): along the wheel v − ω·r, across
+    /// it the sideways speed. What a squeal's loudness and a skid mark follow.
+    pub slide_speed_m_s: f32,
+    /// Power the slip dissipates in the tyre (W): |F · v_slip|. What smoke and a skid mark's
+    /// darkness follow.
+    pub slip_power_w: f32,
 }
 
 /// What a step reports.
@@ -413,6 +422,9 @@ pub struct StepOutput {
     /// along the ground normal plus its friction force, at the contact point (N). A host pushes
     /// the opposite onto a dynamic ground body; zero for a wheel off the ground.
     pub ground_reactions: [ForceAtPoint; 4],
+    /// What happened in the step (gear changes, lock-ups, slides, landings...): see
+    /// [`crate::events`].
+    pub events: Events,
     /// Linear velocity after the step, gravity included (m/s): the paper's hand-off.
     pub linear_velocity_world: Vec3,
     /// Angular velocity after the step (rad/s): the paper's hand-off.
@@ -1868,6 +1880,19 @@ pub fn step(
     // How far each wheel's ground has moved along its cast within the step (m).
     let mut ground_offset = [0.0f32; 4];
     let mut wheel_tel = [WheelTelemetry::default(); 4];
+    // For the event stream: how fast each grounded wheel closed on its ground at the step's
+    // start, and each suspension's rate then (a bump stop stops it within the step).
+    let mut readings = [WheelReading::default(); 4];
+    let mut rate_in = [0.0f32; 4];
+    for i in 0..4 {
+        let fr = &frames[i];
+        rate_in[i] = state.wheels[i].compression_rate;
+        if fr.grounded {
+            let v_hp = Vec3A::from(ch.linear_velocity_world)
+                + Vec3A::from(ch.angular_velocity_world).cross(fr.r_hp);
+            readings[i].approach_speed = -(v_hp - fr.ground_v).dot(fr.normal);
+        }
+    }
     let mut grounded_count = 0u8;
     let mut accel_body = Vec3A::ZERO;
     let mut transfer = (0.0, [0.0; 2]);
@@ -2142,6 +2167,9 @@ pub fn step(
                 t.lateral_force_n = 0.0;
                 t.sliding = false;
                 t.grip_used = 0.0;
+                t.slide_speed_m_s = 0.0;
+                t.slip_power_w = 0.0;
+                readings[i].combined_slip = 0.0;
                 t.locked = false;
                 continue;
             }
@@ -2161,6 +2189,12 @@ pub fn step(
             let vc = vp + wp.cross(fr.r_app) - fr.ground_v;
             let v_long = fr.fwd.dot(vc);
             t.locked = ws.spin.abs() < 0.05 && v_long.abs() > 0.5;
+            let (slip_long, slip_lat) = (v_long - ws.spin * r.radius, fr.left.dot(vc));
+            t.slide_speed_m_s = (slip_long * slip_long + slip_lat * slip_lat).sqrt();
+            t.slip_power_w =
+                (t.longitudinal_force_n * slip_long + t.lateral_force_n * slip_lat).abs();
+            readings[i].combined_slip = r.combined_slip;
+            readings[i].ground_speed = v_long;
             // The slips the forces belong to: at the end of the substep.
             let (kappa, tan_a) = slips(
                 v_long,
@@ -2291,6 +2325,33 @@ pub fn step(
         wheel_tel[i].abs_active = abs_hits[i];
         wheel_tel[i].esc_active = esc_hits[i];
     }
+    let mut reading = CarReading {
+        gear: state.drivetrain.gear,
+        limiter: state.drivetrain.limiter_cut,
+        assists: [
+            abs_hits.iter().any(|&a| a),
+            tcs_hit,
+            esc_hits.iter().any(|&a| a),
+        ],
+        wheels: readings,
+    };
+    for i in 0..4 {
+        let a = &spec.axles[i / 2];
+        let (t, ws, r) = (&wheel_tel[i], &state.wheels[i], &mut reading.wheels[i]);
+        r.grounded = t.grounded;
+        r.rim_speed = ws.spin * a.radius;
+        r.slip_ratio = t.slip_ratio;
+        r.slide_speed = t.slide_speed_m_s;
+        r.compression = ws.compression;
+        r.compression_rate = rate_in[i].max(ws.compression_rate);
+        r.bump_at = a.bump_travel
+            - if a.bump_rubber > 0.0 {
+                a.bump_rubber
+            } else {
+                0.01
+            };
+    }
+    out.events = state.events.detect(&reading, dt);
     let t = &mut out.telemetry;
     t.speed_m_s = v.dot(body.fwd);
     let ds = &state.drivetrain;
@@ -2314,7 +2375,8 @@ pub fn step(
 }
 
 fn state_is_finite(s: &CarState) -> bool {
-    s.drivetrain.engine_speed.is_finite()
+    s.events.is_finite()
+        && s.drivetrain.engine_speed.is_finite()
         && s.drivetrain.tcs_factor.is_finite()
         && s.wheels.iter().all(|w| {
             (w.spin

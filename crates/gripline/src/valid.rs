@@ -191,6 +191,7 @@ pub(crate) struct EngineModel {
     pub anti_stall: bool,
     /// Highest torque of the curve (N·m).
     pub peak_torque: f32,
+    pub cylinders: u32,
 }
 
 /// Derived gearbox values; speeds in rad/s.
@@ -823,6 +824,12 @@ fn engine_model(s: &CarSpec) -> Result<EngineModel, SpecError> {
     };
     let brake = non_negative("engine.engine_brake_torque_nm", e.engine_brake_torque_nm)?;
     let inertia = in_range("engine.inertia_kg_m2", e.inertia_kg_m2, 0.01, 10.0)?;
+    if !(1..=16).contains(&e.cylinders) {
+        return Err(SpecError::new(
+            "engine.cylinders",
+            format!("{} is not an engine's: give 1 to 16 cylinders", e.cylinders),
+        ));
+    }
     let peak_torque = e.torque_curve.iter().map(|p| p[1]).fold(0.0f32, f32::max);
     let clutch_torque =
         opt_positive("engine.clutch_torque_nm", e.clutch_torque_nm)?.unwrap_or(1.5 * peak_torque);
@@ -838,6 +845,7 @@ fn engine_model(s: &CarSpec) -> Result<EngineModel, SpecError> {
         clutch_torque,
         anti_stall: e.anti_stall,
         peak_torque,
+        cylinders: e.cylinders,
     })
 }
 
@@ -1222,6 +1230,10 @@ impl ValidCarSpec {
     /// Rev limiter speed (rad/s).
     pub fn redline(&self) -> f32 {
         self.engine.redline
+    }
+    /// Number of cylinders (for an engine sound).
+    pub fn cylinders(&self) -> u32 {
+        self.engine.cylinders
     }
     /// Idle speed (rad/s).
     pub fn idle(&self) -> f32 {
