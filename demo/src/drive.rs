@@ -42,6 +42,10 @@ pub struct Driver {
     auto_t: f32,
     /// Reverse engaged by holding brake at a standstill.
     reverse: bool,
+    /// When the scripted handbrake turn turned in (s since the autodrive began).
+    turn_at: Option<f32>,
+    /// The script's handbrake.
+    auto_handbrake: bool,
     /// Analog pedals and steering from a gamepad (throttle, brake, steer left, handbrake).
     pad: Option<(f32, f32, f32, bool)>,
     /// The player switched the car's assists (ABS, TCS, ESC) off with X.
@@ -87,7 +91,7 @@ fn spawn_first_car(
     driver.car_index = files.iter().position(|f| *f == path).unwrap_or(0);
     driver.car_path = path.clone();
     // The headless lap start begins on the road before its first bend; a player starts on the test area.
-    let at = if args.autodrive {
+    let at = if args.autodrive == Some(crate::Autodrive::Road) {
         let i = road
             .points
             .iter()
@@ -134,6 +138,19 @@ fn keys(
     }
 }
 
+/// The scripted handbrake turn on the test area: (throttle, brake, steer, handbrake). Up to
+/// 50 km/h straight, then full left lock with the handbrake (clutch in) for 1.5 s, then brake.
+fn handbrake_script(t: f32, speed: f32, turn_at: &mut Option<f32>) -> (f32, f32, f32, bool) {
+    if turn_at.is_none() && speed > 50.0 / 3.6 {
+        *turn_at = Some(t);
+    }
+    match *turn_at {
+        None => (1.0, 0.0, 0.0, false),
+        Some(t0) if t < t0 + 1.5 => (0.0, 0.0, 1.0, true),
+        Some(_) => (0.0, 1.0, 0.0, false),
+    }
+}
+
 /// The scripted lap start's pedals: full throttle, a lift for the first bend, a brake.
 fn autodrive_pedals(t: f32) -> (f32, f32) {
     if t < 2.0 {
@@ -176,36 +193,44 @@ fn drive(
         return;
     };
     let speed = tel.0.speed_m_s;
-    let (throttle_key, brake_key, steer_target) = if args.autodrive {
-        driver.auto_t += dt;
-        let (t, b) = autodrive_pedals(driver.auto_t);
-        let steer = match (&road, car.map(|c| c.core())) {
-            (Some(road), Some(core)) => {
-                let s = core.spec();
-                let max = s
-                    .spec()
-                    .axles
-                    .front
-                    .max_steer_deg
-                    .unwrap_or(35.0)
-                    .to_radians();
-                pursue_road(road, at, s.wheelbase(), max)
+    driver.auto_handbrake = false;
+    let (throttle_key, brake_key, steer_target) =
+        if args.autodrive == Some(crate::Autodrive::Handbrake) {
+            driver.auto_t += dt;
+            let t = driver.auto_t;
+            let (th, b, st, hb) = handbrake_script(t, speed, &mut driver.turn_at);
+            driver.auto_handbrake = hb;
+            (th, b, st)
+        } else if args.autodrive.is_some() {
+            driver.auto_t += dt;
+            let (t, b) = autodrive_pedals(driver.auto_t);
+            let steer = match (&road, car.map(|c| c.core())) {
+                (Some(road), Some(core)) => {
+                    let s = core.spec();
+                    let max = s
+                        .spec()
+                        .axles
+                        .front
+                        .max_steer_deg
+                        .unwrap_or(35.0)
+                        .to_radians();
+                    pursue_road(road, at, s.wheelbase(), max)
+                }
+                _ => 0.0,
+            };
+            (t, b, steer)
+        } else {
+            let k = driver.keys;
+            let steer = (k.left as i32 - k.right as i32) as f32;
+            let (t, b, s) = (k.up as u8 as f32, k.down as u8 as f32, steer);
+            match driver.pad {
+                // The stronger of pad and keys wins, so either works at any time.
+                Some((pt, pb, ps, _)) => (t.max(pt), b.max(pb), if s != 0.0 { s } else { ps }),
+                None => (t, b, s),
             }
-            _ => 0.0,
         };
-        (t, b, steer)
-    } else {
-        let k = driver.keys;
-        let steer = (k.left as i32 - k.right as i32) as f32;
-        let (t, b, s) = (k.up as u8 as f32, k.down as u8 as f32, steer);
-        match driver.pad {
-            // The stronger of pad and keys wins, so either works at any time.
-            Some((pt, pb, ps, _)) => (t.max(pt), b.max(pb), if s != 0.0 { s } else { ps }),
-            None => (t, b, s),
-        }
-    };
     // Arcade reverse: hold brake at a standstill to engage reverse; throttle to go forward again.
-    if !args.autodrive {
+    if args.autodrive.is_none() {
         if brake_key > 0.0 && speed.abs() < 0.5 {
             driver.reverse = true;
         } else if throttle_key > 0.0 && speed > -0.5 {
@@ -229,7 +254,7 @@ fn drive(
     let delta = (target - driver.steer).clamp(-rate * dt, rate * dt);
     driver.steer += delta;
     let k = driver.keys;
-    let handbrake = k.handbrake || driver.pad.is_some_and(|p| p.3);
+    let handbrake = k.handbrake || driver.pad.is_some_and(|p| p.3) || driver.auto_handbrake;
     input.0 = DriverInput {
         throttle,
         brake: if k.brake { 1.0 } else { brake },

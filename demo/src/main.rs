@@ -3,9 +3,11 @@
 //! `cargo run --release` (from the workspace root) starts it with the Ford Mustang GT, the
 //! paper's demo car; `-- --car cars/boxster-s-2004.toml` picks another car file, Tab cycles
 //! through `cars/`. Headless: `--frames N --screenshot FILE --autodrive` drives a scripted lap
-//! start and writes a PNG of the last frame plus one JSON line of telemetry on stdout.
+//! start (`--autodrive handbrake`: a handbrake turn on the test area) and writes a PNG of the last
+//! frame plus one JSON line of telemetry on stdout.
 
 mod drive;
+mod effects;
 mod panels;
 mod scene;
 mod view;
@@ -33,16 +35,25 @@ pub struct Args {
     pub frames: Option<u32>,
     /// Write a screenshot of the last frame here.
     pub screenshot: Option<PathBuf>,
-    /// Drive the scripted lap start.
-    pub autodrive: bool,
+    /// Drive a script instead of the keyboard.
+    pub autodrive: Option<Autodrive>,
 }
 
-const USAGE: &str =
-    "usage: gripline-demo [--car FILE.toml] [--frames N] [--screenshot FILE.png] [--autodrive]";
+/// The scripted drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Autodrive {
+    /// The lap start: up the road from before its first bend.
+    Road,
+    /// A handbrake turn on the test area at 50 km/h.
+    Handbrake,
+}
+
+const USAGE: &str = "usage: gripline-demo [--car FILE.toml] [--frames N] [--screenshot FILE.png] \
+                     [--autodrive [road|handbrake]]";
 
 fn parse_args() -> Result<Args, String> {
     let mut a = Args::default();
-    let mut it = std::env::args().skip(1);
+    let mut it = std::env::args().skip(1).peekable();
     while let Some(arg) = it.next() {
         match arg.as_str() {
             "--car" => a.car = Some(it.next().ok_or("--car needs a file")?),
@@ -56,7 +67,19 @@ fn parse_args() -> Result<Args, String> {
             "--screenshot" => {
                 a.screenshot = Some(PathBuf::from(it.next().ok_or("--screenshot needs a file")?))
             }
-            "--autodrive" => a.autodrive = true,
+            "--autodrive" => {
+                a.autodrive = Some(match it.peek().map(String::as_str) {
+                    Some("handbrake") => {
+                        it.next();
+                        Autodrive::Handbrake
+                    }
+                    Some("road") => {
+                        it.next();
+                        Autodrive::Road
+                    }
+                    _ => Autodrive::Road,
+                })
+            }
             "-h" | "--help" => {
                 println!("{USAGE}");
                 std::process::exit(0);
@@ -161,7 +184,12 @@ fn main() {
     .add_plugins(bevy_egui::EguiPlugin::default())
     .insert_resource(ClearColor(Color::srgb(0.55, 0.72, 0.92)))
     .insert_resource(args.clone())
-    .add_plugins((drive::DrivePlugin, view::ViewPlugin, panels::PanelsPlugin))
+    .add_plugins((
+        drive::DrivePlugin,
+        view::ViewPlugin,
+        panels::PanelsPlugin,
+        effects::EffectsPlugin,
+    ))
     .add_systems(Startup, setup_world);
     if headless {
         // One frame = one physics step, so the scripted drive does the same whatever the renderer's speed.
@@ -194,13 +222,30 @@ pub(crate) fn setup_world(
     });
 }
 
+/// What the screenshot frame showed: each tyre's lower part (70 % of its radius below the wheel
+/// centre, under the body's sills) in the viewport (pixels; `None` when behind the camera).
+#[derive(Default)]
+struct Shot {
+    wheels_px: Vec<Option<Vec2>>,
+}
+
 /// Counts frames in headless mode: screenshot near the end, telemetry and exit at the end.
+#[allow(clippy::too_many_arguments)]
 fn headless_frames(
     mut commands: Commands,
     args: Res<Args>,
     mut frame: Local<u32>,
+    mut shot: Local<Shot>,
     cars: Query<(&Transform, &gripline_bevy::CarTelemetry), With<gripline_bevy::GriplineCar>>,
     start: Option<Res<drive::StartPose>>,
+    marks: Res<effects::SkidMarks>,
+    counts: Res<effects::EventCounts>,
+    slides: Res<effects::RearSlides>,
+    puffs: Query<&effects::Puff>,
+    smoke: Res<effects::Smoke>,
+    camera: Query<(&Camera, &GlobalTransform), With<Camera3d>>,
+    wheels: Query<(&GlobalTransform, &gripline_bevy::WheelVisual)>,
+    states: Query<&gripline_bevy::GriplineCarState>,
     mut exit: MessageWriter<AppExit>,
 ) {
     *frame += 1;
@@ -220,6 +265,16 @@ fn headless_frames(
                 .spawn(Screenshot::primary_window())
                 .observe(save_to_disk(path.clone()));
         }
+        if let (Ok((cam, cam_t)), Some(state)) = (camera.single(), states.iter().next()) {
+            shot.wheels_px = wheels
+                .iter()
+                .map(|(w, corner)| {
+                    let r = state.core().spec().wheel_radius(corner.0);
+                    let low = w.translation() - w.up() * (0.7 * r);
+                    cam.world_to_viewport(cam_t, low).ok()
+                })
+                .collect();
+        }
     }
     if *frame == total + 10 {
         if let (Some((t, tel)), Some(start)) = (cars.iter().next(), start) {
@@ -229,15 +284,38 @@ fn headless_frames(
             let yaw = f0.z.atan2(f0.x) - f1.z.atan2(f1.x);
             let yaw = (yaw + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU)
                 - std::f32::consts::PI;
+            let events: Vec<String> = counts
+                .0
+                .iter()
+                .map(|(k, n)| format!("\"{k}\":{n}"))
+                .collect();
+            let marked = slides
+                .samples
+                .iter()
+                .filter(|p| marks.distance_to(**p) < 0.5)
+                .count();
+            let wheels_px: Vec<String> = shot
+                .wheels_px
+                .iter()
+                .map(|p| p.map_or("null".to_string(), |p| format!("[{:.0},{:.0}]", p.x, p.y)))
+                .collect();
             println!(
-                "{{\"frames\":{},\"forward_m\":{:.3},\"distance_m\":{:.3},\"yaw_deg\":{:.2},\"speed_kmh\":{:.2},\"gear\":{},\"rpm\":{:.0}}}",
+                "{{\"frames\":{},\"forward_m\":{:.3},\"distance_m\":{:.3},\"yaw_deg\":{:.2},\"speed_kmh\":{:.2},\"gear\":{},\"rpm\":{:.0},\"events\":{{{}}},\"skid_mark_segments\":{},\"skid_marks_laid\":{},\"rear_slide_samples\":{},\"rear_slide_marked\":{},\"smoke_puffs\":{},\"smoke_emitted\":{},\"wheels_px\":[{}]}}",
                 total,
                 d.dot(f0),
                 Vec3::new(d.x, 0.0, d.z).length(),
                 yaw.to_degrees(),
                 tel.0.speed_m_s * 3.6,
                 tel.0.gear.number(),
-                gripline::engine::rpm(tel.0.engine_speed_rad_s)
+                gripline::engine::rpm(tel.0.engine_speed_rad_s),
+                events.join(","),
+                marks.alive(),
+                marks.laid,
+                slides.samples.len(),
+                marked,
+                effects::puffs_alive(&puffs),
+                smoke.emitted,
+                wheels_px.join(",")
             );
         } else {
             println!("{{\"frames\":{total},\"error\":\"no car\"}}");

@@ -13,8 +13,9 @@ pub struct ViewPlugin;
 impl Plugin for ViewPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<CameraMode>()
+            .add_systems(Startup, showcase_for_the_handbrake_shot)
             .add_systems(Startup, (spawn_camera, spawn_hud))
-            .add_systems(Update, (dress_cars, toggle_camera, hud))
+            .add_systems(Update, (dress_cars, toggle_camera, hud, brake_lights))
             .add_systems(PostUpdate, follow_camera.after(TransformSystems::Propagate));
     }
 }
@@ -27,6 +28,9 @@ pub enum CameraMode {
     Chase,
     /// Circles the car; drag with the left mouse button.
     Orbit,
+    /// From the car's front left, low, so the body, wheels and marks show (the headless
+    /// handbrake turn's screenshot).
+    Showcase,
 }
 
 #[derive(Component)]
@@ -72,11 +76,15 @@ fn dress_cars(
             base_color: Color::srgb(0.75, 0.08, 0.06),
             metallic: 0.4,
             perceptual_roughness: 0.35,
+            double_sided: true,
+            cull_mode: None,
             ..default()
         });
         let glass = materials.add(StandardMaterial {
             base_color: Color::srgb(0.1, 0.12, 0.16),
             perceptual_roughness: 0.1,
+            double_sided: true,
+            cull_mode: None,
             ..default()
         });
         let tyre = materials.add(StandardMaterial {
@@ -89,34 +97,55 @@ fn dress_cars(
             metallic: 0.8,
             ..default()
         });
-        // The lower body starts above the wheel centres and is no wider than the track, so the
-        // wheels show: steering, spinning and riding the suspension.
-        let r = spec.wheel_radius(Corner::FrontLeft);
-        let clearance = r * 1.15;
-        let width = c.width_m.min(spec.track(gripline::Axle::Front) + 0.06);
-        let body_h = (c.height_m - clearance) * 0.45;
-        let centre_z = (spec.cg_to_rear_axle() - spec.cg_to_front_axle()) * 0.5;
-        let body = meshes.add(Cuboid::new(width, body_h, c.length_m));
-        let cabin = meshes.add(Cuboid::new(
-            width * 0.86,
-            (c.height_m - clearance) * 0.5,
-            c.length_m * 0.45,
-        ));
+        // A low-poly body from the car file's length, width and height: a side silhouette
+        // (bumper, bonnet, windscreen, roof, rear window, boot) extruded across the width, the
+        // roof drawn in, wheel arches cut over the wheels so the tyres and rims show.
+        let wheel_y = spec.hardpoint(Corner::FrontLeft).y - spec.rest_length(Corner::FrontLeft);
+        let ground = -h;
+        let shape = BodyShape {
+            length: c.length_m,
+            width: c.width_m,
+            ground,
+            height: c.height_m,
+            axles: [-spec.cg_to_front_axle(), spec.cg_to_rear_axle()],
+            wheel_y,
+            radius: spec.wheel_radius(Corner::FrontLeft),
+        };
+        let (body_mesh, glass_mesh) = body_meshes(&shape);
+        let body = meshes.add(body_mesh);
+        let cabin = meshes.add(glass_mesh);
+        let lamp_off = materials.add(StandardMaterial {
+            base_color: Color::srgb(0.35, 0.02, 0.02),
+            ..default()
+        });
+        let lamp_on = materials.add(StandardMaterial {
+            base_color: Color::srgb(1.0, 0.1, 0.08),
+            emissive: LinearRgba::rgb(3.0, 0.1, 0.05),
+            ..default()
+        });
+        let lamp = meshes.add(Cuboid::new(0.32, 0.1, 0.04));
         commands.entity(e).insert(Dressed).with_children(|p| {
             p.spawn((
                 Mesh3d(body),
                 MeshMaterial3d(paint.clone()),
-                Transform::from_xyz(0.0, clearance - h + body_h * 0.5, centre_z),
+                Transform::default(),
             ));
-            p.spawn((
-                Mesh3d(cabin),
-                MeshMaterial3d(glass),
-                Transform::from_xyz(
-                    0.0,
-                    clearance - h + body_h + (c.height_m - clearance) * 0.25,
-                    centre_z + c.length_m * 0.05,
-                ),
-            ));
+            p.spawn((Mesh3d(cabin), MeshMaterial3d(glass), Transform::default()));
+            for side in [-1.0f32, 1.0] {
+                p.spawn((
+                    Mesh3d(lamp.clone()),
+                    MeshMaterial3d(lamp_off.clone()),
+                    Transform::from_xyz(
+                        side * (c.width_m * 0.5 - 0.25),
+                        shape.belt_y() - 0.08,
+                        c.length_m * 0.5 + 0.01,
+                    ),
+                    BrakeLight {
+                        off: lamp_off.clone(),
+                        on: lamp_on.clone(),
+                    },
+                ));
+            }
             for corner in Corner::ALL {
                 let r = spec.wheel_radius(corner);
                 let wheel = meshes.add(Cylinder::new(r, 0.24));
@@ -145,11 +174,268 @@ fn dress_cars(
     }
 }
 
+fn showcase_for_the_handbrake_shot(args: Res<crate::Args>, mut mode: ResMut<CameraMode>) {
+    if args.autodrive == Some(crate::Autodrive::Handbrake) {
+        *mode = CameraMode::Showcase;
+    }
+}
+
+/// A brake light: lit while the brake pedal is down.
+#[derive(Component)]
+struct BrakeLight {
+    off: Handle<StandardMaterial>,
+    on: Handle<StandardMaterial>,
+}
+
+fn brake_lights(
+    cars: Query<(&CarTelemetry, &Children)>,
+    mut lamps: Query<(&BrakeLight, &mut MeshMaterial3d<StandardMaterial>)>,
+) {
+    for (tel, children) in &cars {
+        let lit = tel.0.input.brake > 0.05;
+        for child in children.iter() {
+            if let Ok((lamp, mut mat)) = lamps.get_mut(child) {
+                let want = if lit { &lamp.on } else { &lamp.off };
+                if mat.0 != *want {
+                    mat.0 = want.clone();
+                }
+            }
+        }
+    }
+}
+
+/// The body's proportions, in the car's frame (centre of gravity at the origin, −Z forward).
+struct BodyShape {
+    length: f32,
+    width: f32,
+    /// Height of the ground under the car, and the body's height above it (m).
+    ground: f32,
+    height: f32,
+    /// Front and rear axle positions along z.
+    axles: [f32; 2],
+    /// Wheel centre height and radius.
+    wheel_y: f32,
+    radius: f32,
+}
+
+impl BodyShape {
+    /// Height of the waist line (where the windows start).
+    fn belt_y(&self) -> f32 {
+        self.ground + self.height * 0.62
+    }
+    /// The silhouette's top at `u` (0 front bumper .. 1 rear bumper), above the ground (m).
+    fn top(&self, u: f32) -> f32 {
+        // (u, height share): bumper, bonnet, windscreen, roof, rear window, boot.
+        const PROFILE: [(f32, f32); 9] = [
+            (0.0, 0.38),
+            (0.03, 0.52),
+            (0.12, 0.6),
+            (0.33, 0.64),
+            (0.5, 1.0),
+            (0.72, 1.0),
+            (0.86, 0.66),
+            (0.97, 0.62),
+            (1.0, 0.45),
+        ];
+        let k = PROFILE
+            .windows(2)
+            .position(|w| u <= w[1].0)
+            .unwrap_or(PROFILE.len() - 2);
+        let (a, b) = (PROFILE[k], PROFILE[k + 1]);
+        let t = ((u - a.0) / (b.0 - a.0)).clamp(0.0, 1.0);
+        self.ground + self.height * (a.1 + (b.1 - a.1) * t)
+    }
+    /// The body's underside at `z`: the sills, cut up into an arch over each wheel.
+    fn bottom(&self, z: f32) -> f32 {
+        let sill = self.ground + self.radius * 0.55;
+        let arch = self.radius * 1.12;
+        let mut y = sill;
+        for a in self.axles {
+            let dz = z - a;
+            if dz.abs() < arch {
+                y = y.max(self.wheel_y + (arch * arch - dz * dz).sqrt());
+            }
+        }
+        y
+    }
+}
+
+/// The painted body and its glass as meshes: vertical strips along the car, extruded across.
+/// (Drawn double-sided: the faces' winding is not kept consistent.)
+fn body_meshes(s: &BodyShape) -> (Mesh, Mesh) {
+    let n = 96;
+    let half = s.width * 0.5;
+    // Above the waist the roof is drawn in (tumblehome).
+    let inset = |y: f32| {
+        let over = ((y - s.belt_y()) / (s.ground + s.height - s.belt_y())).clamp(0.0, 1.0);
+        half * (1.0 - 0.18 * over)
+    };
+    let zs: Vec<f32> = (0..=n)
+        .map(|i| -s.length * 0.5 + s.length * i as f32 / n as f32)
+        .collect();
+    let mut pos: Vec<[f32; 3]> = Vec::new();
+    let mut idx: Vec<u32> = Vec::new();
+    let mut quad = |pos: &mut Vec<[f32; 3]>, q: [Vec3; 4]| {
+        let b = pos.len() as u32;
+        pos.extend(q.iter().map(|p| p.to_array()));
+        idx.extend_from_slice(&[b, b + 1, b + 2, b, b + 2, b + 3]);
+    };
+    for w in zs.windows(2) {
+        let (z0, z1) = (w[0], w[1]);
+        let (u0, u1) = (
+            (z0 / s.length + 0.5).clamp(0.0, 1.0),
+            (z1 / s.length + 0.5).clamp(0.0, 1.0),
+        );
+        let (t0, t1) = (s.top(u0), s.top(u1));
+        let (b0, b1) = (s.bottom(z0), s.bottom(z1));
+        let belt0 = s.belt_y().min(t0);
+        let belt1 = s.belt_y().min(t1);
+        for side in [-1.0f32, 1.0] {
+            // Lower side, below the waist; its outward normal is ±X (the winding follows).
+            let x = side * half;
+            let q = [
+                Vec3::new(x, b0, z0),
+                Vec3::new(x, b1, z1),
+                Vec3::new(x, belt1, z1),
+                Vec3::new(x, belt0, z0),
+            ];
+            quad(
+                &mut pos,
+                if side > 0.0 {
+                    q
+                } else {
+                    [q[0], q[3], q[2], q[1]]
+                },
+            );
+            // Upper side, drawn in toward the roof.
+            let q = [
+                Vec3::new(x, belt0, z0),
+                Vec3::new(x, belt1, z1),
+                Vec3::new(side * inset(t1), t1, z1),
+                Vec3::new(side * inset(t0), t0, z0),
+            ];
+            quad(
+                &mut pos,
+                if side > 0.0 {
+                    q
+                } else {
+                    [q[0], q[3], q[2], q[1]]
+                },
+            );
+        }
+        // Top, across.
+        quad(
+            &mut pos,
+            [
+                Vec3::new(-inset(t0), t0, z0),
+                Vec3::new(inset(t0), t0, z0),
+                Vec3::new(inset(t1), t1, z1),
+                Vec3::new(-inset(t1), t1, z1),
+            ],
+        );
+        // Underside.
+        quad(
+            &mut pos,
+            [
+                Vec3::new(-half, b0, z0),
+                Vec3::new(-half, b1, z1),
+                Vec3::new(half, b1, z1),
+                Vec3::new(half, b0, z0),
+            ],
+        );
+    }
+    // Nose and tail.
+    for (z, u, out) in [(zs[0], 0.0f32, -1.0f32), (zs[n], 1.0, 1.0)] {
+        let (t, b) = (s.top(u), s.bottom(z));
+        let q = [
+            Vec3::new(-half, b, z),
+            Vec3::new(half, b, z),
+            Vec3::new(inset(t), t, z),
+            Vec3::new(-inset(t), t, z),
+        ];
+        quad(
+            &mut pos,
+            if out > 0.0 {
+                q
+            } else {
+                [q[0], q[3], q[2], q[1]]
+            },
+        );
+    }
+    let body = flat_mesh(pos, idx);
+    // Glass: the windscreen, the rear window and the side windows, a few mm proud of the body.
+    let mut gpos: Vec<[f32; 3]> = Vec::new();
+    let mut gidx: Vec<u32> = Vec::new();
+    let mut gquad = |q: [Vec3; 4]| {
+        let b = gpos.len() as u32;
+        gpos.extend(q.iter().map(|p| p.to_array()));
+        gidx.extend_from_slice(&[b, b + 1, b + 2, b, b + 2, b + 3]);
+    };
+    let at = |u: f32| (u - 0.5) * s.length;
+    let lift = 0.006;
+    // Windscreen from the bonnet's end (0.33) to the roof (0.5), rear window from 0.72 to 0.86.
+    for (ua, ub) in [(0.335f32, 0.495f32), (0.725, 0.855)] {
+        let (ta, tb) = (s.top(ua) + lift, s.top(ub) + lift);
+        let (za, zb) = (at(ua), at(ub));
+        let (wa, wb) = (inset(ta) * 0.92, inset(tb) * 0.92);
+        gquad([
+            Vec3::new(-wa, ta, za),
+            Vec3::new(wa, ta, za),
+            Vec3::new(wb, tb, zb),
+            Vec3::new(-wb, tb, zb),
+        ]);
+    }
+    // Side windows: between the waist and the roof line, from the windscreen to the rear window.
+    let (u0, u1) = (0.36f32, 0.84f32);
+    let steps = 12;
+    for side in [-1.0f32, 1.0] {
+        for k in 0..steps {
+            let ua = u0 + (u1 - u0) * k as f32 / steps as f32;
+            let ub = u0 + (u1 - u0) * (k + 1) as f32 / steps as f32;
+            let (za, zb) = (at(ua), at(ub));
+            let belt = s.belt_y() + 0.03;
+            let (ta, tb) = (s.top(ua) - 0.04, s.top(ub) - 0.04);
+            if ta <= belt || tb <= belt {
+                continue;
+            }
+            let x = |y: f32| side * (half + lift - (half - inset(y)));
+            let q = [
+                Vec3::new(x(belt), belt, za),
+                Vec3::new(x(belt), belt, zb),
+                Vec3::new(x(tb), tb, zb),
+                Vec3::new(x(ta), ta, za),
+            ];
+            gquad(if side > 0.0 {
+                q
+            } else {
+                [q[0], q[3], q[2], q[1]]
+            });
+        }
+    }
+    let glass = flat_mesh(gpos, gidx);
+    (body, glass)
+}
+
+/// A triangle mesh with flat normals from positions and indices.
+fn flat_mesh(pos: Vec<[f32; 3]>, idx: Vec<u32>) -> Mesh {
+    use bevy::asset::RenderAssetUsages;
+    use bevy::mesh::{Indices, PrimitiveTopology};
+    let mut m = Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::default(),
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
+    .with_inserted_indices(Indices::U32(idx));
+    m.duplicate_vertices();
+    m.compute_flat_normals();
+    m
+}
+
 fn toggle_camera(input: Res<ButtonInput<KeyCode>>, mut mode: ResMut<CameraMode>) {
     if input.just_pressed(KeyCode::KeyC) {
         *mode = match *mode {
             CameraMode::Chase => CameraMode::Orbit,
-            CameraMode::Orbit => CameraMode::Chase,
+            CameraMode::Orbit | CameraMode::Showcase => CameraMode::Chase,
         };
     }
 }
@@ -180,6 +466,7 @@ fn follow_camera(
                 Quat::from_euler(EulerRot::YXZ, c.yaw, -c.pitch, 0.0) * Vec3::new(0.0, 0.0, 10.0);
             target + off
         }
+        CameraMode::Showcase => target + car.rotation() * Vec3::new(-6.5, 0.1, -3.0),
     };
     // Exponential smoothing, independent of the frame rate.
     let k = 1.0 - (-dt * 6.0).exp();

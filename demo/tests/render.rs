@@ -1,6 +1,7 @@
-//! The demo under Xvfb with Mesa's software Vulkan: a few hundred frames of the scripted drive,
-//! then the screenshot must show sky and ground in many colours, and the car must have driven
-//! forward and turned. Needs `xvfb-run` (Debian: xvfb, mesa-vulkan-drivers); skipped without it
+//! The demo under Xvfb with Mesa's software Vulkan: a few hundred frames of the scripted
+//! handbrake turn on the test area, then the screenshot must show sky and ground in many colours
+//! and the car's tyres, the car must have driven forward and turned, and skid marks must lie
+//! where the rear tyres slid. Needs `xvfb-run` (Debian: xvfb, mesa-vulkan-drivers); skipped without it
 //! unless GRIPLINE_RENDER_TEST=1, which CI sets.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -31,7 +32,13 @@ fn the_demo_renders_a_car_on_a_mountain_road() {
     let out = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1280x720x24"])
         .arg(env!("CARGO_BIN_EXE_gripline-demo"))
-        .args(["--frames", "240", "--autodrive", "--screenshot"])
+        .args([
+            "--frames",
+            "330",
+            "--autodrive",
+            "handbrake",
+            "--screenshot",
+        ])
         .arg(&shot)
         .env("WGPU_BACKEND", "vulkan")
         .output()
@@ -47,7 +54,24 @@ fn the_demo_renders_a_car_on_a_mountain_road() {
     let forward = field(line, "forward_m");
     let yaw = field(line, "yaw_deg");
     assert!(forward > 10.0, "the car drove forward: {line}");
-    assert!(yaw.abs() > 10.0, "the car turned: {line}");
+    assert!(yaw.abs() > 60.0, "the car turned around: {line}");
+    // The handbrake turn's events, and skid marks where the rear tyres slid.
+    assert!(field(line, "slide_start") >= 2.0, "no tyre slid: {line}");
+    assert!(
+        field(line, "wheel_locked") >= 1.0,
+        "no wheel locked: {line}"
+    );
+    let segments = field(line, "skid_mark_segments");
+    assert!(
+        segments > 50.0,
+        "only {segments} skid mark segments: {line}"
+    );
+    let samples = field(line, "rear_slide_samples");
+    let marked = field(line, "rear_slide_marked");
+    assert!(
+        samples >= 5.0 && marked >= 0.8 * samples,
+        "skid marks under {marked} of {samples} rear-slide positions: {line}"
+    );
 
     let file = std::fs::File::open(&shot).expect("the screenshot was written");
     let decoder = png::Decoder::new(std::io::BufReader::new(file));
@@ -86,11 +110,55 @@ fn the_demo_renders_a_car_on_a_mountain_road() {
         ground.count() > w / 8 / 2,
         "no ground in the bottom of the picture"
     );
+    // The tyres show: around each tyre's lower part, tyre-black pixels (at least two wheels:
+    // from behind, the body hides the front ones).
+    let wheels = wheel_points(line);
+    let visible = wheels
+        .iter()
+        .filter(|&&(x, y)| {
+            let mut dark = 0;
+            let mut all = 0;
+            for dy in -5i64..=5 {
+                for dx in -5i64..=5 {
+                    let (px_x, px_y) = (x + dx, y + dy);
+                    if px_x < 0 || px_y < 0 || px_x >= w as i64 || px_y >= h as i64 {
+                        continue;
+                    }
+                    all += 1;
+                    let (r, g, b) = px(px_x as usize, px_y as usize);
+                    if r.max(g).max(b) < 50 {
+                        dark += 1;
+                    }
+                }
+            }
+            all > 0 && dark * 4 >= all
+        })
+        .count();
+    assert!(
+        visible >= 2,
+        "only {visible} tyres show in the picture ({wheels:?}): {line}"
+    );
     let keep = std::env::var("GRIPLINE_SCREENSHOT").ok();
     if let Some(p) = keep {
         std::fs::copy(&shot, p).unwrap();
     }
     std::fs::remove_file(&shot).ok();
+}
+
+/// The `wheels_px` points of the telemetry line (those in front of the camera).
+fn wheel_points(json: &str) -> Vec<(i64, i64)> {
+    let start = json.find("\"wheels_px\":[").expect("wheels_px") + "\"wheels_px\":[".len();
+    let list = &json[start..json[start..].find("]]").map_or(start, |e| start + e + 1)];
+    list.split("],")
+        .filter_map(|p| {
+            let p = p.trim_matches(|c| c == '[' || c == ']');
+            let mut it = p.split(',').map(|v| v.trim().parse::<f64>());
+            match (it.next(), it.next()) {
+                (Some(Ok(x)), Some(Ok(y))) => Some((x.round() as i64, y.round() as i64)),
+                _ => None,
+            }
+        })
+        .collect()
 }
 
 fn field(json: &str, key: &str) -> f64 {
