@@ -111,7 +111,7 @@ fn the_demo_renders_a_car_on_a_mountain_road() {
         "no ground in the bottom of the picture"
     );
     // The tyres show: around each tyre's lower part, tyre-black pixels (at least two wheels:
-    // from behind, the body hides the front ones).
+    // from the car's front left, the body hides the right ones).
     let wheels = wheel_points(line);
     let visible = wheels
         .iter()
@@ -125,8 +125,11 @@ fn the_demo_renders_a_car_on_a_mountain_road() {
                         continue;
                     }
                     all += 1;
+                    // Tyre black, lit: about (63, 62, 63) under the software renderer; the
+                    // paint is red, the glass bluish, the ground and the spokes light grey.
                     let (r, g, b) = px(px_x as usize, px_y as usize);
-                    if r.max(g).max(b) < 50 {
+                    let (hi, lo) = (r.max(g).max(b), r.min(g).min(b));
+                    if hi < 80 && hi - lo < 12 {
                         dark += 1;
                     }
                 }
