@@ -309,47 +309,50 @@ impl EventState {
                 s.air_s = (s.air_s + dt).min(1.0e3);
             }
             let v = w.ground_speed.abs();
+            let on = w.grounded;
             let locked = if s.locked {
-                w.grounded && v > 0.5 * LOCK_MIN_SPEED && w.rim_speed.abs() < LOCK_OFF * v
+                on && v > 0.5 * LOCK_MIN_SPEED && w.rim_speed.abs() < LOCK_OFF * v
             } else {
-                w.grounded && v > LOCK_MIN_SPEED && w.rim_speed.abs() < LOCK_ON * v
+                on && v > LOCK_MIN_SPEED && w.rim_speed.abs() < LOCK_ON * v
             };
-            if locked != s.locked {
-                s.locked = locked;
-                out.push(if locked {
-                    CarEvent::WheelLocked { wheel }
-                } else {
-                    CarEvent::WheelReleased { wheel }
-                });
-            }
             let spinning = if s.spinning {
-                w.grounded && w.slip_ratio > SPIN_OFF && w.slide_speed > 0.5 * SLIDE_MIN_SPEED
+                on && w.slip_ratio > SPIN_OFF && w.slide_speed > 0.5 * SLIDE_MIN_SPEED
             } else {
-                w.grounded && w.slip_ratio > SPIN_ON && w.slide_speed > SLIDE_MIN_SPEED
+                on && w.slip_ratio > SPIN_ON && w.slide_speed > SLIDE_MIN_SPEED
             };
-            if spinning != s.spinning {
-                s.spinning = spinning;
-                out.push(if spinning {
-                    CarEvent::WheelSpinning { wheel }
-                } else {
-                    CarEvent::WheelGripping { wheel }
-                });
-            }
             let sliding = if s.sliding {
-                w.grounded && w.combined_slip > SLIDE_OFF && w.slide_speed > 0.5 * SLIDE_MIN_SPEED
+                on && w.combined_slip > SLIDE_OFF && w.slide_speed > 0.5 * SLIDE_MIN_SPEED
             } else {
-                w.grounded && w.combined_slip > SLIDE_ON && w.slide_speed > SLIDE_MIN_SPEED
+                on && w.combined_slip > SLIDE_ON && w.slide_speed > SLIDE_MIN_SPEED
             };
-            if sliding != s.sliding {
-                s.sliding = sliding;
-                out.push(if sliding {
-                    CarEvent::SlideStart {
-                        wheel,
-                        slide_speed_m_s: w.slide_speed,
-                    }
-                } else {
-                    CarEvent::SlideStop { wheel }
-                });
+            let slide_start = CarEvent::SlideStart {
+                wheel,
+                slide_speed_m_s: w.slide_speed,
+            };
+            for (was, now, start, stop) in [
+                (
+                    &mut s.locked,
+                    locked,
+                    CarEvent::WheelLocked { wheel },
+                    CarEvent::WheelReleased { wheel },
+                ),
+                (
+                    &mut s.spinning,
+                    spinning,
+                    CarEvent::WheelSpinning { wheel },
+                    CarEvent::WheelGripping { wheel },
+                ),
+                (
+                    &mut s.sliding,
+                    sliding,
+                    slide_start,
+                    CarEvent::SlideStop { wheel },
+                ),
+            ] {
+                if now != *was {
+                    *was = now;
+                    out.push(if now { start } else { stop });
+                }
             }
             if w.compression >= w.bump_at {
                 if s.bump_armed && w.compression_rate > BUMP_MIN_SPEED {
