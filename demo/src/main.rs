@@ -6,6 +6,8 @@
 //! start (`--autodrive handbrake`: a handbrake turn on the test area) and writes a PNG of the last
 //! frame plus one JSON line of telemetry on stdout.
 
+#[cfg(feature = "audio")]
+mod audio;
 mod drive;
 mod effects;
 mod panels;
@@ -191,6 +193,8 @@ fn main() {
         effects::EffectsPlugin,
     ))
     .add_systems(Startup, setup_world);
+    #[cfg(feature = "audio")]
+    app.add_plugins(audio::AudioPlugin);
     if headless {
         // One frame = one physics step, so the scripted drive does the same whatever the renderer's speed.
         app.insert_resource(TimeUpdateStrategy::ManualDuration(
