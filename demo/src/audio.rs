@@ -161,22 +161,9 @@ fn feed(
             continue;
         };
         let t = &tel.0;
-        let peak = spec
-            .spec()
-            .engine
-            .torque_curve
-            .iter()
-            .map(|p| p[1])
-            .fold(1.0f32, f32::max);
         let guard = shared.lock();
         if let Ok(mut s) = guard {
-            s.engine = EngineSoundInput {
-                rpm: gripline::engine::rpm(t.engine_speed_rad_s),
-                throttle: t.input.throttle,
-                load: t.engine_torque_nm / peak,
-                running: t.engine_running,
-                limiter: t.limiter,
-            };
+            s.engine = EngineSoundInput::from_telemetry(t, spec);
             for (v, w) in s.slide.iter_mut().zip(t.wheels.iter()) {
                 *v = w.slide_speed_m_s;
             }

@@ -112,22 +112,8 @@ fn sound(
             continue;
         };
         let t = &tel.0;
-        let peak = state
-            .core()
-            .spec()
-            .spec()
-            .engine
-            .torque_curve
-            .iter()
-            .map(|p| p[1])
-            .fold(1.0f32, f32::max);
-        s.engine.set(EngineSoundInput {
-            rpm: gripline::engine::rpm(t.engine_speed_rad_s),
-            throttle: t.input.throttle,
-            load: t.engine_torque_nm / peak,
-            running: t.engine_running,
-            limiter: t.limiter,
-        });
+        s.engine
+            .set(EngineSoundInput::from_telemetry(t, state.core().spec()));
         for (q, w) in s.squeal.iter_mut().zip(t.wheels.iter()) {
             q.set(w.slide_speed_m_s);
         }

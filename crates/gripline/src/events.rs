@@ -218,6 +218,8 @@ pub(crate) struct WheelReading {
     /// How fast the wheel closed on the ground at the step's start (m/s), when grounded.
     pub approach_speed: f32,
     pub compression: f32,
+    /// The suspension's compression rate, the faster of the step's start and end (a bump stop
+    /// stops it within the step).
     pub compression_rate: f32,
     /// Where the bump stop starts (m of compression).
     pub bump_at: f32,

@@ -30,6 +30,20 @@ pub struct EngineSoundInput {
     pub limiter: bool,
 }
 
+impl EngineSoundInput {
+    /// What a step's telemetry says of the engine of the car `spec` describes (its load is
+    /// the engine's torque over the curve's peak).
+    pub fn from_telemetry(t: &crate::Telemetry, spec: &crate::ValidCarSpec) -> Self {
+        Self {
+            rpm: crate::engine::rpm(t.engine_speed_rad_s),
+            throttle: t.input.throttle,
+            load: t.engine_torque_nm / spec.peak_torque().max(1.0),
+            running: t.engine_running,
+            limiter: t.limiter,
+        }
+    }
+}
+
 /// Harmonics of the firing frequency in the engine's tone.
 const HARMONICS: usize = 8;
 /// Time constant of the level and pitch ramps (s).

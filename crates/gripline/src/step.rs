@@ -1883,10 +1883,9 @@ pub fn step(
     // For the event stream: how fast each grounded wheel closed on its ground at the step's
     // start, and each suspension's rate then (a bump stop stops it within the step).
     let mut readings = [WheelReading::default(); 4];
-    let mut rate_in = [0.0f32; 4];
     for i in 0..4 {
         let fr = &frames[i];
-        rate_in[i] = state.wheels[i].compression_rate;
+        readings[i].compression_rate = state.wheels[i].compression_rate;
         if fr.grounded {
             let v_hp = Vec3A::from(ch.linear_velocity_world)
                 + Vec3A::from(ch.angular_velocity_world).cross(fr.r_hp);
@@ -2343,7 +2342,7 @@ pub fn step(
         r.slip_ratio = t.slip_ratio;
         r.slide_speed = t.slide_speed_m_s;
         r.compression = ws.compression;
-        r.compression_rate = rate_in[i].max(ws.compression_rate);
+        r.compression_rate = r.compression_rate.max(ws.compression_rate);
         r.bump_at = a.bump_travel
             - if a.bump_rubber > 0.0 {
                 a.bump_rubber

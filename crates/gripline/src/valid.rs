@@ -1235,6 +1235,10 @@ impl ValidCarSpec {
     pub fn cylinders(&self) -> u32 {
         self.engine.cylinders
     }
+    /// Highest torque of the full-throttle curve (N·m).
+    pub fn peak_torque(&self) -> f32 {
+        self.engine.peak_torque
+    }
     /// Idle speed (rad/s).
     pub fn idle(&self) -> f32 {
         self.engine.idle

@@ -28,8 +28,11 @@ struct Log(Vec<(f64, CarEvent)>, Vec<(f64, f32)>);
 impl Log {
     fn step(&mut self, sim: &mut Sandbox<FlatGround>, input: &DriverInput, dt: f32) {
         let out = sim.step(input, dt);
-        assert_eq!(out.events.dropped(), 0);
-        assert!(out.events.len() <= MAX_EVENTS);
+        assert_eq!(
+            out.events.dropped(),
+            0,
+            "events did not fit in {MAX_EVENTS}"
+        );
         let t = sim.time();
         self.0.extend(sim.output().events.iter().map(|e| (t, *e)));
         self.1.push((t, sim.forward_speed()));
