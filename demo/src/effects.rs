@@ -11,7 +11,10 @@ use gripline::Corner;
 use gripline_bevy::{CarEventMessage, CarTelemetry, GriplineCarState, GriplineSet};
 
 /// Skid marks, smoke and the event count.
-pub struct EffectsPlugin;
+pub struct EffectsPlugin {
+    /// Skid marks and smoke drawn (off: only the events are counted).
+    pub enabled: bool,
+}
 
 impl Plugin for EffectsPlugin {
     fn build(&self, app: &mut App) {
@@ -19,13 +22,18 @@ impl Plugin for EffectsPlugin {
             .init_resource::<EventCounts>()
             .init_resource::<RearSlides>()
             .init_resource::<Smoke>()
-            .add_systems(Startup, (spawn_skid_mesh, spawn_smoke_pool))
             .add_systems(
                 FixedUpdate,
-                (lay_skid_marks, count_events, emit_smoke, sample_rear_slides)
-                    .after(GriplineSet::Step),
-            )
-            .add_systems(Update, (update_skid_mesh, animate_smoke));
+                (count_events, sample_rear_slides).after(GriplineSet::Step),
+            );
+        if self.enabled {
+            app.add_systems(Startup, (spawn_skid_mesh, spawn_smoke_pool))
+                .add_systems(
+                    FixedUpdate,
+                    (lay_skid_marks, emit_smoke).after(GriplineSet::Step),
+                )
+                .add_systems(Update, (update_skid_mesh, animate_smoke));
+        }
     }
 }
 
@@ -370,12 +378,25 @@ pub fn puffs_alive(q: &Query<&Puff>) -> usize {
 
 /// Where the rear tyres were while their slide events said they slid (between `SlideStart` and
 /// `SlideStop`), every 0.1 s: the headless report checks the skid marks lie there.
-#[derive(Resource, Default)]
+#[derive(Resource)]
 pub struct RearSlides {
     sliding: [bool; 2],
     since: f32,
-    /// Contact points sampled while sliding.
+    /// Contact points sampled while sliding (at most [`MAX_SLIDE_SAMPLES`]).
     pub samples: Vec<Vec3>,
+}
+
+/// The most rear-slide samples kept (the first ones; 100 s of two wheels sliding).
+pub const MAX_SLIDE_SAMPLES: usize = 2000;
+
+impl Default for RearSlides {
+    fn default() -> Self {
+        Self {
+            sliding: [false; 2],
+            since: 0.0,
+            samples: Vec::with_capacity(MAX_SLIDE_SAMPLES),
+        }
+    }
 }
 
 fn sample_rear_slides(
@@ -396,7 +417,7 @@ fn sample_rear_slides(
         }
     }
     slides.since += time.delta_secs();
-    if slides.since < 0.1 || slides.samples.len() > 10_000 {
+    if slides.since < 0.1 {
         return;
     }
     slides.since = 0.0;
@@ -404,10 +425,158 @@ fn sample_rear_slides(
         return;
     };
     for k in 0..2 {
-        if slides.sliding[k] {
+        if slides.sliding[k] && slides.samples.len() < MAX_SLIDE_SAMPLES {
             if let Some(hit) = car.hits()[k + 2] {
                 slides.samples.push(hit.contact.point_world);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::time::Duration;
+
+    use bevy::time::TimeUpdateStrategy;
+    use bevy_rapier3d::prelude::*;
+    use gripline_bevy::{CarInput, GriplineCar, GriplinePlugin};
+
+    use super::*;
+
+    /// Bytes live on the heap now.
+    fn live_bytes() -> i64 {
+        let s = crate::HEAP.stats();
+        s.bytes_allocated as i64 - s.bytes_deallocated as i64 + s.bytes_reallocated as i64
+    }
+
+    /// A 10 s loop of sliding: 2.5 s of full throttle, a 1.5 s handbrake turn, 4 s of doughnut at
+    /// full lock and full throttle (assists off), 2 s of braking.
+    fn slide_loop(mut cars: Query<&mut CarInput>, time: Res<Time>) {
+        let t = time.elapsed_secs() % 10.0;
+        for mut input in &mut cars {
+            let i = &mut input.0;
+            i.assists.tcs = false;
+            i.assists.esc = false;
+            (i.throttle, i.brake, i.steer, i.handbrake) = match t {
+                t if t < 2.5 => (1.0, 0.0, 0.0, 0.0),
+                t if t < 4.0 => (0.0, 0.0, 1.0, 1.0),
+                t if t < 8.0 => (1.0, 0.0, 1.0, 0.0),
+                _ => (0.0, 1.0, 0.0, 0.0),
+            };
+            i.clutch = i.handbrake;
+        }
+    }
+
+    /// Ten minutes (36 000 steps at 60 Hz) of power slides with the skid marks and the smoke:
+    /// the marks fill their ring and keep overwriting it, the smoke pool keeps recycling, and
+    /// the heap stays flat once the ring is full. No renderer: the meshes are CPU assets,
+    /// which is exactly what the demo rebuilds and uploads.
+    #[test]
+    fn ten_minutes_of_sliding_keep_the_marks_and_smoke_memory_flat() {
+        let mut app = App::new();
+        app.add_plugins((MinimalPlugins, TransformPlugin))
+            .add_plugins(AssetPlugin {
+                file_path: crate::workspace().to_string_lossy().into_owned(),
+                ..default()
+            })
+            .init_asset::<Mesh>()
+            .init_asset::<StandardMaterial>()
+            .insert_resource(Time::<Fixed>::from_hz(60.0))
+            .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+                1.0 / 60.0,
+            )))
+            .insert_resource(TimestepMode::Fixed {
+                dt: 1.0 / 60.0,
+                substeps: 1,
+            })
+            .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
+            .add_plugins(GriplinePlugin::default())
+            .add_plugins(EffectsPlugin { enabled: true })
+            .add_systems(FixedUpdate, slide_loop.before(GriplineSet::Sense));
+        app.world_mut().spawn((
+            Collider::cuboid(2000.0, 0.5, 2000.0),
+            Transform::from_xyz(0.0, -0.5, 0.0),
+        ));
+        let handle = app
+            .world()
+            .resource::<AssetServer>()
+            .load("cars/mustang-gt-2015.toml");
+        let car = app
+            .world_mut()
+            .spawn((GriplineCar::from_asset(handle), Transform::default()))
+            .id();
+        let mesh_vertices = |app: &App| {
+            let w = app.world();
+            let mut q = w.try_query_filtered::<&Mesh3d, With<SkidMesh>>().unwrap();
+            let h = q.single(w).unwrap().0.clone();
+            w.resource::<Assets<Mesh>>()
+                .get(&h)
+                .map_or(0, |m| m.count_vertices())
+        };
+        let minute = 3600;
+        // About 1600 segments a minute: the ring is full after three.
+        let full = 3 * minute;
+        let mut at_full = 0;
+        let mut least = i64::MAX;
+        let mut most = i64::MIN;
+        for frame in 1..=10 * minute {
+            app.update();
+            if frame == full {
+                at_full = live_bytes();
+                assert_eq!(
+                    app.world().resource::<SkidMarks>().alive(),
+                    MAX_SEGMENTS,
+                    "three minutes of sliding did not fill the skid-mark ring"
+                );
+            }
+            if frame > full && frame % 60 == 0 {
+                let b = live_bytes();
+                least = least.min(b);
+                most = most.max(b);
+                if frame % minute == 0 {
+                    eprintln!("minute {}: heap {} kB", frame / minute, b / 1024);
+                }
+                let up = app.world().get::<Transform>(car).unwrap().up();
+                assert!(up.y > 0.5, "the car rolled over at frame {frame}");
+            }
+        }
+        let puffs = app.world_mut().query::<&Puff>().iter(app.world()).count();
+        let marks = app.world().resource::<SkidMarks>();
+        let smoke = app.world().resource::<Smoke>();
+        let entities = app.world().entities().len();
+        eprintln!(
+            "10 min: {} segments laid, {} alive, {} skid-mesh vertices; {} puffs emitted, pool {}; \
+             {} entities; heap {} kB at 3 min, {}..{} kB over minutes 3-10",
+            marks.laid,
+            marks.alive(),
+            mesh_vertices(&app),
+            smoke.emitted,
+            puffs,
+            entities,
+            at_full / 1024,
+            least / 1024,
+            most / 1024
+        );
+        assert!(
+            marks.laid > 3 * MAX_SEGMENTS as u64,
+            "the ring was not overwritten many times ({} laid)",
+            marks.laid
+        );
+        assert_eq!(marks.alive(), MAX_SEGMENTS);
+        assert_eq!(mesh_vertices(&app), 4 * MAX_SEGMENTS);
+        assert!(
+            smoke.emitted > 10 * MAX_PUFFS as u64,
+            "{} puffs",
+            smoke.emitted
+        );
+        assert_eq!(puffs, MAX_PUFFS);
+        // Flat: seven more minutes of marks and smoke add less than 32 kB to the heap (the ring
+        // alone is 4096 × 44 B = 176 kB, its mesh 4096 × 4 × 40 B = 640 kB).
+        assert!(
+            most - at_full < 32 * 1024,
+            "the heap grew from {} kB to {} kB",
+            at_full / 1024,
+            most / 1024
+        );
     }
 }

@@ -23,6 +23,11 @@ use bevy::window::WindowResolution;
 use bevy_rapier3d::prelude::*;
 use gripline_bevy::GriplinePlugin;
 
+/// The tests' heap counter (the effects' ten-minute memory test reads it).
+#[cfg(test)]
+#[global_allocator]
+static HEAP: &stats_alloc::StatsAlloc<std::alloc::System> = &stats_alloc::INSTRUMENTED_SYSTEM;
+
 /// The workspace root (car files are assets relative to it).
 fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -39,6 +44,8 @@ pub struct Args {
     pub screenshot: Option<PathBuf>,
     /// Drive a script instead of the keyboard.
     pub autodrive: Option<Autodrive>,
+    /// Skid marks and smoke off (for slow machines, and to measure what they cost).
+    pub no_effects: bool,
 }
 
 /// The scripted drives.
@@ -51,7 +58,7 @@ pub enum Autodrive {
 }
 
 const USAGE: &str = "usage: gripline-demo [--car FILE.toml] [--frames N] [--screenshot FILE.png] \
-                     [--autodrive [road|handbrake]]";
+                     [--autodrive [road|handbrake]] [--no-effects]";
 
 fn parse_args() -> Result<Args, String> {
     let mut a = Args::default();
@@ -82,6 +89,7 @@ fn parse_args() -> Result<Args, String> {
                     _ => Autodrive::Road,
                 })
             }
+            "--no-effects" => a.no_effects = true,
             "-h" | "--help" => {
                 println!("{USAGE}");
                 std::process::exit(0);
@@ -190,7 +198,9 @@ fn main() {
         drive::DrivePlugin,
         view::ViewPlugin,
         panels::PanelsPlugin,
-        effects::EffectsPlugin,
+        effects::EffectsPlugin {
+            enabled: !args.no_effects,
+        },
     ))
     .add_systems(Startup, setup_world);
     #[cfg(feature = "audio")]
@@ -231,6 +241,8 @@ pub(crate) fn setup_world(
 #[derive(Default)]
 struct Shot {
     wheels_px: Vec<Option<Vec2>>,
+    /// Mean wall time per frame (ms).
+    frame_ms: f64,
 }
 
 /// Counts frames in headless mode: screenshot near the end, telemetry and exit at the end.
@@ -240,6 +252,7 @@ fn headless_frames(
     args: Res<Args>,
     mut frame: Local<u32>,
     mut shot: Local<Shot>,
+    mut clock: Local<Option<(u32, std::time::Instant)>>,
     cars: Query<(&Transform, &gripline_bevy::CarTelemetry), With<gripline_bevy::GriplineCar>>,
     start: Option<Res<drive::StartPose>>,
     marks: Res<effects::SkidMarks>,
@@ -254,6 +267,16 @@ fn headless_frames(
 ) {
     *frame += 1;
     let Some(total) = args.frames else { return };
+    // Wall time per frame, from frame 30 (after start-up and shader compilation) to the last.
+    if *frame == total.min(30) || *frame == total {
+        match *clock {
+            None => *clock = Some((*frame, std::time::Instant::now())),
+            Some((f0, t0)) if f0 < *frame => {
+                shot.frame_ms = t0.elapsed().as_secs_f64() * 1000.0 / f64::from(*frame - f0);
+            }
+            Some(_) => {}
+        }
+    }
     if std::env::var_os("GRIPLINE_DEMO_TRACE").is_some() && (*frame).is_multiple_of(10) {
         if let Some((t, tel)) = cars.iter().next() {
             let up = t.rotation * Vec3::Y;
@@ -304,7 +327,7 @@ fn headless_frames(
                 .map(|p| p.map_or("null".to_string(), |p| format!("[{:.0},{:.0}]", p.x, p.y)))
                 .collect();
             println!(
-                "{{\"frames\":{},\"forward_m\":{:.3},\"distance_m\":{:.3},\"yaw_deg\":{:.2},\"speed_kmh\":{:.2},\"gear\":{},\"rpm\":{:.0},\"events\":{{{}}},\"skid_mark_segments\":{},\"skid_marks_laid\":{},\"rear_slide_samples\":{},\"rear_slide_marked\":{},\"smoke_puffs\":{},\"smoke_emitted\":{},\"wheels_px\":[{}]}}",
+                "{{\"frames\":{},\"forward_m\":{:.3},\"distance_m\":{:.3},\"yaw_deg\":{:.2},\"speed_kmh\":{:.2},\"gear\":{},\"rpm\":{:.0},\"events\":{{{}}},\"skid_mark_segments\":{},\"skid_marks_laid\":{},\"rear_slide_samples\":{},\"rear_slide_marked\":{},\"smoke_puffs\":{},\"smoke_emitted\":{},\"wheels_px\":[{}],\"frame_ms\":{:.1}}}",
                 total,
                 d.dot(f0),
                 Vec3::new(d.x, 0.0, d.z).length(),
@@ -319,7 +342,8 @@ fn headless_frames(
                 marked,
                 effects::puffs_alive(&puffs),
                 smoke.emitted,
-                wheels_px.join(",")
+                wheels_px.join(","),
+                shot.frame_ms
             );
         } else {
             println!("{{\"frames\":{total},\"error\":\"no car\"}}");

@@ -111,8 +111,8 @@ impl InclinedPlane {
     /// A slope of `grade` rising toward `uphill` (projected to horizontal and normalised).
     pub fn new(grade: f32, uphill: Vec3) -> Self {
         let u = Vec3::new(uphill.x, 0.0, uphill.z).normalize_or(Vec3::NEG_Z);
-        let theta = grade.atan();
-        let normal = (Vec3::Y * theta.cos() - u * theta.sin()).normalize();
+        let theta = libm::atanf(grade);
+        let normal = (Vec3::Y * libm::cosf(theta) - u * libm::sinf(theta)).normalize();
         Self(Plane {
             point: Vec3::ZERO,
             normal,
@@ -255,5 +255,92 @@ impl<G: Ground> Sandbox<G> {
     /// Sets the world gravity.
     pub fn set_gravity(&mut self, g: Vec3) {
         self.gravity = g;
+    }
+
+    /// FNV-1a over the bits of the chassis pose and velocities and of the car's state (engine
+    /// speed, gear, traction control, each wheel's spin, rotation and suspension): equal hashes
+    /// mean bit-identical states.
+    pub fn state_hash(&self) -> u64 {
+        let c = &self.chassis;
+        let s = self.car.state();
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut eat = |v: f32| {
+            for b in v.to_bits().to_le_bytes() {
+                h ^= u64::from(b);
+                h = h.wrapping_mul(0x0100_0000_01b3);
+            }
+        };
+        for v in [
+            c.position_world,
+            c.linear_velocity_world,
+            c.angular_velocity_world,
+        ] {
+            v.to_array().into_iter().for_each(&mut eat);
+        }
+        c.rotation.to_array().into_iter().for_each(&mut eat);
+        eat(s.drivetrain.engine_speed);
+        eat(s.drivetrain.gear.number() as f32);
+        eat(s.drivetrain.tcs_factor);
+        for w in s.wheels {
+            eat(w.spin);
+            eat(w.rotation);
+            eat(w.compression);
+            eat(w.compression_rate);
+        }
+        h
+    }
+}
+
+/// The determinism check: `spec` driven for 20 s at 60 Hz on flat ground by a fixed script (full
+/// throttle for 8 s, then 30 %; a brake from 14 to 16 s; a slow weave of ±40 % steering
+/// throughout), then [`Sandbox::state_hash`] of the end state. The same number on two platforms
+/// or builds means the same physics, bit for bit: gripline's tests pin it for the Mustang on
+/// x86_64 Linux, and the web demo's browser test checks that a browser gives the native number.
+/// The script's own sine is plain arithmetic ([`crate::fastmath`]), so the input does not depend
+/// on the platform's maths library.
+pub fn reference_drive(spec: ValidCarSpec) -> u64 {
+    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let dt = 1.0 / 60.0;
+    for i in 0..(20 * 60) {
+        let t = i as f32 * dt;
+        let input = DriverInput {
+            throttle: if t < 8.0 { 1.0 } else { 0.3 },
+            brake: if (14.0..16.0).contains(&t) { 0.8 } else { 0.0 },
+            steer: weave(t * 0.7) * 0.4,
+            handbrake: 0.0,
+            selector: crate::input::Selector::Drive,
+            ..Default::default()
+        };
+        sim.step(&input, dt);
+    }
+    sim.state_hash()
+}
+
+/// sin(x) for any finite x from [`crate::fastmath`]: wrapped into [0, 2π), folded into
+/// [−π/2, π/2] by sin(π − a) = sin(a).
+fn weave(x: f32) -> f32 {
+    use std::f32::consts::{FRAC_PI_2, PI};
+    let a = crate::fastmath::wrap_angle(x);
+    let a = if a > PI { a - 2.0 * PI } else { a };
+    let a = if a > FRAC_PI_2 {
+        PI - a
+    } else if a < -FRAC_PI_2 {
+        -PI - a
+    } else {
+        a
+    };
+    crate::fastmath::sin_cos(a).0
+}
+
+#[cfg(test)]
+mod tests {
+    /// The reference drive's sine is the sine, everywhere on its 14 rad.
+    #[test]
+    fn the_weave_is_a_sine() {
+        for i in 0..=1400 {
+            let x = i as f32 * 0.01;
+            assert!((super::weave(x) - x.sin()).abs() < 2e-6, "sin({x})");
+            assert!((super::weave(-x) + x.sin()).abs() < 2e-6, "sin(-{x})");
+        }
     }
 }

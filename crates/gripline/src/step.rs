@@ -1280,7 +1280,7 @@ fn carried(p: Vec3A, v_p: Vec3A, omega: Vec3A, h: f32) -> Vec3A {
     let along = axis * axis.dot(v_p);
     let across = v_p - along;
     let half = Quat::from_axis_angle(axis.into(), 0.5 * theta);
-    let chord = (0.5 * theta).sin() / (0.5 * theta);
+    let chord = libm::sinf(0.5 * theta) / (0.5 * theta);
     p + along * h + Vec3A::from(half * Vec3::from(across)) * (h * chord)
 }
 
@@ -1356,7 +1356,7 @@ fn anchor_stage(
         // front and rear tyres pull against each other.
         let n = fr.normal;
         let dq = body.rot * a.rotation.inverse();
-        let yaw = 2.0 * Vec3A::new(dq.x, dq.y, dq.z).dot(n).atan2(dq.w);
+        let yaw = 2.0 * libm::atan2f(Vec3A::new(dq.x, dq.y, dq.z).dot(n), dq.w);
         let e = (cog_now - Vec3A::from(a.position_world)) + n.cross(fr.r_app) * yaw;
         if e.length() > ANCHOR_RELEASE {
             state.anchor = None;

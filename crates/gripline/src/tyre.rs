@@ -18,7 +18,7 @@ use crate::fastmath::atan;
 #[inline]
 pub fn magic_formula(x: f32, b: f32, c: f32, d: f32, e: f32) -> f32 {
     let bx = b * x;
-    d * (c * atan(bx - e * (bx - atan(bx)))).sin()
+    d * libm::sinf(c * atan(bx - e * (bx - atan(bx))))
 }
 
 /// sin(x) for |x| ≤ π by the polynomial of `fastmath::sin_cos` (sin(π − x) = sin x).
@@ -63,11 +63,11 @@ impl CurveShape {
     pub(crate) fn magic(c: f32, e: f32) -> Self {
         // tan(π/2C) is infinite for C = 1 (no peak): cap it where the curve is within 0.3 % of
         // its asymptote.
-        let t = (std::f32::consts::PI / (2.0 * c)).min(1.50).tan();
+        let t = libm::tanf((std::f32::consts::PI / (2.0 * c)).min(1.50));
         // y·(1 − E) + E·atan(y) = t is monotone in y for E < 1: Newton from y = t.
         let mut y = t;
         for _ in 0..30 {
-            let f = y * (1.0 - e) + e * y.atan() - t;
+            let f = y * (1.0 - e) + e * libm::atanf(y) - t;
             let df = (1.0 - e) + e / (1.0 + y * y);
             let step = f / df;
             y -= step;
@@ -218,7 +218,7 @@ pub fn slip_angles(
         let (x, z) = pos[i];
         let vf = v_forward + yaw_rate * x;
         let vl = v_left - yaw_rate * z;
-        let (s, co) = steer[i].sin_cos();
+        let (s, co) = libm::sincosf(steer[i]);
         // Rotate into the wheel frame (heading turned left by δ).
         let wf = vf * co + vl * s;
         let wl = -vf * s + vl * co;

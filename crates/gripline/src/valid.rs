@@ -1040,8 +1040,8 @@ fn sim_model(s: &CarSpec) -> Result<SimModel, SpecError> {
     )?
     .to_radians();
     Ok(SimModel {
-        cos_max_slope: slope.cos(),
-        tan_max_slope: slope.tan(),
+        cos_max_slope: libm::cosf(slope),
+        tan_max_slope: libm::tanf(slope),
         max_substep,
         static_speed,
         slip_speed,
@@ -1190,7 +1190,7 @@ impl ValidCarSpec {
             &t.longitudinal,
             &t.lateral,
             0.0,
-            slip_angle_rad.tan(),
+            libm::tanf(slip_angle_rad),
             kp,
             ap,
             mu * t.long_ratio,

@@ -267,63 +267,20 @@ fn non_finite_inputs_and_bad_dt_are_flagged_not_propagated() {
     assert!(out.telemetry.faults.chassis && out.linear_velocity_world == Vec3::ZERO);
 }
 
-/// FNV-1a over the bits of the pose, velocities and car state.
-fn state_hash(sim: &Sandbox<FlatGround>) -> u64 {
-    let c = sim.chassis();
-    let s = sim.car().state();
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |v: f32| {
-        for b in v.to_bits().to_le_bytes() {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-    };
-    for v in [
-        c.position_world,
-        c.linear_velocity_world,
-        c.angular_velocity_world,
-    ] {
-        v.to_array().into_iter().for_each(&mut eat);
-    }
-    c.rotation.to_array().into_iter().for_each(&mut eat);
-    eat(s.drivetrain.engine_speed);
-    eat(s.drivetrain.gear.number() as f32);
-    eat(s.drivetrain.tcs_factor);
-    for w in s.wheels {
-        eat(w.spin);
-        eat(w.rotation);
-        eat(w.compression);
-        eat(w.compression_rate);
-    }
-    h
-}
-
 fn scripted_drive() -> u64 {
     let spec = gripline::load_car_file(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../cars/mustang-gt-2015.toml"
     ))
     .unwrap();
-    let mut sim = Sandbox::new(spec, FlatGround::default());
-    let dt = 1.0 / 60.0;
-    for i in 0..(20 * 60) {
-        let t = i as f32 * dt;
-        let input = DriverInput {
-            throttle: if t < 8.0 { 1.0 } else { 0.3 },
-            brake: if (14.0..16.0).contains(&t) { 0.8 } else { 0.0 },
-            steer: (t * 0.7).sin() * 0.4,
-            handbrake: 0.0,
-            selector: Selector::Drive,
-            ..Default::default()
-        };
-        sim.step(&input, dt);
-    }
-    state_hash(&sim)
+    gripline::sandbox::reference_drive(spec)
 }
 
-/// Golden hash of the scripted 20 s drive. Valid for x86_64 Linux with Rust 1.95 and the current
-/// physics; a deliberate physics change updates it (and says why in the commit).
-const GOLDEN: u64 = 0xebd8_1571_f783_be40;
+/// Golden hash of the reference drive (`gripline::sandbox::reference_drive`, the Mustang). Valid
+/// for x86_64 with Rust 1.95 and the current physics, and the same in a browser (wasm32 with
+/// simd128: the web build's browser test checks it); a deliberate physics change updates it (and
+/// says why in the commit).
+const GOLDEN: u64 = 0xe386_508d_77a8_5395;
 
 #[test]
 fn the_same_drive_twice_is_bit_identical_and_matches_the_golden_hash() {
@@ -331,7 +288,7 @@ fn the_same_drive_twice_is_bit_identical_and_matches_the_golden_hash() {
     let b = scripted_drive();
     assert_eq!(a, b, "two runs differ");
     println!("state hash {a:#018x}");
-    if cfg!(all(target_arch = "x86_64", target_os = "linux")) {
+    if cfg!(target_arch = "x86_64") {
         assert_eq!(a, GOLDEN, "golden hash changed: {a:#018x}");
     }
 }
