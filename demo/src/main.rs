@@ -13,6 +13,14 @@ mod effects;
 mod panels;
 mod scene;
 mod view;
+#[cfg(target_arch = "wasm32")]
+mod web;
+
+/// The car files in `cars/` at build time (`CAR_FILES`; the web build's list).
+#[cfg(target_arch = "wasm32")]
+mod built {
+    include!(concat!(env!("OUT_DIR"), "/cars.rs"));
+}
 
 use std::path::{Path, PathBuf};
 
@@ -60,9 +68,9 @@ pub enum Autodrive {
 const USAGE: &str = "usage: gripline-demo [--car FILE.toml] [--frames N] [--screenshot FILE.png] \
                      [--autodrive [road|handbrake]] [--no-effects]";
 
-fn parse_args() -> Result<Args, String> {
+fn parse_args(args: impl IntoIterator<Item = String>) -> Result<Args, String> {
     let mut a = Args::default();
-    let mut it = std::env::args().skip(1).peekable();
+    let mut it = args.into_iter().peekable();
     while let Some(arg) = it.next() {
         match arg.as_str() {
             "--car" => a.car = Some(it.next().ok_or("--car needs a file")?),
@@ -100,7 +108,14 @@ fn parse_args() -> Result<Args, String> {
     Ok(a)
 }
 
+/// Car files in `cars/`, as asset paths, sorted (on the web: those of the build).
+#[cfg(target_arch = "wasm32")]
+pub fn car_files() -> Vec<String> {
+    built::CAR_FILES.iter().map(|s| s.to_string()).collect()
+}
+
 /// Car files in `cars/`, as asset paths, sorted.
+#[cfg(not(target_arch = "wasm32"))]
 pub fn car_files() -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(workspace().join("cars"))
         .map(|d| {
@@ -118,7 +133,21 @@ pub fn car_files() -> Vec<String> {
     v
 }
 
+/// On the web a `--car` (`?car=`) must be one of the build's car files.
+#[cfg(target_arch = "wasm32")]
+fn asset_path(car: &str) -> Result<String, String> {
+    if built::CAR_FILES.contains(&car) {
+        Ok(car.to_string())
+    } else {
+        Err(format!(
+            "car `{car}` is not one of {}",
+            built::CAR_FILES.join(", ")
+        ))
+    }
+}
+
 /// Turns a `--car` path (relative to the current folder or absolute) into an asset path.
+#[cfg(not(target_arch = "wasm32"))]
 fn asset_path(car: &str) -> Result<String, String> {
     let p = Path::new(car);
     let abs = std::fs::canonicalize(p).map_err(|e| format!("--car {car}: {e}"))?;
@@ -137,50 +166,62 @@ fn has_display() -> bool {
     }
 }
 
+/// Says why the demo cannot start, and stops.
+fn fail(message: &str, code: i32) -> ! {
+    #[cfg(target_arch = "wasm32")]
+    {
+        let _ = code;
+        web::fail(message);
+        panic!("gripline-demo: {message}");
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        eprintln!("gripline-demo: {message}");
+        std::process::exit(code);
+    }
+}
+
+/// Writes the headless run's telemetry line (stdout; on the web the console and `#telemetry`).
+fn report(line: &str) {
+    #[cfg(target_arch = "wasm32")]
+    web::report(line);
+    #[cfg(not(target_arch = "wasm32"))]
+    println!("{line}");
+}
+
+/// The demo's options: the command line, or on the web the page URL's query.
+fn raw_args() -> Vec<String> {
+    #[cfg(target_arch = "wasm32")]
+    return web::query_args();
+    #[cfg(not(target_arch = "wasm32"))]
+    std::env::args().skip(1).collect()
+}
+
 fn main() {
-    let mut args = match parse_args() {
+    let mut args = match parse_args(raw_args()) {
         Ok(a) => a,
-        Err(e) => {
-            eprintln!("gripline-demo: {e}");
-            std::process::exit(2);
-        }
+        Err(e) => fail(&e, 2),
     };
     if let Some(car) = &args.car {
         match asset_path(car) {
             Ok(p) => args.car = Some(p),
-            Err(e) => {
-                eprintln!("gripline-demo: {e}");
-                std::process::exit(2);
-            }
+            Err(e) => fail(&e, 2),
         }
     }
     if !has_display() {
-        eprintln!(
-            "gripline-demo: no display (DISPLAY and WAYLAND_DISPLAY are unset); to run headless: \
-             xvfb-run -a cargo run --release -- --frames 300 --screenshot shot.png --autodrive"
+        fail(
+            "no display (DISPLAY and WAYLAND_DISPLAY are unset); to run headless: \
+             xvfb-run -a cargo run --release -- --frames 300 --screenshot shot.png --autodrive",
+            3,
         );
-        std::process::exit(3);
     }
     let headless = args.frames.is_some();
     let mut app = App::new();
     app.add_plugins(
         DefaultPlugins
-            .set(AssetPlugin {
-                file_path: workspace().to_string_lossy().into_owned(),
-                watch_for_changes_override: Some(!headless),
-                ..default()
-            })
+            .set(asset_plugin(headless))
             .set(WindowPlugin {
-                primary_window: Some(Window {
-                    title: "gripline — mountain road".into(),
-                    // Headless frames go through a software renderer: keep them smaller.
-                    resolution: if headless {
-                        WindowResolution::new(960, 540)
-                    } else {
-                        WindowResolution::new(1280, 720)
-                    },
-                    ..default()
-                }),
+                primary_window: Some(window(headless)),
                 ..default()
             }),
     )
@@ -205,6 +246,8 @@ fn main() {
     .add_systems(Startup, setup_world);
     #[cfg(feature = "audio")]
     app.add_plugins(audio::AudioPlugin);
+    #[cfg(target_arch = "wasm32")]
+    app.add_systems(Update, web_first_frame);
     if headless {
         // One frame = one physics step, so the scripted drive does the same whatever the renderer's speed.
         app.insert_resource(TimeUpdateStrategy::ManualDuration(
@@ -213,6 +256,51 @@ fn main() {
         app.add_systems(Update, headless_frames);
     }
     app.run();
+}
+
+/// Car files are assets: from the workspace root natively (edits re-apply while the demo runs),
+/// fetched next to the page on the web (no `.meta` files there, and no hot reload).
+fn asset_plugin(headless: bool) -> AssetPlugin {
+    if cfg!(target_arch = "wasm32") {
+        AssetPlugin {
+            file_path: ".".into(),
+            meta_check: bevy::asset::AssetMetaCheck::Never,
+            watch_for_changes_override: Some(false),
+            ..default()
+        }
+    } else {
+        AssetPlugin {
+            file_path: workspace().to_string_lossy().into_owned(),
+            watch_for_changes_override: Some(!headless),
+            ..default()
+        }
+    }
+}
+
+/// The window: on the web the page's `#gripline` canvas, filling its parent.
+fn window(headless: bool) -> Window {
+    let title = "gripline — mountain road".to_string();
+    if cfg!(target_arch = "wasm32") {
+        Window {
+            title,
+            canvas: Some("#gripline".into()),
+            fit_canvas_to_parent: true,
+            // Arrow keys, Space and Tab drive the car instead of scrolling the page.
+            prevent_default_event_handling: true,
+            ..default()
+        }
+    } else {
+        Window {
+            title,
+            // Headless frames go through a software renderer: keep them smaller.
+            resolution: if headless {
+                WindowResolution::new(960, 540)
+            } else {
+                WindowResolution::new(1280, 720)
+            },
+            ..default()
+        }
+    }
 }
 
 pub(crate) fn setup_world(
@@ -236,6 +324,23 @@ pub(crate) fn setup_world(
     });
 }
 
+/// `gripline::sandbox::reference_drive` of the Mustang: the same number natively and in a
+/// browser means the same physics, bit for bit.
+fn reference_drive_hash() -> u64 {
+    const MUSTANG: &str = include_str!("../../cars/mustang-gt-2015.toml");
+    gripline::load_car_str(MUSTANG, "cars/mustang-gt-2015.toml")
+        .map_or(0, gripline::sandbox::reference_drive)
+}
+
+/// On the web, the first drawn frame takes the loading indicator down.
+#[cfg(target_arch = "wasm32")]
+fn web_first_frame(mut frames: Local<u32>) {
+    *frames += 1;
+    if *frames == 2 {
+        web::first_frame();
+    }
+}
+
 /// What the screenshot frame showed: each tyre's lower part (70 % of its radius below the wheel
 /// centre, under the body's sills) in the viewport (pixels; `None` when behind the camera).
 #[derive(Default)]
@@ -252,7 +357,7 @@ fn headless_frames(
     args: Res<Args>,
     mut frame: Local<u32>,
     mut shot: Local<Shot>,
-    mut clock: Local<Option<(u32, std::time::Instant)>>,
+    mut clock: Local<Option<(u32, bevy::platform::time::Instant)>>,
     cars: Query<(&Transform, &gripline_bevy::CarTelemetry), With<gripline_bevy::GriplineCar>>,
     start: Option<Res<drive::StartPose>>,
     marks: Res<effects::SkidMarks>,
@@ -270,7 +375,7 @@ fn headless_frames(
     // Wall time per frame, from frame 30 (after start-up and shader compilation) to the last.
     if *frame == total.min(30) || *frame == total {
         match *clock {
-            None => *clock = Some((*frame, std::time::Instant::now())),
+            None => *clock = Some((*frame, bevy::platform::time::Instant::now())),
             Some((f0, t0)) if f0 < *frame => {
                 shot.frame_ms = t0.elapsed().as_secs_f64() * 1000.0 / f64::from(*frame - f0);
             }
@@ -326,8 +431,8 @@ fn headless_frames(
                 .iter()
                 .map(|p| p.map_or("null".to_string(), |p| format!("[{:.0},{:.0}]", p.x, p.y)))
                 .collect();
-            println!(
-                "{{\"frames\":{},\"forward_m\":{:.3},\"distance_m\":{:.3},\"yaw_deg\":{:.2},\"speed_kmh\":{:.2},\"gear\":{},\"rpm\":{:.0},\"events\":{{{}}},\"skid_mark_segments\":{},\"skid_marks_laid\":{},\"rear_slide_samples\":{},\"rear_slide_marked\":{},\"smoke_puffs\":{},\"smoke_emitted\":{},\"wheels_px\":[{}],\"frame_ms\":{:.1}}}",
+            report(&format!(
+                "{{\"frames\":{},\"forward_m\":{:.3},\"distance_m\":{:.3},\"yaw_deg\":{:.2},\"speed_kmh\":{:.2},\"gear\":{},\"rpm\":{:.0},\"events\":{{{}}},\"skid_mark_segments\":{},\"skid_marks_laid\":{},\"rear_slide_samples\":{},\"rear_slide_marked\":{},\"smoke_puffs\":{},\"smoke_emitted\":{},\"wheels_px\":[{}],\"frame_ms\":{:.1},\"reference_drive_hash\":\"{:#018x}\"}}",
                 total,
                 d.dot(f0),
                 Vec3::new(d.x, 0.0, d.z).length(),
@@ -343,11 +448,15 @@ fn headless_frames(
                 effects::puffs_alive(&puffs),
                 smoke.emitted,
                 wheels_px.join(","),
-                shot.frame_ms
-            );
+                shot.frame_ms,
+                reference_drive_hash()
+            ));
         } else {
-            println!("{{\"frames\":{total},\"error\":\"no car\"}}");
+            report(&format!("{{\"frames\":{total},\"error\":\"no car\"}}"));
         }
-        exit.write(AppExit::Success);
+        // A page keeps showing its last frame; a native run ends.
+        if cfg!(not(target_arch = "wasm32")) {
+            exit.write(AppExit::Success);
+        }
     }
 }
