@@ -58,6 +58,12 @@ fn the_demo_drives_in_a_headless_browser() {
     let session = attached["sessionId"].as_str().unwrap().to_string();
     let s = Some(session.as_str());
     cdp.call(s, "Page.enable", json!({}));
+    // The page 960 × 540, as the native headless window (a headless window's viewport is smaller).
+    cdp.call(
+        s,
+        "Emulation.setDeviceMetricsOverride",
+        json!({"width": 960, "height": 540, "deviceScaleFactor": 1, "mobile": false}),
+    );
     let frames: u32 = std::env::var("GRIPLINE_WEB_FRAMES")
         .ok()
         .and_then(|v| v.parse().ok())
@@ -320,4 +326,3 @@ fn base64_decode(s: &str) -> Vec<u8> {
     }
     out
 }
-
