@@ -133,7 +133,11 @@ fn keys(
     if input.just_pressed(KeyCode::KeyX) {
         driver.assists_off = !driver.assists_off;
     }
-    if input.just_pressed(KeyCode::Escape) && args.frames.is_none() {
+    // Esc ends the native demo; a page is closed by its browser.
+    if input.just_pressed(KeyCode::Escape)
+        && args.frames.is_none()
+        && cfg!(not(target_arch = "wasm32"))
+    {
         exit.write(AppExit::Success);
     }
 }

@@ -601,7 +601,14 @@ fn spawn_hud(mut commands: Commands) {
         Text::new(
             "W/Up throttle   S/Down brake, reverse at a stop\n\
              A/D Left/Right steer   Shift brake   Space handbrake\n\
-             X assists   R reset   C camera   Tab next car   Esc quit",
+             X assists   R reset   C camera   Tab next car"
+                .to_string()
+                // A page is closed by its browser, not by a key.
+                + if cfg!(target_arch = "wasm32") {
+                    ""
+                } else {
+                    "   Esc quit"
+                },
         ),
         TextFont {
             font_size: FontSize::Px(13.0),
