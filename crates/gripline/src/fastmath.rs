@@ -136,6 +136,18 @@ pub fn powf(x: f32, y: f32) -> f32 {
     exp(y * ln(x))
 }
 
+/// sin(x) for |x| ≤ π by the polynomial of [`sin_cos`] (sin(π − x) = sin x).
+#[inline]
+pub(crate) fn sin_to_pi(x: f32) -> f32 {
+    let ax = x.abs();
+    let r = if ax > std::f32::consts::FRAC_PI_2 {
+        std::f32::consts::PI - ax
+    } else {
+        ax
+    };
+    sin_cos(r).0.copysign(x)
+}
+
 /// `x` wrapped into [0, 2π) (for a wheel's visual rotation angle); 0 for a non-finite `x`.
 #[inline]
 pub fn wrap_angle(x: f32) -> f32 {

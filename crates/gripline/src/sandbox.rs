@@ -316,20 +316,12 @@ pub fn reference_drive(spec: ValidCarSpec) -> u64 {
     sim.state_hash()
 }
 
-/// sin(x) for any finite x from [`crate::fastmath`]: wrapped into [0, 2π), folded into
-/// [−π/2, π/2] by sin(π − a) = sin(a).
+/// sin(x) for any finite x from [`crate::fastmath`]: wrapped into [−π, π], then
+/// `fastmath::sin_to_pi`.
 fn weave(x: f32) -> f32 {
-    use std::f32::consts::{FRAC_PI_2, PI};
+    use std::f32::consts::PI;
     let a = crate::fastmath::wrap_angle(x);
-    let a = if a > PI { a - 2.0 * PI } else { a };
-    let a = if a > FRAC_PI_2 {
-        PI - a
-    } else if a < -FRAC_PI_2 {
-        -PI - a
-    } else {
-        a
-    };
-    crate::fastmath::sin_cos(a).0
+    crate::fastmath::sin_to_pi(if a > PI { a - 2.0 * PI } else { a })
 }
 
 #[cfg(test)]

@@ -21,18 +21,6 @@ pub fn magic_formula(x: f32, b: f32, c: f32, d: f32, e: f32) -> f32 {
     d * libm::sinf(c * atan(bx - e * (bx - atan(bx))))
 }
 
-/// sin(x) for |x| ≤ π by the polynomial of `fastmath::sin_cos` (sin(π − x) = sin x).
-#[inline]
-fn sin_to_pi(x: f32) -> f32 {
-    let ax = x.abs();
-    let r = if ax > std::f32::consts::FRAC_PI_2 {
-        std::f32::consts::PI - ax
-    } else {
-        ax
-    };
-    crate::fastmath::sin_cos(r).0.copysign(x)
-}
-
 /// The shape of one of a tyre's force curves, normalised so that slip 1 is the peak and the
 /// peak is 1: the model scales it by the peak slip and μ·W at the current load.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -111,7 +99,7 @@ impl CurveShape {
             return rho.min(1.0);
         }
         let y = self.y_peak * rho;
-        sin_to_pi(self.c * atan(y - self.e * (y - atan(y))))
+        crate::fastmath::sin_to_pi(self.c * atan(y - self.e * (y - atan(y))))
     }
     /// Whether this is the clamped linear curve.
     #[inline]
