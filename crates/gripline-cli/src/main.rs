@@ -56,6 +56,34 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Find the values of uncertain parameters that make the car match its published figures
+    /// (or design targets), and write the fitted car file.
+    Fit {
+        /// The car file (TOML).
+        car: PathBuf,
+        /// Parameters to vary, `PATH[=LO..HI]` comma-separated (`tyres.*.max_grip=0.9..1.3`);
+        /// without bounds, the class range of docs/tuning.md. Default: chosen by the figures.
+        #[arg(long, value_name = "PATH[=LO..HI],...", allow_hyphen_values = true)]
+        vary: Vec<String>,
+        /// Figures to match, `NAME=VALUE` comma-separated; they override or add to `[published]`.
+        #[arg(long, value_name = "NAME=VALUE,...")]
+        target: Vec<String>,
+        /// Write the fitted car file here (comments and layout kept, fitted values marked).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Also fit leaving each figure out in turn, and report how well it is predicted.
+        #[arg(long)]
+        cross_validate: bool,
+        /// Budget of simulated cars per fit.
+        #[arg(long, default_value_t = 300)]
+        max_evals: usize,
+        /// Time step (s).
+        #[arg(long, default_value_t = 1.0 / 60.0)]
+        dt: f32,
+        /// Print one JSON object instead of the tables.
+        #[arg(long)]
+        json: bool,
+    },
     /// Cost per car per step of gripline and of Rapier's DynamicRayCastVehicleController, side by side.
     Bench {
         /// Car counts, comma-separated.
@@ -248,6 +276,58 @@ fn cmd_validate(car: PathBuf, dt: f32, as_json: bool) -> Result<(), String> {
     Ok(())
 }
 
+#[allow(clippy::too_many_arguments)]
+fn cmd_fit(
+    car: PathBuf,
+    vary: Vec<String>,
+    target: Vec<String>,
+    out: Option<PathBuf>,
+    cross_validate: bool,
+    max_evals: usize,
+    dt: f32,
+    as_json: bool,
+) -> Result<(), String> {
+    use gripline_cli::fit::{parse_targets, parse_vary, FitOptions, Fitter};
+    let dt = check_dt(dt)?;
+    if max_evals == 0 {
+        return Err("--max-evals: must be at least 1".into());
+    }
+    let text = std::fs::read_to_string(&car)
+        .map_err(|e| format!("{}: cannot read the car file: {e}", car.display()))?;
+    let vary = parse_vary(&vary.join(",")).map_err(|e| e.to_string())?;
+    let targets = parse_targets(&target.join(",")).map_err(|e| e.to_string())?;
+    let file = car.display().to_string();
+    let fitter = Fitter::new(&text, &file, &vary, &targets).map_err(|e| e.to_string())?;
+    let start = Instant::now();
+    let mut progress = Progress::new();
+    let options = FitOptions {
+        dt,
+        max_evals,
+        cross_validate,
+    };
+    let report = fitter.run(&options, &mut |label, f| progress.update(label, f));
+    progress.done();
+    if let Some(path) = &out {
+        std::fs::write(path, &report.fitted_toml)
+            .map_err(|e| format!("{}: cannot write the fitted car file: {e}", path.display()))?;
+    }
+    if as_json {
+        println!("{}", report.to_json());
+    } else {
+        print!("{}", report.table());
+        println!(
+            "\n{} cars simulated in {:.1} s",
+            report.evaluations,
+            start.elapsed().as_secs_f64()
+        );
+        match &out {
+            Some(path) => println!("fitted car written to {}", path.display()),
+            None => println!("(--out FILE writes the fitted car file)"),
+        }
+    }
+    Ok(())
+}
+
 fn cmd_bench(
     cars: String,
     ground: String,
@@ -365,6 +445,16 @@ fn main() -> ExitCode {
             json,
         } => cmd_test(car, scenario, dt, out, json),
         Command::Validate { car, dt, json } => cmd_validate(car, dt, json),
+        Command::Fit {
+            car,
+            vary,
+            target,
+            out,
+            cross_validate,
+            max_evals,
+            dt,
+            json,
+        } => cmd_fit(car, vary, target, out, cross_validate, max_evals, dt, json),
         Command::Bench {
             cars,
             ground,

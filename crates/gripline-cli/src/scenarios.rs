@@ -441,6 +441,7 @@ fn accel(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome
     };
     let (mut t100, mut t60, mut tq, mut trap, mut rollout) = (None, None, None, None, None);
     let mut pedal = 1.0f32;
+    let (mut d_prev, mut v_prev) = (0.0f32, r.speed());
     while r.t < 60.0 && tq.is_none() {
         r.step(DriverInput {
             throttle: pedal,
@@ -449,21 +450,34 @@ fn accel(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome
         pedal = feathered(&r, pedal, 2.0, 0.2);
         let d = z0 - r.pos().z;
         let v = r.speed();
+        // Each figure is timed when its threshold is crossed, linearly between the two steps
+        // that bracket it (as a light beam or a GPS logger would), so it does not jump by a
+        // whole step when a parameter changes a little (`gripline fit` relies on that).
+        let at = |prev: f32, now: f32, level: f32| {
+            let f = if now > prev {
+                (level - prev) / (now - prev)
+            } else {
+                1.0
+            };
+            r.t - r.dt * (1.0 - f.clamp(0.0, 1.0))
+        };
         if rollout.is_none() && d >= ROLLOUT {
-            rollout = Some(r.t);
+            rollout = Some(at(d_prev, d, ROLLOUT));
         }
         if t100.is_none() && v >= V100 {
-            t100 = Some(r.t);
+            t100 = Some(at(v_prev, v, V100));
         }
         if let Some(t0) = rollout {
             if t60.is_none() && v >= V60MPH {
-                t60 = Some(r.t - t0);
+                t60 = Some(at(v_prev, v, V60MPH) - t0);
             }
             if tq.is_none() && d >= QUARTER_MILE {
-                tq = Some(r.t - t0);
-                trap = Some(v * 3.6);
+                let f = ((QUARTER_MILE - d_prev) / (d - d_prev).max(1e-6)).clamp(0.0, 1.0);
+                tq = Some(at(d_prev, d, QUARTER_MILE) - t0);
+                trap = Some((v_prev + f * (v - v_prev)) * 3.6);
             }
         }
+        (d_prev, v_prev) = (d, v);
     }
     r.finish(
         Scenario::Accel,

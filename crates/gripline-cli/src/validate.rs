@@ -27,40 +27,76 @@ pub const MEASURES: [(&str, Scenario); 6] = [
     ("skidpad_g", Scenario::Skidpad),
 ];
 
+/// The scenario that measures the figure `name` (a `[published]` key), if it is one.
+pub fn scenario_of(name: &str) -> Option<Scenario> {
+    MEASURES.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
+}
+
+/// The `[published]` figures a car file gives, in [`MEASURES`] order.
+pub fn published_figures(spec: &ValidCarSpec) -> Vec<(&'static str, f64)> {
+    let Some(p) = spec.published() else {
+        return Vec::new();
+    };
+    let given = [
+        p.zero_to_100_kmh_s,
+        p.zero_to_60_mph_s,
+        p.quarter_mile_s,
+        p.top_speed_kmh,
+        p.braking_100_0_m,
+        p.skidpad_g,
+    ];
+    MEASURES
+        .iter()
+        .zip(given)
+        .filter_map(|((name, _), v)| v.map(|v| (*name, f64::from(v))))
+        .collect()
+}
+
+/// Simulates the figures `names` (keys of [`MEASURES`]), running each scenario they need once.
+/// A figure the run does not reach (a car that never gets to 100 km/h) or an unknown name is NaN.
+pub fn measure(
+    spec: &ValidCarSpec,
+    dt: f32,
+    names: &[&str],
+    progress: &mut dyn FnMut(&str, f32),
+) -> Vec<f64> {
+    let mut outcomes: Vec<Outcome> = Vec::new();
+    names
+        .iter()
+        .map(|name| {
+            let Some(scenario) = scenario_of(name) else {
+                return f64::NAN;
+            };
+            if !outcomes.iter().any(|o| o.scenario == scenario) {
+                let mut cb = |f: f32| progress(scenario.name(), f);
+                outcomes.push(run(scenario, spec, dt, &mut cb));
+            }
+            outcomes
+                .iter()
+                .find(|o| o.scenario == scenario)
+                .and_then(|o| o.metric(name))
+                .unwrap_or(f64::NAN)
+        })
+        .collect()
+}
+
 /// Runs the scenarios behind each published figure (each scenario once) and compares.
 pub fn validate(
     spec: &ValidCarSpec,
     dt: f32,
     progress: &mut dyn FnMut(&str, f32),
 ) -> Vec<Comparison> {
-    let Some(p) = spec.published() else {
-        return Vec::new();
-    };
-    let published: [(&str, Option<f32>); 6] = [
-        ("zero_to_100_kmh_s", p.zero_to_100_kmh_s),
-        ("zero_to_60_mph_s", p.zero_to_60_mph_s),
-        ("quarter_mile_s", p.quarter_mile_s),
-        ("top_speed_kmh", p.top_speed_kmh),
-        ("braking_100_0_m", p.braking_100_0_m),
-        ("skidpad_g", p.skidpad_g),
-    ];
-    let mut outcomes: Vec<Outcome> = Vec::new();
-    let mut out = Vec::new();
-    for ((name, value), (_, scenario)) in published.iter().zip(MEASURES) {
-        let Some(value) = value else { continue };
-        if !outcomes.iter().any(|o| o.scenario == scenario) {
-            let mut cb = |f: f32| progress(scenario.name(), f);
-            outcomes.push(run(scenario, spec, dt, &mut cb));
-        }
-        let o = outcomes.iter().find(|o| o.scenario == scenario);
-        let simulated = o.and_then(|o| o.metric(name)).unwrap_or(f64::NAN);
-        let published = f64::from(*value);
-        out.push(Comparison {
+    let published = published_figures(spec);
+    let names: Vec<&str> = published.iter().map(|(n, _)| *n).collect();
+    let simulated = measure(spec, dt, &names, progress);
+    published
+        .iter()
+        .zip(simulated)
+        .map(|(&(name, published), simulated)| Comparison {
             name,
             simulated,
             published,
             error_pct: (simulated - published) / published * 100.0,
-        });
-    }
-    out
+        })
+        .collect()
 }

@@ -215,3 +215,110 @@ fn bench_json_has_a_row_per_ground_and_count() {
     let (ok, _, err) = gripline(&["bench", "--cars", "0"]);
     assert!(!ok && err.starts_with("error: --cars:"), "{err}");
 }
+
+#[test]
+fn fit_writes_the_fitted_car_and_prints_the_json_the_readme_describes() {
+    let dir = std::env::temp_dir().join(format!("gripline-cli-fit-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("fitted.toml");
+    let out_arg = out.to_str().unwrap();
+    let (ok, stdout, err) = gripline(&[
+        "fit",
+        "cars/boxster-s-palmer.toml",
+        "--max-evals",
+        "40",
+        "--cross-validate",
+        "--json",
+        "--out",
+        out_arg,
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["car"], "Boxster S - Palmer model (seed paper)");
+    let figures = v["figures"].as_array().unwrap();
+    let names: Vec<&str> = figures
+        .iter()
+        .map(|f| f["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["zero_to_100_kmh_s", "top_speed_kmh"]);
+    for f in figures {
+        for k in ["target", "before", "after"] {
+            assert!(f[k].as_f64().is_some(), "{f}");
+        }
+    }
+    // The default set for an acceleration and a top-speed figure.
+    let paths: Vec<&str> = v["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["path"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        paths,
+        ["transmission.drivetrain_loss", "aero.drag_coefficient"]
+    );
+    for p in v["parameters"].as_array().unwrap() {
+        let (lo, hi, x) = (
+            p["lo"].as_f64().unwrap(),
+            p["hi"].as_f64().unwrap(),
+            p["fitted"].as_f64().unwrap(),
+        );
+        assert!(lo <= x && x <= hi && p["at_bound"].is_boolean(), "{p}");
+    }
+    assert!(v["evaluations"].as_u64().unwrap() > 40);
+    let cv = v["cross_validation"].as_array().unwrap();
+    assert_eq!(cv.len(), 2);
+    for c in cv {
+        for k in ["left_out", "predicted", "target", "error_pct"] {
+            assert!(!c[k].is_null(), "{c}");
+        }
+    }
+    let fitted = std::fs::read_to_string(&out).unwrap();
+    assert!(fitted.contains("# fitted by `gripline fit`"), "{fitted}");
+    let (ok, _, err) = gripline(&["validate", out_arg]);
+    assert!(ok, "the fitted file validates: {err}");
+
+    let (ok, table, _) = gripline(&["fit", "cars/boxster-s-palmer.toml", "--max-evals", "20"]);
+    assert!(ok);
+    assert!(
+        table.contains("| figure | target | before | after |"),
+        "{table}"
+    );
+    assert!(
+        table.contains("| parameter | start | fitted | ± | bounds |"),
+        "{table}"
+    );
+    assert!(
+        table.contains("(--out FILE writes the fitted car file)"),
+        "{table}"
+    );
+
+    for (args, expect) in [
+        (
+            vec![
+                "fit",
+                "cars/boxster-s-palmer.toml",
+                "--vary",
+                "tyres.front.max_gripp",
+            ],
+            "error: --vary tyres.front.max_gripp: unknown path",
+        ),
+        (
+            vec![
+                "fit",
+                "cars/boxster-s-palmer.toml",
+                "--target",
+                "top_speed_kmh=fast",
+            ],
+            "error: --target top_speed_kmh: `fast` is not a number",
+        ),
+        (
+            vec!["fit", "cars/boxster-s-palmer.toml", "--max-evals", "0"],
+            "error: --max-evals: must be at least 1",
+        ),
+    ] {
+        let (ok, _, err) = gripline(&args);
+        assert!(!ok && err.starts_with(expect), "{args:?}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
