@@ -572,24 +572,37 @@ fn set(doc: &mut DocumentMut, keys: &[String], v: f64, note: Option<&str>) -> Re
             .ok_or_else(|| format!("`{}` is not a table", keys[..=i].join(".")))?;
     }
     let mut value = Value::from(v);
-    let old_suffix = match table.get(last) {
+    // The old value's comment, and the column it started at.
+    let mut old_note = None;
+    match table.get(last) {
         Some(Item::Value(old)) => {
             *value.decor_mut() = old.decor().clone();
-            old.decor()
-                .suffix()
-                .and_then(|s| s.as_str())
-                .map(str::to_string)
+            let suffix = old.decor().suffix().and_then(|s| s.as_str()).unwrap_or("");
+            let gap = suffix.len() - suffix.trim_start().len();
+            let mut bare = old.clone();
+            bare.decor_mut().clear();
+            let column = bare.to_string().len() + gap;
+            let comment = suffix.trim().trim_start_matches('#').trim();
+            old_note = Some((column, (!comment.is_empty()).then(|| comment.to_string())));
         }
         Some(_) => return Err(format!("`{}` is not a number", keys.join("."))),
-        None => None,
-    };
+        None => {}
+    }
     if let Some(note) = note {
-        let old = old_suffix
-            .as_deref()
-            .map(|s| s.trim().trim_start_matches('#').trim())
-            .filter(|s| !s.is_empty())
-            .map_or(String::new(), |s| format!("; before: {s}"));
-        value.decor_mut().set_suffix(format!("  # {note}{old}"));
+        let mut bare = value.clone();
+        bare.decor_mut().clear();
+        let width = bare.to_string().len();
+        let (gap, note) = match &old_note {
+            Some((column, Some(comment))) => (
+                column.saturating_sub(width).max(2),
+                format!("{note} ({comment})"),
+            ),
+            Some((column, None)) => (column.saturating_sub(width).max(2), note.to_string()),
+            None => (2, note.to_string()),
+        };
+        value
+            .decor_mut()
+            .set_suffix(format!("{}# {note}", " ".repeat(gap)));
     }
     table.insert(last, Item::Value(value));
     Ok(())
@@ -1024,11 +1037,11 @@ impl Fitter {
             .iter()
             .map(|p| {
                 let was = if p.members[0].in_file {
-                    format!("was {}", short(p.start))
+                    short(p.start)
                 } else {
-                    format!("default was {}", short(p.start))
+                    format!("the default {}", short(p.start))
                 };
-                format!("fitted by `gripline fit` ({was}) to {figures_note}")
+                format!("fitted by `gripline fit` to {figures_note}, from {was}")
             })
             .collect();
         let fitted_toml = self

@@ -184,16 +184,22 @@ fn a_fit_is_deterministic_and_keeps_the_car_file_as_written() {
     // One line changed in place (the loss, its old comment kept), one added (the engine's
     // inertia, which the file leaves to its default).
     assert_eq!(changed.len(), 2, "{changed:#?}");
-    assert!(changed.iter().any(|l| l.starts_with("drivetrain_loss = ")
-        && l.contains(
-            "# fitted by `gripline fit` (was 0.12) to zero_to_100_kmh_s 6, braking_100_0_m 34"
-        )
-        && l.ends_with(
-            "before: parameters.md §7: crank-to-wheel manual RWD 0.82-0.92, typical 0.88"
-        )));
-    assert!(changed
-        .iter()
-        .any(|l| l.starts_with("inertia_kg_m2 = ") && l.contains("(default was 0.2)")));
+    let loss =
+        "  # fitted by `gripline fit` to zero_to_100_kmh_s 6, braking_100_0_m 34, from 0.12 \
+                (parameters.md §7: crank-to-wheel manual RWD 0.82-0.92, typical 0.88)";
+    assert!(
+        changed
+            .iter()
+            .any(|l| l.starts_with("drivetrain_loss = 0.") && l.ends_with(loss.trim_start())),
+        "{changed:#?}"
+    );
+    let inertia = "  # fitted by `gripline fit` to zero_to_100_kmh_s 6, braking_100_0_m 34, from the default 0.2";
+    assert!(
+        changed
+            .iter()
+            .any(|l| l.starts_with("inertia_kg_m2 = 0.") && l.ends_with(inertia)),
+        "{changed:#?}"
+    );
     for line in car.lines() {
         let kept = a.fitted_toml.lines().any(|l| l == line);
         assert!(
@@ -249,5 +255,23 @@ fn cross_validation_predicts_each_left_out_figure_of_a_self_consistent_car() {
     assert_eq!(r.cross_validation.len(), 3);
     for c in &r.cross_validation {
         assert!(c.error_pct.abs() < 0.5, "{c:?}");
+    }
+}
+
+/// docs/tuning.md lists every known parameter with the ranges the code uses.
+#[test]
+fn the_tuning_guide_lists_every_class_range_the_fitter_uses() {
+    use gripline_cli::fit::{Range, KNOWN};
+    let doc = include_str!("../../../docs/tuning.md");
+    for k in KNOWN {
+        let range = match k.class_range {
+            Range::Absolute(lo, hi) => format!("{lo} to {hi}"),
+            Range::Relative(lo, hi) => format!("{lo} to {hi} × the start"),
+        };
+        let row = format!(
+            "| `{}` | {range} | {} to {} | {} |",
+            k.path, k.limits.0, k.limits.1, k.basis
+        );
+        assert!(doc.contains(&row), "docs/tuning.md lacks the row\n{row}");
     }
 }
