@@ -770,6 +770,12 @@ impl Fitter {
         if expansions.iter().any(|e| e.iter().any(|s| s == "*")) {
             return Err(FitError::new(field, "has more than one `*`"));
         }
+        if segs[0] == "published" {
+            return Err(FitError::new(
+                field,
+                "is a published figure, not a parameter of the car; give it with --target",
+            ));
+        }
         let known = known(&v.path);
         let mut members = Vec::new();
         for keys in expansions {
@@ -855,6 +861,12 @@ impl Fitter {
                 ))
             }
         };
+        if lo >= hi {
+            return Err(FitError::new(
+                field,
+                format!("the class range around the start {start} lies outside the physical limits; give bounds ({}=LO..HI)", v.path),
+            ));
+        }
         if let Some(k) = known {
             for (b, side) in [(lo, "lower"), (hi, "upper")] {
                 if b < k.limits.0 || b > k.limits.1 {
@@ -1228,7 +1240,9 @@ impl Fitter {
             }
         }
         for (p, u) in self.parameters.iter().zip(&uncertainty) {
-            if *u > LOOSE_FRACTION * (p.hi - p.lo) {
+            if !u.is_finite() {
+                warnings.push(format!("{} is not determined by these figures", p.path));
+            } else if *u > LOOSE_FRACTION * (p.hi - p.lo) {
                 warnings.push(format!(
                     "{} is loosely determined: ±{} against a range of {}..{}",
                     p.path,

@@ -51,6 +51,8 @@ fn a_fit_recovers_three_changed_parameters_from_the_figures_they_produce() {
     let fitter = Fitter::new(BOXSTER, "boxster.toml", &vary, &targets).expect("a valid fit");
     let report = fitter.run(&FitOptions::default(), &mut |_, _| {});
     eprintln!("{}", report.table());
+    // Well posed: nothing on a bound, nothing flat, nothing trading off.
+    assert!(report.warnings.is_empty(), "{:?}", report.warnings);
     let truth_values = [0.135, 0.34, 1.05];
     for (p, want) in report.parameters.iter().zip(truth_values) {
         let err = (p.fitted - want) / want * 100.0;
@@ -148,6 +150,8 @@ fn bad_requests_are_clear_errors_naming_what_is_wrong() {
         (BOXSTER, "", "skidpad_g=-1", "--target skidpad_g", "-1 is not a positive figure"),
         (BOXSTER, "", "skidpad_g", "--target skidpad_g", "is not NAME=VALUE"),
         (no_published.as_str(), "", "", "car.toml", "no figures to fit"),
+        (BOXSTER, "published.top_speed_kmh=200..300", "", "--vary published.top_speed_kmh", "is a published figure"),
+        (BOXSTER, "tyres.*.*", "", "--vary tyres.*.*", "has more than one `*`"),
     ] {
         let err = fit_err(car, vary, targets).expect_err(vary);
         assert_eq!(err.field, field, "{vary} {targets}: {err}");
@@ -274,4 +278,40 @@ fn the_tuning_guide_lists_every_class_range_the_fitter_uses() {
         );
         assert!(doc.contains(&row), "docs/tuning.md lacks the row\n{row}");
     }
+}
+
+/// Mass and drivetrain loss both set the power per kilogram, which is all 0–100 km/h and the
+/// quarter mile see: the fit says the two trade off; with one figure for two parameters it
+/// says neither is determined.
+#[test]
+fn parameters_the_figures_cannot_tell_apart_are_reported() {
+    let car = boxster_unpublished();
+    let options = FitOptions::default();
+    let vary = "chassis.mass_kg,transmission.drivetrain_loss";
+    let r = fit_report(
+        &car,
+        vary,
+        "zero_to_100_kmh_s=6.3,quarter_mile_s=14.2",
+        &options,
+    );
+    assert!(
+        r.warnings.iter().any(|w| w.starts_with(
+            "chassis.mass_kg and transmission.drivetrain_loss trade off against each other (correlation -"
+        )),
+        "{:?}",
+        r.warnings
+    );
+    let r = fit_report(&car, vary, "zero_to_100_kmh_s=6.3", &options);
+    for w in [
+        "2 parameters for 1 figures",
+        "chassis.mass_kg is not determined by these figures",
+        "transmission.drivetrain_loss is not determined by these figures",
+    ] {
+        assert!(
+            r.warnings.iter().any(|x| x.starts_with(w)),
+            "{w}: {:?}",
+            r.warnings
+        );
+    }
+    assert!((r.figures[0].after - 6.3).abs() < 0.03, "{:?}", r.figures);
 }
