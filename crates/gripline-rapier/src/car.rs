@@ -207,6 +207,8 @@ pub struct RapierCar {
     last: StepOutput,
     cache: QueryCache,
     ground_forces: GroundForces,
+    /// The last update found the car dormant and skipped it (see [`RapierCar::is_dormant`]).
+    dormant: bool,
 }
 
 /// Half extents and centre (body frame) of the box that bounds the chassis collider: the body
@@ -322,6 +324,7 @@ impl RapierCar {
             last: StepOutput::default(),
             cache: QueryCache::default(),
             ground_forces: GroundForces::default(),
+            dormant: false,
         }
     }
 
@@ -381,6 +384,64 @@ impl RapierCar {
         &self.hits
     }
 
+    /// Whether the car can skip this update altogether: the core is at rest and stays so with
+    /// the current input, Rapier has the body asleep (nothing has touched it), and every wheel
+    /// stands on a fixed body, a collider without one, or a body that is asleep too. The
+    /// body's forces from the last update stay on it, so a touch that wakes it in the world
+    /// step finds it held as before; the next update then senses and steps it, and the core
+    /// wakes. Changing gravity or moving a fixed collider under a dormant car needs the car's
+    /// body woken (`RigidBody::wake_up`).
+    pub fn is_dormant(&self, bodies: &RigidBodySet, colliders: &ColliderSet) -> bool {
+        if !self.car.stays_at_rest(&self.input) {
+            return false;
+        }
+        if !bodies.get(self.body).is_some_and(|rb| rb.is_sleeping()) {
+            return false;
+        }
+        self.hits.wheels.iter().all(|h| {
+            h.as_ref().is_some_and(|h| {
+                colliders.get(h.collider).is_some_and(|co| {
+                    co.parent().is_none_or(|p| {
+                        bodies
+                            .get(p)
+                            .is_some_and(|g| g.is_fixed() || g.is_sleeping())
+                    })
+                })
+            })
+        })
+    }
+
+    /// Whether the last update skipped the car as dormant ([`is_dormant`](Self::is_dormant)).
+    pub fn was_dormant(&self) -> bool {
+        self.dormant
+    }
+
+    /// The start of an update: whether it skips the car ([`is_dormant`](Self::is_dormant)),
+    /// remembered for [`was_dormant`](Self::was_dormant). A resting car whose body Rapier has
+    /// woken (a touch, a joint, the user) leaves its rest state, so the update runs in full.
+    pub fn begin_update(&mut self, bodies: &RigidBodySet, colliders: &ColliderSet) -> bool {
+        self.dormant = self.is_dormant(bodies, colliders);
+        if !self.dormant
+            && self.car.is_at_rest()
+            && bodies.get(self.body).is_some_and(|rb| !rb.is_sleeping())
+        {
+            self.car.wake();
+        }
+        self.dormant
+    }
+
+    /// After an update that left the core at rest: puts the body to sleep, so Rapier stops
+    /// integrating it and the next updates can skip the car until something wakes it.
+    pub fn sleep_if_at_rest(&self, bodies: &mut RigidBodySet) {
+        if self.car.is_at_rest() {
+            if let Some(rb) = bodies.get_mut(self.body) {
+                if !rb.is_sleeping() {
+                    rb.sleep();
+                }
+            }
+        }
+    }
+
     /// Step 1, sense: casts the wheels and returns what the core needs.
     pub fn sense(
         &mut self,
@@ -433,9 +494,16 @@ impl RapierCar {
         gravity: Vec3,
         dt: f32,
     ) -> &StepOutput {
+        if !(dt > 0.0 && dt.is_finite()) {
+            return &self.last;
+        }
+        if self.begin_update(bodies, colliders) {
+            return &self.last;
+        }
         let sensed = self.sense(bodies, colliders, query, gravity);
         self.step(&sensed, dt);
         self.apply(bodies, colliders, dt);
+        self.sleep_if_at_rest(bodies);
         &self.last
     }
 

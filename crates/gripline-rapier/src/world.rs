@@ -236,7 +236,11 @@ impl World {
     fn apply_all(&mut self, dt: f32) {
         let w = &mut self.physics;
         for car in &mut self.cars {
+            if car.was_dormant() {
+                continue;
+            }
             car.apply(&mut w.bodies, &w.colliders, dt);
+            car.sleep_if_at_rest(&mut w.bodies);
         }
     }
 
@@ -251,8 +255,10 @@ impl World {
         let w = &self.physics;
         let q = query_pipeline(w);
         for car in &mut self.cars {
-            let sensed = sense_in(car, w, &q);
-            car.step(&sensed, dt);
+            if !car.begin_update(&w.bodies, &w.colliders) {
+                let sensed = sense_in(car, w, &q);
+                car.step(&sensed, dt);
+            }
         }
         self.apply_all(dt);
     }
@@ -269,9 +275,11 @@ impl World {
         let w = &self.physics;
         self.cars.par_iter_mut().with_min_len(16).for_each(|car| {
             // A query filter may hold a closure that is not `Sync`: one pipeline per car.
-            let q = query_pipeline(w);
-            let sensed = sense_in(car, w, &q);
-            car.step(&sensed, dt);
+            if !car.begin_update(&w.bodies, &w.colliders) {
+                let q = query_pipeline(w);
+                let sensed = sense_in(car, w, &q);
+                car.step(&sensed, dt);
+            }
         });
         self.apply_all(dt);
     }

@@ -214,6 +214,29 @@ pub struct CarState {
     pub handed_off: Option<(Vec3, Vec3)>,
     /// What the event stream remembers between steps (its hysteresis).
     pub events: EventState,
+    /// How long (s) the car has stood still with nothing changing: see [`Rest`].
+    pub quiet_s: f32,
+    /// The rest state, once the car has stood still for [`REST_AFTER_S`]: the step then only
+    /// checks that nothing changed and returns the stored output. See [`Car::is_at_rest`].
+    pub rest: Option<Rest>,
+}
+
+/// What a car at rest keeps: the output it returns while nothing changes, and what "nothing"
+/// is (the driver's input, the ground under each wheel, where the body stands, gravity).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rest {
+    /// The output of the step that entered the rest, with zero velocities handed off.
+    pub output: StepOutput,
+    /// The (sanitised) input it rests with.
+    pub input: DriverInput,
+    /// Each wheel's contact distance (m) and normal at rest.
+    pub contacts: [(f32, Vec3); 4],
+    /// Where the centre of gravity stood (m) and the body's rotation.
+    pub position_world: Vec3,
+    /// The body's rotation at rest.
+    pub rotation: Quat,
+    /// Gravity at rest.
+    pub gravity_world: Vec3,
 }
 
 /// Non-finite or out-of-contract values the step met and neutralised.
@@ -371,6 +394,20 @@ const ANCHOR_RELEASE: f32 = 0.05;
 /// (m/s²) beyond what its own step handed off (0.05 g) was pushed from outside: it lets go of
 /// its anchor (angular changes count at a 1 m lever).
 pub const PUSH_ACCELERATION: f32 = 0.5;
+/// A car enters its rest state after standing still this long (s) with nothing changing:
+/// anchored on all four wheels, no event, the engine and wheels steady.
+pub const REST_AFTER_S: f32 = 0.5;
+/// "Still" for the rest state: the body's speed (m/s) and turn rate (rad/s) the step hands off,
+/// and each wheel's spin (rad/s), below these.
+const REST_SPEED: f32 = 0.005;
+const REST_SPIN: f32 = 0.01;
+/// A resting car wakes when its body moves this far (m) or turns this much (rad) from where it
+/// rested, moves faster than this (m/s, rad/s), or a contact's distance changes by this (m):
+/// a millimetre is below what a player can see, and far above Rapier's resting jitter.
+const REST_WAKE_DISTANCE: f32 = 1.0e-3;
+const REST_WAKE_SPEED: f32 = 0.01;
+/// ... or a contact's normal turns by more than about 0.05° (1 − cos 0.05° ≈ 4·10⁻⁷).
+const REST_WAKE_NORMAL_DOT: f32 = 1.0 - 4.0e-7;
 /// ABS and stability control act above this forward speed (m/s): walking pace.
 const ASSIST_MIN_SPEED: f32 = 2.0;
 /// Traction control's throttle cut per second while its brakes hold a spinning wheel, and the
@@ -481,9 +518,34 @@ impl Car {
     pub fn state(&self) -> &CarState {
         &self.state
     }
-    /// Replaces the spec (e.g. a tuning change or a reloaded car file), keeping the state.
+    /// Replaces the spec (e.g. a tuning change or a reloaded car file), keeping the state
+    /// (a resting car wakes).
     pub fn set_spec(&mut self, spec: ValidCarSpec) {
         self.spec = spec;
+        self.state.rest = None;
+        self.state.quiet_s = 0.0;
+    }
+    /// Whether the car is in its rest state: parked and still for [`REST_AFTER_S`] with nothing
+    /// changing, so its step only checks that nothing has (a few tens of nanoseconds) and
+    /// returns the same output. It wakes, within the step, when the input, the ground under a
+    /// wheel, the body's pose or velocity or gravity changes. A host may put the body to sleep
+    /// meanwhile and skip sensing while [`stays_at_rest`](Self::stays_at_rest) holds.
+    pub fn is_at_rest(&self) -> bool {
+        self.state.rest.is_some()
+    }
+    /// Leaves the rest state: the next step runs in full. For a host that sees the car
+    /// disturbed in ways the step cannot (its physics engine woke the body after a touch).
+    pub fn wake(&mut self) {
+        self.state.rest = None;
+        self.state.quiet_s = 0.0;
+    }
+    /// Whether a step with `input` would keep the car at rest, so far as the input goes (the
+    /// host still owes it the body's pose and the contacts, or must know they did not change).
+    pub fn stays_at_rest(&self, input: &DriverInput) -> bool {
+        self.state
+            .rest
+            .as_ref()
+            .is_some_and(|r| input.sanitized().0 == r.input)
     }
     /// Back to rest: neutral, idle, wheels still.
     pub fn reset(&mut self) {
@@ -1821,6 +1883,14 @@ pub fn step(
     if !state_is_finite(state) {
         *state = CarState::default();
     }
+    if let Some(rest) = &state.rest {
+        if still_at_rest(rest, &input, sensed) {
+            return rest.output;
+        }
+        state.rest = None;
+        state.quiet_s = 0.0;
+    }
+    let engine_before = state.drivetrain.engine_speed;
 
     let rot = ch.rotation.normalize();
     // The rotation as a matrix: its columns are the body axes in the world (x right, y up, z
@@ -2370,7 +2440,103 @@ pub fn step(
     t.substeps = n_sub;
     t.solver_iterations = max_iterations;
     t.wheels = wheel_tel;
+    enter_rest(
+        state,
+        &out,
+        &frames,
+        &input,
+        sensed,
+        engine_before,
+        [abs_hits, esc_hits].iter().flatten().any(|&a| a) || tcs_hit,
+        dt,
+    );
     out
+}
+
+/// Whether a resting car stays at rest this step: the same input and gravity, the body where it
+/// rested and still, every wheel on the same still ground.
+fn still_at_rest(rest: &Rest, input: &DriverInput, sensed: &Sensed) -> bool {
+    let ch = &sensed.chassis;
+    if *input != rest.input
+        || sensed.gravity_world != rest.gravity_world
+        || ch.linear_velocity_world.length_squared() > REST_WAKE_SPEED * REST_WAKE_SPEED
+        || ch.angular_velocity_world.length_squared() > REST_WAKE_SPEED * REST_WAKE_SPEED
+        || (ch.position_world - rest.position_world).length_squared()
+            > REST_WAKE_DISTANCE * REST_WAKE_DISTANCE
+        || ch.rotation.dot(rest.rotation).abs()
+            < 1.0 - 0.5 * REST_WAKE_DISTANCE * REST_WAKE_DISTANCE
+    {
+        return false;
+    }
+    sensed
+        .contacts
+        .iter()
+        .zip(&rest.contacts)
+        .all(|(c, &(d, n))| {
+            c.as_ref().is_some_and(|c| {
+                (c.distance_m - d).abs() <= REST_WAKE_DISTANCE
+                    && c.normal_world.dot(n) >= REST_WAKE_NORMAL_DOT
+                    && c.ground_velocity_world == Vec3::ZERO
+                    && c.ground_body
+                        .as_ref()
+                        .is_none_or(|g| g.angular_velocity_world == Vec3::ZERO)
+            })
+        })
+}
+
+/// Counts how long the car has stood still with nothing changing, and enters the rest state
+/// after [`REST_AFTER_S`]: anchored with four wheels on still ground, hand-off velocities and
+/// wheel spins near zero, the engine's speed unchanged, no event, no assist acting, no shift.
+#[allow(clippy::too_many_arguments)]
+fn enter_rest(
+    state: &mut CarState,
+    out: &StepOutput,
+    frames: &[WheelFrame; 4],
+    input: &DriverInput,
+    sensed: &Sensed,
+    engine_before: f32,
+    assist_acting: bool,
+    dt: f32,
+) {
+    let d = &state.drivetrain;
+    let quiet = state.anchor.is_some()
+        && !out.telemetry.faults.any()
+        && frames
+            .iter()
+            .all(|f| f.grounded && f.ground_v == Vec3A::ZERO && f.ground_w == Vec3A::ZERO)
+        && out.linear_velocity_world.length() < REST_SPEED
+        && out.angular_velocity_world.length() < REST_SPEED
+        && state.wheels.iter().all(|w| w.spin.abs() < REST_SPIN)
+        && d.engine_speed == engine_before
+        && d.shift_target.is_none()
+        && !assist_acting
+        && out.events.is_empty();
+    if !quiet {
+        state.quiet_s = 0.0;
+        return;
+    }
+    state.quiet_s += dt;
+    if state.quiet_s < REST_AFTER_S {
+        return;
+    }
+    let mut output = *out;
+    output.linear_velocity_world = Vec3::ZERO;
+    output.angular_velocity_world = Vec3::ZERO;
+    state.handed_off = Some((Vec3::ZERO, Vec3::ZERO));
+    let mut contacts = [(0.0, Vec3::ZERO); 4];
+    for (slot, c) in contacts.iter_mut().zip(&sensed.contacts) {
+        if let Some(c) = c {
+            *slot = (c.distance_m, c.normal_world);
+        }
+    }
+    state.rest = Some(Rest {
+        output,
+        input: *input,
+        contacts,
+        position_world: sensed.chassis.position_world,
+        rotation: sensed.chassis.rotation,
+        gravity_world: sensed.gravity_world,
+    });
 }
 
 fn state_is_finite(s: &CarState) -> bool {

@@ -1300,3 +1300,70 @@ fn an_anti_roll_bar_moves_load_transfer_to_its_axle_and_does_nothing_level() {
     );
     assert!(rear1 < rear0, "rear transfer {rear0} → {rear1}");
 }
+
+/// The rest state in the core (issue 16), with the sandbox as host: a car parked with its
+/// handbrake enters it after standing still for half a second, returns the same output while
+/// nothing changes, holds the body exactly still (zero velocities handed off), and wakes on a
+/// new input or a push.
+#[test]
+fn a_parked_car_rests_and_wakes_on_input_or_a_push() {
+    use gripline::sandbox::{FlatGround, Sandbox};
+    let spec = gripline::load_car_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../cars/mustang-gt-2015.toml"
+    ))
+    .unwrap();
+    let dt = 1.0 / 60.0;
+    let parked = DriverInput {
+        handbrake: 1.0,
+        ..Default::default()
+    };
+    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let mut entered = None;
+    for i in 0..300 {
+        sim.step(&parked, dt);
+        if entered.is_none() && sim.car().is_at_rest() {
+            entered = Some(i);
+        }
+    }
+    let entered = entered.expect("never came to rest");
+    // Settling takes a second or two, then REST_AFTER_S of standing still.
+    assert!(
+        (30..=240).contains(&entered),
+        "entered rest at step {entered}"
+    );
+    assert!(sim.car().stays_at_rest(&parked));
+    let out = *sim.step(&parked, dt);
+    let pose = *sim.chassis();
+    for _ in 0..600 {
+        assert_eq!(*sim.step(&parked, dt), out);
+    }
+    assert_eq!(out.linear_velocity_world, Vec3::ZERO);
+    assert_eq!(*sim.chassis(), pose, "the body moved at rest");
+    // The stored forces hold the car up: they carry its weight.
+    let up: f32 = out.total_force().y;
+    let weight = sim.car().spec().mass() * gripline::STANDARD_GRAVITY;
+    assert!(
+        (up / weight - 1.0).abs() < 0.01,
+        "{up} N against {weight} N"
+    );
+
+    // A new input wakes it within the step.
+    let go = DriverInput {
+        throttle: 0.3,
+        selector: gripline::Selector::Drive,
+        ..Default::default()
+    };
+    assert!(!sim.car().stays_at_rest(&go));
+    sim.step(&go, dt);
+    assert!(!sim.car().is_at_rest());
+
+    // Back at rest, a push (the host's velocity change) wakes it within the step.
+    for _ in 0..300 {
+        sim.step(&parked, dt);
+    }
+    assert!(sim.car().is_at_rest());
+    sim.chassis_mut().linear_velocity_world.x += 0.05;
+    sim.step(&parked, dt);
+    assert!(!sim.car().is_at_rest());
+}

@@ -1,0 +1,158 @@
+//! The rest state (issue 16): a parked car that nothing disturbs stops costing a step, and wakes
+//! within one step when it is driven, touched, or its ground moves.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::{car, DT};
+use glam::Vec3;
+use gripline::DriverInput;
+use gripline_rapier::rapier3d::prelude::*;
+use gripline_rapier::{CarId, CarOptions, World};
+
+fn handbrake() -> DriverInput {
+    DriverInput {
+        handbrake: 1.0,
+        ..Default::default()
+    }
+}
+
+/// A car parked on a flat cuboid with the handbrake on, stepped for `seconds`.
+fn parked(seconds: f32) -> (World, CarId) {
+    let mut w = World::new();
+    w.add_ground_cuboid(400.0, 400.0, 2.0);
+    w.refresh_queries();
+    let id = w.spawn_car(
+        car("mustang-gt-2015"),
+        Vec3::ZERO,
+        0.0,
+        CarOptions::default(),
+    );
+    w.set_input(id, handbrake());
+    for _ in 0..(seconds / DT) as usize {
+        w.step(DT);
+    }
+    (w, id)
+}
+
+#[test]
+fn a_parked_car_comes_to_rest_sleeps_and_is_skipped_without_moving() {
+    let (mut w, id) = parked(3.0);
+    assert!(w.car(id).car().is_at_rest(), "not at rest after 3 s");
+    assert!(w.body(id).is_sleeping(), "the body is not asleep");
+    let before = *w.body(id).position();
+    let telemetry = *w.car(id).telemetry();
+    for _ in 0..600 {
+        w.step(DT);
+        assert!(w.car(id).was_dormant());
+    }
+    assert_eq!(*w.body(id).position(), before, "a dormant car moved");
+    assert_eq!(*w.car(id).telemetry(), telemetry);
+    // Resting on its springs at ride height, all four wheels down and loaded.
+    assert_eq!(telemetry.grounded_wheels, 4);
+    let load: f32 = telemetry.wheels.iter().map(|w| w.load_n).sum();
+    let weight = w.car(id).car().spec().mass() * gripline::STANDARD_GRAVITY;
+    assert!(
+        (load / weight - 1.0).abs() < 0.02,
+        "load {load} N, weight {weight} N"
+    );
+}
+
+#[test]
+fn a_resting_car_wakes_within_one_step_when_driven() {
+    let (mut w, id) = parked(3.0);
+    assert!(w.car(id).car().is_at_rest());
+    w.set_input(
+        id,
+        DriverInput {
+            throttle: 0.5,
+            selector: gripline::Selector::Drive,
+            ..Default::default()
+        },
+    );
+    w.step(DT);
+    assert!(!w.car(id).was_dormant() && !w.car(id).car().is_at_rest());
+    assert!(!w.body(id).is_sleeping());
+    let z0 = w.body(id).translation().z;
+    for _ in 0..60 {
+        w.step(DT);
+    }
+    assert!(
+        z0 - w.body(id).translation().z > 1.0,
+        "the car did not drive off"
+    );
+}
+
+#[test]
+fn a_resting_car_wakes_within_one_step_when_touched() {
+    let (mut w, id) = parked(3.0);
+    assert!(w.body(id).is_sleeping());
+    // A 300 kg ball rolled at the car's side at 5 m/s.
+    let p = w.body(id).translation();
+    let ball = w.physics.insert_body(
+        RigidBodyBuilder::dynamic()
+            .translation(p + Vec3::new(3.0, 0.2, 0.0))
+            .linvel(Vec3::new(-5.0, 0.0, 0.0)),
+    );
+    w.physics
+        .insert_collider(ColliderBuilder::ball(0.4).density(1100.0), Some(ball));
+    w.refresh_queries();
+    let mut woke = None;
+    for step in 0..120 {
+        w.step(DT);
+        if !w.car(id).was_dormant() {
+            woke.get_or_insert(step);
+        }
+    }
+    let woke = woke.expect("the car never woke");
+    // The ball reaches the car's side in about (3 − 0.4 − 0.96)/5 s ≈ 20 steps.
+    assert!((10..=30).contains(&woke), "woke at step {woke}");
+    let moved = (w.body(id).translation() - p).length();
+    assert!(moved > 0.002, "the knock moved the car {moved} m");
+}
+
+#[test]
+fn a_resting_car_wakes_within_one_step_when_its_ground_moves() {
+    let mut w = World::new();
+    w.add_ground_cuboid(400.0, 400.0, 2.0);
+    let platform = w.physics.insert_body(
+        RigidBodyBuilder::kinematic_velocity_based().translation(Vec3::new(0.0, 0.3, 0.0)),
+    );
+    w.physics.insert_collider(
+        ColliderBuilder::cuboid(6.0, 0.15, 6.0)
+            .translation(Vec3::new(0.0, -0.15, 0.0))
+            .friction(1.0),
+        Some(platform),
+    );
+    w.refresh_queries();
+    let id = w.spawn_car(
+        car("mustang-gt-2015"),
+        Vec3::new(0.0, 0.3, 0.0),
+        0.0,
+        CarOptions::default(),
+    );
+    w.set_input(id, handbrake());
+    for _ in 0..(3.0 / DT) as usize {
+        w.step(DT);
+    }
+    assert!(
+        w.car(id).car().is_at_rest(),
+        "not at rest on a still platform"
+    );
+    assert!(w.physics.bodies[platform].is_sleeping() && w.body(id).is_sleeping());
+    assert!(w.car(id).was_dormant());
+    w.physics.bodies[platform].set_linvel(Vec3::new(0.0, 0.0, -0.5), true);
+    w.step(DT);
+    assert!(
+        !w.car(id).was_dormant(),
+        "still dormant on a moving platform"
+    );
+    assert!(!w.car(id).car().is_at_rest());
+    for _ in 0..120 {
+        w.step(DT);
+    }
+    // It rides along: 2 s at 0.5 m/s.
+    let v = w.body(id).linvel();
+    assert!((v.z + 0.5).abs() < 0.02, "car velocity {v}");
+}
