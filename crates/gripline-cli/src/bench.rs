@@ -32,11 +32,43 @@ impl Ground {
     }
 }
 
+/// What the cars of a bench row do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mix {
+    /// Every car drives (half throttle, a little steering).
+    Driving,
+    /// Every car stands parked with its handbrake on (gripline's at rest, Rapier's asleep).
+    Parked,
+    /// One car in ten drives, the others stand parked away from them: traffic or a city.
+    Mixed,
+}
+
+impl Mix {
+    /// `driving`, `parked` or `mixed`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mix::Driving => "driving",
+            Mix::Parked => "parked",
+            Mix::Mixed => "mixed",
+        }
+    }
+    /// Whether car `i` of a row drives.
+    pub fn drives(self, i: usize) -> bool {
+        match self {
+            Mix::Driving => true,
+            Mix::Parked => false,
+            Mix::Mixed => i % 10 == 0,
+        }
+    }
+}
+
 /// Medians (and spreads) of one bench row, ns per car per step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
     /// Ground.
     pub ground: Ground,
+    /// What the cars do.
+    pub mix: Mix,
     /// Number of cars.
     pub cars: usize,
     /// gripline's core step alone, given contacts.
@@ -80,16 +112,40 @@ fn add_ground(w: &mut PhysicsWorld, ground: Ground, size: f32) {
     w.insert_collider(c.friction(1.0), None);
 }
 
-/// Car positions on an 8 m grid, each on the ground (found by a ray down the world's query).
-fn grid(w: &World, n: usize) -> Vec<Vec3> {
-    let side = (n as f32).sqrt().ceil() as usize;
+/// Half the side (m) of the ground a row of `cars` needs: two 8 m grids (the driving cars'
+/// and the parked cars') 200 m apart, so the drivers' circles never reach the parked cars.
+fn half_size(cars: usize) -> f32 {
+    (cars as f32).sqrt() * 8.0 + 300.0
+}
+
+/// Car positions: the driving cars on an 8 m grid ahead (−z), the parked ones on another behind
+/// (+z), each on the ground (found by a ray down the world's query). In car order.
+fn grid(w: &World, n: usize, mix: Mix) -> Vec<Vec3> {
     let q = w.query_pipeline();
+    let block = |count: usize, z0: f32| {
+        let side = (count as f32).sqrt().ceil().max(1.0) as usize;
+        (0..count)
+            .map(|i| {
+                (
+                    (i % side) as f32 * 8.0 - side as f32 * 4.0,
+                    z0 + (i / side) as f32 * 8.0,
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let drivers = (0..n).filter(|&i| mix.drives(i)).count();
+    let parked = n - drivers;
+    let d_side = (drivers as f32).sqrt().ceil() * 8.0;
+    let mut ahead = block(drivers, -d_side - 100.0).into_iter();
+    let mut behind = block(parked, 100.0).into_iter();
     (0..n)
         .map(|i| {
-            let (x, z) = (
-                (i % side) as f32 * 8.0 - side as f32 * 4.0,
-                (i / side) as f32 * 8.0 - side as f32 * 4.0,
-            );
+            let (x, z) = if mix.drives(i) {
+                ahead.next()
+            } else {
+                behind.next()
+            }
+            .unwrap_or((0.0, 0.0));
             let ray = Ray::new(Vec3::new(x, 50.0, z), Vec3::NEG_Y);
             let y = q.cast_ray(&ray, 100.0, true).map_or(0.0, |(_, t)| 50.0 - t);
             Vec3::new(x, y, z)
@@ -115,29 +171,50 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
+/// Warm-up steps before measuring: parked cars need to settle and stand still for
+/// [`gripline::REST_AFTER_S`] before they rest.
+fn warm_up(mix: Mix) -> usize {
+    match mix {
+        Mix::Driving => 30,
+        Mix::Parked | Mix::Mixed => 150,
+    }
+}
+
 /// Runs one row: `steps` measured steps per repetition, `reps` repetitions.
-pub fn row(spec: &ValidCarSpec, ground: Ground, cars: usize, steps: usize, reps: usize) -> Row {
+pub fn row(
+    spec: &ValidCarSpec,
+    ground: Ground,
+    mix: Mix,
+    cars: usize,
+    steps: usize,
+    reps: usize,
+) -> Row {
     let dt = 1.0 / 60.0;
-    let size = ((cars as f32).sqrt() * 8.0 + 200.0).max(400.0);
-    let input = DriverInput {
+    let size = 2.0 * half_size(cars);
+    let driving = DriverInput {
         throttle: 0.5,
         steer: 0.1,
         ..Default::default()
     };
+    let parked = DriverInput {
+        handbrake: 1.0,
+        ..Default::default()
+    };
+    let input_of = |i: usize| if mix.drives(i) { driving } else { parked };
 
     // gripline.
     let mut w = World::new();
     add_ground(&mut w.physics, ground, size);
     w.refresh_queries();
-    let spots = grid(&w, cars);
+    let spots = grid(&w, cars, mix);
     let ids: Vec<_> = spots
         .iter()
         .map(|&p| w.spawn_car(spec.clone(), p, 0.0, CarOptions::default()))
         .collect();
-    for &id in &ids {
-        w.set_input(id, input);
+    for (i, &id) in ids.iter().enumerate() {
+        w.set_input(id, input_of(i));
     }
-    for _ in 0..30 {
+    for _ in 0..warm_up(mix) {
         w.step(dt);
     }
     let (mut core, mut full, mut world) = (Vec::new(), Vec::new(), Vec::new());
@@ -161,8 +238,8 @@ pub fn row(spec: &ValidCarSpec, ground: Ground, cars: usize, steps: usize, reps:
             let mut copies: Vec<gripline::Car> =
                 ids.iter().map(|&id| w.car(id).car().clone()).collect();
             let t0 = Instant::now();
-            for (car, s) in copies.iter_mut().zip(&sensed) {
-                std::hint::black_box(car.step(&input, s, dt));
+            for (i, (car, s)) in copies.iter_mut().zip(&sensed).enumerate() {
+                std::hint::black_box(car.step(&input_of(i), s, dt));
             }
             tc += t0.elapsed().as_secs_f64();
             let t1 = Instant::now();
@@ -205,10 +282,11 @@ pub fn row(spec: &ValidCarSpec, ground: Ground, cars: usize, steps: usize, reps:
     let mut controllers: Vec<DynamicRayCastVehicleController> = spots
         .iter()
         .map(|&pos| {
+            // Parked cars may sleep in Rapier too (a driven one never would).
             let body = p.insert_body(
                 RigidBodyBuilder::dynamic()
                     .translation(pos + Vec3::Y * spec.cg_height())
-                    .can_sleep(false),
+                    .can_sleep(mix != Mix::Driving),
             );
             let volume = c.length_m * c.width_m * (c.height_m * 0.5);
             p.insert_collider(
@@ -231,15 +309,20 @@ pub fn row(spec: &ValidCarSpec, ground: Ground, cars: usize, steps: usize, reps:
             v
         })
         .collect();
-    let drive = |v: &mut DynamicRayCastVehicleController| {
+    let drive = |v: &mut DynamicRayCastVehicleController, drives: bool| {
         for (i, wheel) in v.wheels_mut().iter_mut().enumerate() {
-            wheel.engine_force = if i >= 2 { -500.0 } else { 0.0 };
-            wheel.steering = if i < 2 { 0.1 } else { 0.0 };
+            if drives {
+                wheel.engine_force = if i >= 2 { -500.0 } else { 0.0 };
+                wheel.steering = if i < 2 { 0.1 } else { 0.0 };
+            } else {
+                wheel.engine_force = 0.0;
+                wheel.brake = if i >= 2 { 500.0 } else { 0.0 };
+            }
         }
     };
     let update_all = |p: &mut PhysicsWorld, controllers: &mut [DynamicRayCastVehicleController]| {
-        for v in controllers.iter_mut() {
-            drive(v);
+        for (i, v) in controllers.iter_mut().enumerate() {
+            drive(v, mix.drives(i));
             let q = p.broad_phase.as_query_pipeline_mut(
                 p.narrow_phase.query_dispatcher(),
                 &mut p.bodies,
@@ -250,7 +333,7 @@ pub fn row(spec: &ValidCarSpec, ground: Ground, cars: usize, steps: usize, reps:
         }
     };
     p.integration_parameters.dt = dt;
-    for _ in 0..30 {
+    for _ in 0..warm_up(mix) {
         update_all(&mut p, &mut controllers);
         p.step();
     }
@@ -280,6 +363,7 @@ pub fn row(spec: &ValidCarSpec, ground: Ground, cars: usize, steps: usize, reps:
     );
     Row {
         ground,
+        mix,
         cars,
         core_ns,
         full_ns,

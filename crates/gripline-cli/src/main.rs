@@ -92,6 +92,9 @@ enum Command {
         /// flat, heightfield, or both.
         #[arg(long, default_value = "both")]
         ground: String,
+        /// driving, parked, mixed (one car in ten driving), comma-separated, or all.
+        #[arg(long, default_value = "all")]
+        mix: String,
         /// Car file for gripline's cars (the Rapier cars copy its mass, size and wheel positions).
         #[arg(long, default_value = "cars/mustang-gt-2015.toml")]
         car: PathBuf,
@@ -328,16 +331,18 @@ fn cmd_fit(
     Ok(())
 }
 
+#[allow(clippy::too_many_arguments)]
 fn cmd_bench(
     cars: String,
     ground: String,
+    mix: String,
     car: PathBuf,
     steps: usize,
     reps: usize,
     as_json: bool,
     plot_path: Option<PathBuf>,
 ) -> Result<(), String> {
-    use gripline_cli::bench::{row, Ground};
+    use gripline_cli::bench::{row, Ground, Mix};
     let spec = load(&car)?;
     let counts: Vec<usize> = cars
         .split(',')
@@ -361,16 +366,32 @@ fn cmd_bench(
             ))
         }
     };
+    let mixes: Vec<Mix> = if mix == "all" {
+        vec![Mix::Driving, Mix::Parked, Mix::Mixed]
+    } else {
+        mix.split(',')
+            .map(|m| match m.trim() {
+                "driving" => Ok(Mix::Driving),
+                "parked" => Ok(Mix::Parked),
+                "mixed" => Ok(Mix::Mixed),
+                other => Err(format!(
+                    "--mix: unknown mix `{other}`; expected driving, parked, mixed or all"
+                )),
+            })
+            .collect::<Result<_, _>>()?
+    };
     if steps == 0 || reps == 0 {
         return Err("--steps and --reps must be at least 1".into());
     }
     let mut rows = Vec::new();
     let mut progress = Progress::new();
-    let total = (grounds.len() * counts.len()) as f32;
-    for g in &grounds {
-        for &n in &counts {
-            progress.update("bench", rows.len() as f32 / total);
-            rows.push(row(&spec, *g, n, steps, reps));
+    let total = (mixes.len() * grounds.len() * counts.len()) as f32;
+    for &m in &mixes {
+        for g in &grounds {
+            for &n in &counts {
+                progress.update("bench", rows.len() as f32 / total);
+                rows.push(row(&spec, *g, m, n, steps, reps));
+            }
         }
     }
     progress.done();
@@ -387,7 +408,7 @@ fn cmd_bench(
     if as_json {
         let v: Vec<Value> = rows
             .iter()
-            .map(|r| json!({"ground": r.ground.name(), "cars": r.cars, "core_ns": num(r.core_ns), "full_ns": num(r.full_ns),
+            .map(|r| json!({"mix": r.mix.name(), "ground": r.ground.name(), "cars": r.cars, "core_ns": num(r.core_ns), "full_ns": num(r.full_ns),
                 "rapier_controller_ns": num(r.rapier_controller_ns), "rapier_world_ns": num(r.rapier_world_ns), "ratio": num(r.ratio)}))
             .collect();
         println!("{}", json!({"rows": v}));
@@ -404,9 +425,9 @@ fn cmd_bench(
         } else {
             String::new()
         };
-        println!("| ground | cars | gripline core | gripline full | full, query reuse {} |{par_head} Rapier controller | Rapier world step | full / controller |", gripline_cli::bench::REUSE_STEPS);
+        println!("| mix | ground | cars | gripline core | gripline full | full, query reuse {} |{par_head} Rapier controller | Rapier world step | full / controller |", gripline_cli::bench::REUSE_STEPS);
         println!(
-            "|---|---|---|---|---|{}---|---|---|",
+            "|---|---|---|---|---|---|{}---|---|---|",
             if par { "---|" } else { "" }
         );
         for r in &rows {
@@ -414,7 +435,8 @@ fn cmd_bench(
                 .full_parallel_ns
                 .map_or(String::new(), |p| format!(" {p:.0} |"));
             println!(
-                "| {} | {} | {:.0} | {:.0} ({:.0}-{:.0}) | {:.0} |{par_cell} {:.0} ({:.0}-{:.0}) | {:.0} | {:.2} |",
+                "| {} | {} | {} | {:.0} | {:.0} ({:.0}-{:.0}) | {:.0} |{par_cell} {:.0} ({:.0}-{:.0}) | {:.0} | {:.2} |",
+                r.mix.name(),
                 r.ground.name(),
                 r.cars,
                 r.core_ns,
@@ -458,12 +480,13 @@ fn main() -> ExitCode {
         Command::Bench {
             cars,
             ground,
+            mix,
             car,
             steps,
             reps,
             json,
             plot,
-        } => cmd_bench(cars, ground, car, steps, reps, json, plot),
+        } => cmd_bench(cars, ground, mix, car, steps, reps, json, plot),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

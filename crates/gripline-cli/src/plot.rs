@@ -165,7 +165,7 @@ pub fn write_png(outcome: &Outcome, car: &str, path: &Path) -> Result<(), String
 /// Draws the bench's cost per car per step against the number of cars (both axes logarithmic),
 /// one panel per ground, one line per measured series.
 pub fn write_bench_png(rows: &[crate::bench::Row], title: &str, path: &Path) -> Result<(), String> {
-    use crate::bench::Ground;
+    use crate::bench::{Ground, Mix};
     register_font();
     let root = BitMapBackend::new(path, (1000, 480)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
@@ -219,6 +219,33 @@ pub fn write_bench_png(rows: &[crate::bench::Row], title: &str, path: &Path) -> 
             Some(r.rapier_world_ns)
         }),
     ];
+    // The parked and mixed rows: gripline's full update against Rapier's controller.
+    let others: [(&str, RGBColor, Pick, Mix); 4] = [
+        (
+            "gripline full, parked",
+            RGBColor(0, 150, 0),
+            |r| Some(r.full_ns),
+            Mix::Parked,
+        ),
+        (
+            "gripline full, mixed (1 in 10 driving)",
+            CYAN,
+            |r| Some(r.full_ns),
+            Mix::Mixed,
+        ),
+        (
+            "Rapier controller, parked",
+            RGBColor(90, 60, 20),
+            |r| Some(r.rapier_controller_ns),
+            Mix::Parked,
+        ),
+        (
+            "Rapier controller, mixed",
+            RGBColor(150, 150, 60),
+            |r| Some(r.rapier_controller_ns),
+            Mix::Mixed,
+        ),
+    ];
     for (panel, ground) in panels.iter().zip(&grounds) {
         let mut c = ChartBuilder::on(panel)
             .margin(12)
@@ -237,10 +264,11 @@ pub fn write_bench_png(rows: &[crate::bench::Row], title: &str, path: &Path) -> 
             .y_label_formatter(&|y| format!("{}", y.round() as u64))
             .draw()
             .map_err(err)?;
-        for (name, colour, pick) in series {
+        let driving = series.iter().map(|&(n, c, p)| (n, c, p, Mix::Driving));
+        for (name, colour, pick, mix) in driving.chain(others) {
             let pts: Vec<(f32, f32)> = rows
                 .iter()
-                .filter(|r| r.ground == *ground)
+                .filter(|r| r.ground == *ground && r.mix == mix)
                 .filter_map(|r| pick(r).map(|v| (r.cars as f32, v as f32)))
                 .collect();
             if pts.is_empty() {

@@ -106,6 +106,7 @@ fn a_resting_car_wakes_within_one_step_when_touched() {
         }
     }
     let woke = woke.expect("the car never woke");
+    eprintln!("woke at step {woke}");
     // The ball reaches the car's side in about (3 − 0.4 − 0.96)/5 s ≈ 20 steps.
     assert!((10..=30).contains(&woke), "woke at step {woke}");
     let moved = (w.body(id).translation() - p).length();

@@ -90,7 +90,8 @@ pub use input::{Assists, DriverInput, Selector};
 pub use load::{load_car_file, load_car_str};
 pub use spec::CarSpec;
 pub use step::{
-    step, Anchor, Car, CarState, ChassisState, Faults, ForceAtPoint, Forces, GroundBody, Sensed,
-    StepOutput, Telemetry, WheelContact, WheelState, WheelTelemetry, PUSH_ACCELERATION,
+    step, Anchor, Car, CarState, ChassisState, Faults, ForceAtPoint, Forces, GroundBody, Rest,
+    Sensed, StepOutput, Telemetry, WheelContact, WheelState, WheelTelemetry, PUSH_ACCELERATION,
+    REST_AFTER_S,
 };
 pub use valid::{ValidCarSpec, CAST_MARGIN_M, MAX_CAR_FILE_BYTES, RAD_S_PER_RPM, STANDARD_GRAVITY};

@@ -1854,8 +1854,17 @@ pub fn step(
     sensed: &Sensed,
     dt: f32,
 ) -> StepOutput {
-    let mut out = StepOutput::default();
     let (input, bad_input) = input.sanitized();
+    // At rest, nothing to do while nothing changes (checked first: this is the whole cost of a
+    // parked car's step).
+    if let Some(rest) = &state.rest {
+        if dt > 0.0 && dt.is_finite() && still_at_rest(rest, &input, sensed) {
+            return rest.output;
+        }
+        state.rest = None;
+        state.quiet_s = 0.0;
+    }
+    let mut out = StepOutput::default();
     out.telemetry.input = input;
     out.telemetry.faults.input = bad_input;
     let ch = sensed.chassis;
@@ -1882,13 +1891,6 @@ pub fn step(
     };
     if !state_is_finite(state) {
         *state = CarState::default();
-    }
-    if let Some(rest) = &state.rest {
-        if still_at_rest(rest, &input, sensed) {
-            return rest.output;
-        }
-        state.rest = None;
-        state.quiet_s = 0.0;
     }
     let engine_before = state.drivetrain.engine_speed;
 
@@ -2456,32 +2458,31 @@ pub fn step(
 /// Whether a resting car stays at rest this step: the same input and gravity, the body where it
 /// rested and still, every wheel on the same still ground.
 fn still_at_rest(rest: &Rest, input: &DriverInput, sensed: &Sensed) -> bool {
+    // Written so that a NaN anywhere wakes the car (every comparison with NaN is false).
     let ch = &sensed.chassis;
-    if *input != rest.input
-        || sensed.gravity_world != rest.gravity_world
-        || ch.linear_velocity_world.length_squared() > REST_WAKE_SPEED * REST_WAKE_SPEED
-        || ch.angular_velocity_world.length_squared() > REST_WAKE_SPEED * REST_WAKE_SPEED
-        || (ch.position_world - rest.position_world).length_squared()
-            > REST_WAKE_DISTANCE * REST_WAKE_DISTANCE
-        || ch.rotation.dot(rest.rotation).abs()
-            < 1.0 - 0.5 * REST_WAKE_DISTANCE * REST_WAKE_DISTANCE
-    {
-        return false;
-    }
-    sensed
-        .contacts
-        .iter()
-        .zip(&rest.contacts)
-        .all(|(c, &(d, n))| {
-            c.as_ref().is_some_and(|c| {
-                (c.distance_m - d).abs() <= REST_WAKE_DISTANCE
-                    && c.normal_world.dot(n) >= REST_WAKE_NORMAL_DOT
-                    && c.ground_velocity_world == Vec3::ZERO
-                    && c.ground_body
-                        .as_ref()
-                        .is_none_or(|g| g.angular_velocity_world == Vec3::ZERO)
+    let still = *input == rest.input
+        && sensed.gravity_world == rest.gravity_world
+        && ch.linear_velocity_world.length_squared() <= REST_WAKE_SPEED * REST_WAKE_SPEED
+        && ch.angular_velocity_world.length_squared() <= REST_WAKE_SPEED * REST_WAKE_SPEED
+        && (ch.position_world - rest.position_world).length_squared()
+            <= REST_WAKE_DISTANCE * REST_WAKE_DISTANCE
+        && ch.rotation.dot(rest.rotation).abs()
+            >= 1.0 - 0.5 * REST_WAKE_DISTANCE * REST_WAKE_DISTANCE;
+    still
+        && sensed
+            .contacts
+            .iter()
+            .zip(&rest.contacts)
+            .all(|(c, &(d, n))| {
+                c.as_ref().is_some_and(|c| {
+                    (c.distance_m - d).abs() <= REST_WAKE_DISTANCE
+                        && c.normal_world.dot(n) >= REST_WAKE_NORMAL_DOT
+                        && c.ground_velocity_world == Vec3::ZERO
+                        && c.ground_body
+                            .as_ref()
+                            .is_none_or(|g| g.angular_velocity_world == Vec3::ZERO)
+                })
             })
-        })
 }
 
 /// Counts how long the car has stood still with nothing changing, and enters the rest state

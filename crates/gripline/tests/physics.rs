@@ -1327,6 +1327,10 @@ fn a_parked_car_rests_and_wakes_on_input_or_a_push() {
         }
     }
     let entered = entered.expect("never came to rest");
+    eprintln!(
+        "at rest from step {entered} ({:.2} s)",
+        (entered + 1) as f32 * dt
+    );
     // Settling takes a second or two, then REST_AFTER_S of standing still.
     assert!(
         (30..=240).contains(&entered),
