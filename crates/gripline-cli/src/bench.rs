@@ -57,7 +57,7 @@ impl Mix {
         match self {
             Mix::Driving => true,
             Mix::Parked => false,
-            Mix::Mixed => i % 10 == 0,
+            Mix::Mixed => i.is_multiple_of(10),
         }
     }
 }
