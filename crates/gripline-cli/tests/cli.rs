@@ -191,14 +191,18 @@ fn the_mustang_lands_within_10_percent_of_its_0_60_braking_and_skidpad() {
 }
 
 #[test]
-fn bench_json_has_a_row_per_ground_and_count() {
+fn bench_json_has_a_row_per_mix_ground_and_count() {
     let (ok, out, err) = gripline(&[
         "bench", "--cars", "1,3", "--steps", "3", "--reps", "1", "--json",
     ]);
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(out.trim()).expect("exactly one JSON object");
     let rows = v["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 4);
+    assert_eq!(rows.len(), 12);
+    let mixes: Vec<&str> = rows.iter().map(|r| r["mix"].as_str().unwrap()).collect();
+    assert_eq!(mixes[..4], ["driving"; 4]);
+    assert_eq!(mixes[4..8], ["parked"; 4]);
+    assert_eq!(mixes[8..], ["mixed"; 4]);
     for r in rows {
         for k in [
             "core_ns",
@@ -214,6 +218,17 @@ fn bench_json_has_a_row_per_ground_and_count() {
     assert_eq!(rows[3]["ground"], "heightfield");
     let (ok, _, err) = gripline(&["bench", "--cars", "0"]);
     assert!(!ok && err.starts_with("error: --cars:"), "{err}");
+    let (ok, _, err) = gripline(&["bench", "--mix", "idle"]);
+    assert!(
+        !ok && err.starts_with("error: --mix: unknown mix `idle`"),
+        "{err}"
+    );
+    let (ok, out, _) = gripline(&[
+        "bench", "--cars", "2", "--steps", "2", "--reps", "1", "--mix", "parked", "--ground",
+        "flat", "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert!(ok && v["rows"].as_array().unwrap().len() == 1 && v["rows"][0]["mix"] == "parked");
 }
 
 #[test]
