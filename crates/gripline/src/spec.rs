@@ -4,7 +4,7 @@
 //! loudly. Units follow the field suffix (`_kg`, `_m`, `_rpm`, `_deg`, `_bar`, ...); everything
 //! is converted to SI by [`CarSpec::validate`], which returns a [`ValidCarSpec`](crate::ValidCarSpec)
 //! or a [`SpecError`](crate::SpecError) naming the field. `Default` on every struct is a sane
-//! road car: the generic 1400 kg sedan of `shared/reference/parameters.md`.
+//! road car: the generic 1400 kg sedan of `docs/reference/parameters.md`.
 //!
 //! The format is documented field by field in `docs/car-file.md`.
 

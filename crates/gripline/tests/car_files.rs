@@ -161,3 +161,60 @@ fn missing_huge_and_binary_files_are_rejected_clearly() {
     assert!(err.contains("binary.toml: contains NUL bytes"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Every `cars.md §N` and `parameters.md §N` a car file or the code cites is a section of the
+/// copies in `docs/reference/`, so a reader of a clone can follow each citation.
+#[test]
+fn every_reference_citation_points_at_a_section_in_the_repository() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(format!("{root}/cars"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    for dir in [
+        "crates/gripline/src",
+        "crates/gripline-rapier/src",
+        "crates/gripline-cli/src",
+    ] {
+        files.extend(
+            std::fs::read_dir(format!("{root}/{dir}"))
+                .unwrap()
+                .map(|e| e.unwrap().path()),
+        );
+    }
+    let mut checked = 0;
+    for path in files {
+        let text = std::fs::read_to_string(&path).unwrap();
+        for doc in ["cars.md", "parameters.md"] {
+            let reference =
+                std::fs::read_to_string(format!("{root}/docs/reference/{doc}")).unwrap();
+            for (at, _) in text.match_indices(doc) {
+                checked += 1;
+                let rest = &text[at + doc.len()..];
+                let Some(section) = rest.strip_prefix(" §") else {
+                    continue;
+                };
+                let number: String = section
+                    .chars()
+                    .take_while(|c| c.is_ascii_digit() || *c == '.')
+                    .collect();
+                let number = number.trim_end_matches('.');
+                let found = reference.lines().any(|l| {
+                    l.starts_with(&format!("## {number}. "))
+                        || l.starts_with(&format!("### {number} "))
+                });
+                assert!(
+                    found,
+                    "{}: {doc} §{number} is not a section of docs/reference/{doc}",
+                    path.display()
+                );
+            }
+        }
+        assert!(
+            !text.contains("shared/reference"),
+            "{} cites shared/reference",
+            path.display()
+        );
+    }
+    assert!(checked > 50, "only {checked} citations found");
+}
