@@ -167,7 +167,7 @@ pub const KNOWN: [KnownParameter; 20] = [
     KnownParameter {
         path: "chassis.mass_kg",
         class_range: Range::Relative(0.95, 1.05),
-        limits: (50.0, 1.0e5),
+        limits: (50.0, 60_000.0),
         basis: "a test car's fuel, driver and options: ±5 %",
     },
     KnownParameter {

@@ -36,7 +36,7 @@ enum Command {
         #[arg(long, default_value = "all")]
         scenario: String,
         /// Time step (s).
-        #[arg(long, default_value_t = 1.0 / 60.0)]
+        #[arg(long, default_value_t = 1.0 / 60.0, allow_negative_numbers = true)]
         dt: f32,
         /// Folder for each scenario's telemetry CSV and PNG plot.
         #[arg(long)]
@@ -50,7 +50,7 @@ enum Command {
         /// The car file (TOML).
         car: PathBuf,
         /// Time step (s).
-        #[arg(long, default_value_t = 1.0 / 60.0)]
+        #[arg(long, default_value_t = 1.0 / 60.0, allow_negative_numbers = true)]
         dt: f32,
         /// Print one JSON object instead of the table.
         #[arg(long)]
@@ -78,7 +78,7 @@ enum Command {
         #[arg(long, default_value_t = 300)]
         max_evals: usize,
         /// Time step (s).
-        #[arg(long, default_value_t = 1.0 / 60.0)]
+        #[arg(long, default_value_t = 1.0 / 60.0, allow_negative_numbers = true)]
         dt: f32,
         /// Print one JSON object instead of the tables.
         #[arg(long)]
@@ -222,9 +222,9 @@ fn cmd_test(
             for (k, v) in &o.metrics {
                 m.insert((*k).to_string(), num(*v));
             }
-            scenarios.insert(o.scenario.key(), Value::Object(m));
+            scenarios.insert(o.scenario.name().to_string(), Value::Object(m));
         }
-        let v = json!({"car": spec.name(), "dt": dt, "scenarios": scenarios});
+        let v = json!({"car": spec.name(), "dt": num(f64::from(dt)), "scenarios": scenarios});
         println!("{v}");
     } else {
         println!("{} (dt = {:.5} s)", spec.name(), dt);
@@ -383,6 +383,11 @@ fn cmd_bench(
     if steps == 0 || reps == 0 {
         return Err("--steps and --reps must be at least 1".into());
     }
+    // Before minutes of measuring: can the plot be written at all?
+    if let Some(path) = &plot_path {
+        std::fs::File::create(path)
+            .map_err(|e| format!("{}: cannot write the plot: {e}", path.display()))?;
+    }
     let mut rows = Vec::new();
     let mut progress = Progress::new();
     let total = (mixes.len() * grounds.len() * counts.len()) as f32;
@@ -409,7 +414,12 @@ fn cmd_bench(
         let v: Vec<Value> = rows
             .iter()
             .map(|r| json!({"mix": r.mix.name(), "ground": r.ground.name(), "cars": r.cars, "core_ns": num(r.core_ns), "full_ns": num(r.full_ns),
-                "rapier_controller_ns": num(r.rapier_controller_ns), "rapier_world_ns": num(r.rapier_world_ns), "ratio": num(r.ratio)}))
+                "full_min_ns": num(r.full_spread.0), "full_max_ns": num(r.full_spread.1),
+                "full_query_reuse_ns": num(r.full_reuse_ns), "full_parallel_ns": r.full_parallel_ns.map_or(Value::Null, num),
+                "threads": std::thread::available_parallelism().map_or(1, |n| n.get()),
+                "rapier_controller_ns": num(r.rapier_controller_ns), "rapier_controller_min_ns": num(r.rapier_spread.0),
+                "rapier_controller_max_ns": num(r.rapier_spread.1),
+                "rapier_world_ns": num(r.rapier_world_ns), "ratio": num(r.ratio)}))
             .collect();
         println!("{}", json!({"rows": v}));
     } else {

@@ -121,15 +121,11 @@ impl Scenario {
             Scenario::Platform => "platform",
         }
     }
-    /// JSON key (`top_speed`).
-    pub fn key(self) -> String {
-        self.name().replace('-', "_")
-    }
     /// Parses a command-line name.
     pub fn from_name(name: &str) -> Option<Scenario> {
         Self::ALL
             .into_iter()
-            .find(|s| s.name() == name || s.key() == name)
+            .find(|s| s.name() == name || s.name().replace('-', "_") == name)
     }
 }
 

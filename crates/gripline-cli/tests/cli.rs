@@ -96,17 +96,18 @@ fn test_json_has_every_scenario_and_metric() {
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(out.trim()).expect("exactly one JSON object");
     assert_eq!(v["car"], "Ford Mustang GT (S550, 2015, PP)");
-    assert!((v["dt"].as_f64().unwrap() - 1.0 / 60.0).abs() < 1e-6);
+    // dt as a short decimal, not the f32's widened digits.
+    assert_eq!(v["dt"].as_f64().unwrap(), 0.016667);
     let s = &v["scenarios"];
     for (scenario, metric) in [
         ("accel", "zero_to_100_kmh_s"),
         ("accel", "zero_to_60_mph_s"),
         ("accel", "quarter_mile_s"),
-        ("top_speed", "top_speed_kmh"),
+        ("top-speed", "top_speed_kmh"),
         ("braking", "braking_100_0_m"),
         ("skidpad", "skidpad_g"),
-        ("step_steer", "steady_yaw_rate_deg_s"),
-        ("slope_hold", "creep_m"),
+        ("step-steer", "steady_yaw_rate_deg_s"),
+        ("slope-hold", "creep_m"),
         ("bumps", "max_pitch_deg"),
     ] {
         assert!(
@@ -114,7 +115,7 @@ fn test_json_has_every_scenario_and_metric() {
             "{scenario}.{metric} missing in {out}"
         );
     }
-    assert!(s["slope_hold"]["creep_m"].as_f64().unwrap() < 0.01);
+    assert!(s["slope-hold"]["creep_m"].as_f64().unwrap() < 0.01);
     for name in [
         "accel",
         "top-speed",
@@ -218,6 +219,18 @@ fn bench_json_has_a_row_per_mix_ground_and_count() {
     assert_eq!(rows[3]["ground"], "heightfield");
     let (ok, _, err) = gripline(&["bench", "--cars", "0"]);
     assert!(!ok && err.starts_with("error: --cars:"), "{err}");
+    let (ok, _, err) = gripline(&["bench", "--plot", "/nonexistent/dir/bench.png"]);
+    assert!(
+        !ok && err.starts_with(
+            "error: /nonexistent/dir/bench.png: cannot write the plot: No such file or directory"
+        ),
+        "{err}"
+    );
+    let (ok, _, err) = gripline(&["test", "cars/mustang-gt-2015.toml", "--dt", "-1"]);
+    assert!(
+        !ok && err.starts_with("error: --dt: -1 is not a time step"),
+        "{err}"
+    );
     let (ok, _, err) = gripline(&["bench", "--mix", "idle"]);
     assert!(
         !ok && err.starts_with("error: --mix: unknown mix `idle`"),

@@ -53,7 +53,7 @@ pub enum LoadError {
         reason: String,
     },
     /// The TOML does not match the car format: unknown key, wrong type, missing field.
-    #[error("{file}:{line}:{column}: {path}: {message}")]
+    #[error("{file}{}: {path}: {message}", position(*line, *column))]
     Format {
         /// The file's path as given.
         file: String,
@@ -74,4 +74,13 @@ pub enum LoadError {
         /// The field and the reason.
         error: SpecError,
     },
+}
+
+/// `:line:column`, or nothing when the position is unknown (0).
+fn position(line: usize, column: usize) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!(":{line}:{column}")
+    }
 }

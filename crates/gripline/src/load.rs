@@ -6,6 +6,9 @@ use crate::error::LoadError;
 use crate::spec::CarSpec;
 use crate::valid::{ValidCarSpec, MAX_CAR_FILE_BYTES};
 
+/// The tables a car file must have.
+const REQUIRED_TABLES: [&str; 4] = ["chassis", "axles", "engine", "transmission"];
+
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
     let line = before.matches('\n').count() + 1;
@@ -45,12 +48,41 @@ impl CarSpec {
             let path = e.path().to_string();
             let inner = e.into_inner();
             let (line, column) = inner.span().map_or((0, 0), |s| line_col(text, s.start));
+            let message = inner.message().trim().to_string();
+            // A missing field is named by its own path, not its parent's, and without the
+            // meaningless position of the enclosing table (1:1 for the file's top level).
+            if let Some(field) = message
+                .strip_prefix("missing field `")
+                .and_then(|m| m.strip_suffix('`'))
+            {
+                let parent = if path == "." { String::new() } else { format!("{path}.") };
+                let full = format!("{parent}{field}");
+                let what = if path == "." && REQUIRED_TABLES.contains(&field) {
+                    format!("the [{field}] table is required")
+                } else {
+                    format!("`{field}` is required")
+                };
+                let message = if text.trim().is_empty() {
+                    format!("{what}: the file is empty; a car file needs at least `name`, [chassis], [axles.front], [axles.rear], [engine] and [transmission] (docs/car-file.md)")
+                } else {
+                    format!("{what} (docs/car-file.md)")
+                };
+                // The top level's position (1:1) says nothing; a table's says where it starts.
+                let (line, column) = if path == "." { (0, 0) } else { (line, column) };
+                return LoadError::Format {
+                    file: file.into(),
+                    line,
+                    column,
+                    path: full,
+                    message,
+                };
+            }
             LoadError::Format {
                 file: file.into(),
                 line,
                 column,
                 path,
-                message: inner.message().trim().to_string(),
+                message,
             }
         })
     }

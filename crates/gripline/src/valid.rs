@@ -258,6 +258,26 @@ fn non_negative(path: &str, v: f32) -> Result<f32, SpecError> {
     }
 }
 
+/// A positive value within what any road vehicle has, named as `what` in the error: it
+/// catches a unit slip (grams for kilograms, millimetres for metres) before it gives a car that
+/// validates but cannot drive.
+fn plausible(path: &str, v: f32, lo: f32, hi: f32, what: &str) -> Result<f32, SpecError> {
+    positive(path, v)?;
+    if (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(SpecError::new(
+            path,
+            format!(
+                "{} is not a plausible {what} ({} to {}; check the unit)",
+                num(v),
+                num(lo),
+                num(hi)
+            ),
+        ))
+    }
+}
+
 fn in_range(path: &str, v: f32, lo: f32, hi: f32) -> Result<f32, SpecError> {
     finite(path, v)?;
     if (lo..=hi).contains(&v) {
@@ -285,10 +305,29 @@ impl CarSpec {
             return Err(SpecError::new("name", "must not be empty"));
         }
         let ch = &s.chassis;
-        let mass = positive("chassis.mass_kg", ch.mass_kg)?;
-        let length = positive("chassis.length_m", ch.length_m)?;
-        let width = positive("chassis.width_m", ch.width_m)?;
-        let height = positive("chassis.height_m", ch.height_m)?;
+        // From a kart with its driver to a loaded 40 t truck, and the body sizes between.
+        let mass = plausible(
+            "chassis.mass_kg",
+            ch.mass_kg,
+            50.0,
+            60_000.0,
+            "vehicle mass in kg",
+        )?;
+        let length = plausible(
+            "chassis.length_m",
+            ch.length_m,
+            1.0,
+            25.0,
+            "body length in m",
+        )?;
+        let width = plausible("chassis.width_m", ch.width_m, 0.5, 3.0, "body width in m")?;
+        let height = plausible(
+            "chassis.height_m",
+            ch.height_m,
+            0.5,
+            5.0,
+            "body height in m",
+        )?;
         let (b, c) = axle_positions(s)?;
         let cg_height = positive("chassis.cg_height_m", ch.cg_height_m)?;
         if cg_height >= height.max(0.0) + 1.0 {
@@ -500,8 +539,15 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
         Axle::Rear => &s.axles.rear,
     };
     let p = |f: &str| format!("axles.{name}.{f}");
-    let track = positive(&p("track_m"), a.track_m)?;
-    let radius = positive(&p("wheel_radius_m"), a.wheel_radius_m)?;
+    let track = plausible(&p("track_m"), a.track_m, 0.5, 3.0, "track width in m")?;
+    // A kart's 0.13 m wheel to a truck's 0.55 m; 1.2 m leaves room for anything on a road.
+    let radius = plausible(
+        &p("wheel_radius_m"),
+        a.wheel_radius_m,
+        0.1,
+        1.2,
+        "wheel radius in m",
+    )?;
     let default_steer = if axle == Axle::Front { 35.0 } else { 0.0 };
     let max_steer_deg = a.max_steer_deg.unwrap_or(default_steer);
     let max_steer = in_range(&p("max_steer_deg"), max_steer_deg, 0.0, 60.0)?.to_radians();

@@ -89,7 +89,23 @@ fn bad_car_files_name_the_field_and_the_reason() {
             "t.toml:5:1: chassis.mass_kgg: unknown field `mass_kgg`, expected one of `mass_kg`",
         ),
         (edit("mass_kg = 1400.0", "mass_kg = \"heavy\""), "t.toml:4:11: chassis.mass_kg: invalid type: string \"heavy\", expected f32"),
-        (edit("mass_kg = 1400.0\n", ""), "t.toml:3:1: chassis: missing field `mass_kg`"),
+        (edit("mass_kg = 1400.0\n", ""), "t.toml:3:1: chassis.mass_kg: `mass_kg` is required (docs/car-file.md)"),
+        (
+            BASE.split("[engine]").next().unwrap().to_string() + "[transmission]\ngear_ratios = [3.5]\nfinal_drive = 3.9\n",
+            "t.toml: engine: the [engine] table is required (docs/car-file.md)",
+        ),
+        (
+            edit("mass_kg = 1400.0", "mass_kg = 1.0e12"),
+            "t.toml: chassis.mass_kg: 1000000000000 is not a plausible vehicle mass in kg (50 to 60000; check the unit)",
+        ),
+        (
+            edit("wheel_radius_m = 0.31", "wheel_radius_m = 0.001"),
+            "t.toml: axles.front.wheel_radius_m: 0.001 is not a plausible wheel radius in m (0.1 to 1.2; check the unit)",
+        ),
+        (
+            String::new(),
+            "t.toml: name: `name` is required: the file is empty; a car file needs at least `name`, [chassis], [axles.front], [axles.rear], [engine] and [transmission] (docs/car-file.md)",
+        ),
         (
             edit("gear_ratios = [3.5, 2.0, 1.4, 1.0]", "gear_ratios = [3.5, 2.0, 2.4, 1.0]"),
             "t.toml: transmission.gear_ratios[2]: 2.4 is not below the previous gear's 2",
