@@ -33,4 +33,9 @@ pub use car::{
     WheelHits, SOFT_CCD_MAX_M, SOFT_CCD_MIN_TRAVEL_M, SOFT_CCD_PREDICTION,
 };
 pub use rapier3d;
+
+/// The README's Rust code, compiled as a doctest so it cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
 pub use world::{wedge, CarId, World, PARALLEL_MIN_CARS};

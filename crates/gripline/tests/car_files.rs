@@ -234,3 +234,17 @@ fn every_reference_citation_points_at_a_section_in_the_repository() {
     }
     assert!(checked > 50, "only {checked} citations found");
 }
+
+/// The minimal car file in the README is a valid car.
+#[test]
+fn the_readme_minimal_car_file_loads() {
+    let readme = include_str!("../../../README.md");
+    let start = readme
+        .find("```toml\n")
+        .expect("a TOML block in the README")
+        + 8;
+    let len = readme[start..].find("```").expect("its end");
+    let car =
+        load_car_str(&readme[start..start + len], "README.md").expect("the README's car loads");
+    assert_eq!(car.name(), "My car");
+}
