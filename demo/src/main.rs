@@ -146,16 +146,30 @@ fn asset_path(car: &str) -> Result<String, String> {
     }
 }
 
-/// Turns a `--car` path (relative to the current folder or absolute) into an asset path.
+/// The asset source of a car file outside the checkout: `car://FILE`, rooted at its folder.
 #[cfg(not(target_arch = "wasm32"))]
-fn asset_path(car: &str) -> Result<String, String> {
+const OUTSIDE_SOURCE: &str = "car";
+
+/// Turns a `--car` path (relative to the current folder or absolute) into an asset path: the
+/// path from the checkout's root for a file inside it, else `car://FILE` on an asset source
+/// rooted at the file's folder (returned too, for `main` to register; hot reload works there
+/// as well).
+#[cfg(not(target_arch = "wasm32"))]
+fn asset_path(car: &str) -> Result<(String, Option<std::path::PathBuf>), String> {
     let p = Path::new(car);
     let abs = std::fs::canonicalize(p).map_err(|e| format!("--car {car}: {e}"))?;
     let root = std::fs::canonicalize(workspace()).map_err(|e| e.to_string())?;
     gripline::load_car_file(&abs).map_err(|e| e.to_string())?;
-    abs.strip_prefix(&root)
-        .map(|r| r.to_string_lossy().replace('\\', "/"))
-        .map_err(|_| format!("--car {car}: car files must be inside {}", root.display()))
+    if let Ok(r) = abs.strip_prefix(&root) {
+        return Ok((r.to_string_lossy().replace('\\', "/"), None));
+    }
+    let (Some(dir), Some(file)) = (abs.parent(), abs.file_name()) else {
+        return Err(format!("--car {car}: not a file"));
+    };
+    Ok((
+        format!("{OUTSIDE_SOURCE}://{}", file.to_string_lossy()),
+        Some(dir.to_path_buf()),
+    ))
 }
 
 fn has_display() -> bool {
@@ -202,8 +216,16 @@ fn main() {
         Ok(a) => a,
         Err(e) => fail(&e, 2),
     };
+    #[cfg(not(target_arch = "wasm32"))]
+    let mut outside = None;
     if let Some(car) = &args.car {
         match asset_path(car) {
+            #[cfg(not(target_arch = "wasm32"))]
+            Ok((p, dir)) => {
+                args.car = Some(p);
+                outside = dir;
+            }
+            #[cfg(target_arch = "wasm32")]
             Ok(p) => args.car = Some(p),
             Err(e) => fail(&e, 2),
         }
@@ -217,6 +239,16 @@ fn main() {
     }
     let headless = args.frames.is_some();
     let mut app = App::new();
+    // A car file outside the checkout gets its own asset source, before the asset plugin.
+    #[cfg(not(target_arch = "wasm32"))]
+    if let Some(dir) = &outside {
+        use bevy::asset::io::AssetSourceBuilder;
+        use bevy::asset::AssetApp;
+        app.register_asset_source(
+            OUTSIDE_SOURCE,
+            AssetSourceBuilder::platform_default(&dir.to_string_lossy(), None),
+        );
+    }
     app.add_plugins(
         DefaultPlugins
             .set(asset_plugin(headless))
@@ -458,5 +490,33 @@ fn headless_frames(
         if cfg!(not(target_arch = "wasm32")) {
             exit.write(AppExit::Success);
         }
+    }
+}
+
+#[cfg(all(test, not(target_arch = "wasm32")))]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_car_file_anywhere_gets_an_asset_path() {
+        let inside = workspace().join("cars/boxster-s-2004.toml");
+        let (path, dir) = asset_path(&inside.to_string_lossy()).unwrap();
+        assert_eq!((path.as_str(), dir), ("cars/boxster-s-2004.toml", None));
+
+        let folder = std::env::temp_dir().join(format!("gripline-demo-car-{}", std::process::id()));
+        std::fs::create_dir_all(&folder).unwrap();
+        let mine = folder.join("mine.toml");
+        std::fs::copy(&inside, &mine).unwrap();
+        let (path, dir) = asset_path(&mine.to_string_lossy()).unwrap();
+        assert_eq!(path, "car://mine.toml");
+        assert_eq!(dir.unwrap(), std::fs::canonicalize(&folder).unwrap());
+
+        std::fs::write(&mine, "name = 3").unwrap();
+        let err = asset_path(&mine.to_string_lossy()).unwrap_err();
+        assert!(err.contains("mine.toml:1:8: name: invalid type"), "{err}");
+        let err = asset_path("/nonexistent/car.toml").unwrap_err();
+        assert!(err.starts_with("--car /nonexistent/car.toml: "), "{err}");
+        std::fs::remove_dir_all(&folder).ok();
     }
 }
