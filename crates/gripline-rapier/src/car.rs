@@ -83,6 +83,11 @@ pub struct CarOptions {
     /// that appears under a wheel (spawned, or a dynamic body rolling in) is felt up to N steps
     /// late. Saves about a third of the sensing on a single ground (README, Speed).
     pub query_reuse_steps: u32,
+    /// Let a parked car rest: once the core is at rest its body is put to sleep and its
+    /// updates are skipped (no casts, no step) until it is driven, touched, its ground moves or
+    /// the world's colliders change ([`RapierCar::is_dormant`]). Default `true`; `false` senses
+    /// and steps the car every update (the core's own rest check still makes the step cheap).
+    pub rest: bool,
 }
 
 impl Default for CarOptions {
@@ -97,6 +102,7 @@ impl Default for CarOptions {
             groups: InteractionGroups::all(),
             tyre_width: 0.22,
             query_reuse_steps: 0,
+            rest: true,
         }
     }
 }
@@ -209,6 +215,11 @@ pub struct RapierCar {
     ground_forces: GroundForces,
     /// The last update found the car dormant and skipped it (see [`RapierCar::is_dormant`]).
     dormant: bool,
+    /// The world's colliders changed since the car last sensed: a resting car senses once
+    /// more (and wakes if a contact changed).
+    recheck: bool,
+    /// The core was at rest before this update's step (its output then stays the same).
+    rested_before: bool,
 }
 
 /// Half extents and centre (body frame) of the box that bounds the chassis collider: the body
@@ -325,6 +336,8 @@ impl RapierCar {
             cache: QueryCache::default(),
             ground_forces: GroundForces::default(),
             dormant: false,
+            recheck: false,
+            rested_before: false,
         }
     }
 
@@ -392,7 +405,7 @@ impl RapierCar {
     /// wakes. Changing gravity or moving a fixed collider under a dormant car needs the car's
     /// body woken (`RigidBody::wake_up`).
     pub fn is_dormant(&self, bodies: &RigidBodySet, colliders: &ColliderSet) -> bool {
-        if !self.car.stays_at_rest(&self.input) {
+        if !self.options.rest || self.recheck || !self.car.stays_at_rest(&self.input) {
             return false;
         }
         if !bodies.get(self.body).is_some_and(|rb| rb.is_sleeping()) {
@@ -422,18 +435,35 @@ impl RapierCar {
     pub fn begin_update(&mut self, bodies: &RigidBodySet, colliders: &ColliderSet) -> bool {
         self.dormant = self.is_dormant(bodies, colliders);
         if !self.dormant
+            && self.options.rest
             && self.car.is_at_rest()
             && bodies.get(self.body).is_some_and(|rb| !rb.is_sleeping())
         {
             self.car.wake();
         }
+        self.rested_before = self.car.is_at_rest();
         self.dormant
+    }
+
+    /// Marks a resting car to sense once more at its next update, with its kept colliders
+    /// dropped: the world's colliders changed (see [`World::refresh_queries`](crate::World::refresh_queries)).
+    pub fn recheck(&mut self) {
+        if self.options.rest && self.car.is_at_rest() {
+            self.recheck = true;
+            self.cache.clear();
+        }
+    }
+
+    /// After an update's step: whether its forces need applying. A car that was at rest and
+    /// stayed so returns the same output, whose forces are already on its body.
+    pub fn needs_apply(&self) -> bool {
+        !(self.options.rest && self.rested_before && self.car.is_at_rest())
     }
 
     /// After an update that left the core at rest: puts the body to sleep, so Rapier stops
     /// integrating it and the next updates can skip the car until something wakes it.
     pub fn sleep_if_at_rest(&self, bodies: &mut RigidBodySet) {
-        if self.car.is_at_rest() {
+        if self.options.rest && self.car.is_at_rest() {
             if let Some(rb) = bodies.get_mut(self.body) {
                 if !rb.is_sleeping() {
                     rb.sleep();
@@ -461,6 +491,7 @@ impl RapierCar {
             Some(&mut self.cache),
         );
         self.hits = hits;
+        self.recheck = false;
         sensed
     }
 
@@ -502,8 +533,10 @@ impl RapierCar {
         }
         let sensed = self.sense(bodies, colliders, query, gravity);
         self.step(&sensed, dt);
-        self.apply(bodies, colliders, dt);
-        self.sleep_if_at_rest(bodies);
+        if self.needs_apply() {
+            self.apply(bodies, colliders, dt);
+            self.sleep_if_at_rest(bodies);
+        }
         &self.last
     }
 

@@ -140,10 +140,15 @@ impl World {
     }
 
     /// Brings Rapier's query structures up to date with every body and collider added since
-    /// the last world step (a world step of zero length). The world's own methods that add
-    /// things do this lazily before the next sense.
+    /// the last world step (a world step of zero length), and has every resting car sense once
+    /// more. The world's own methods that add things do this lazily before the next sense;
+    /// call it after adding or moving colliders in `physics` directly.
     pub fn refresh_queries(&mut self) {
         self.queries_dirty = false;
+        // A resting car does not sense: new or moved colliders could be under its wheels.
+        for car in &mut self.cars {
+            car.recheck();
+        }
         let w = &mut self.physics;
         let saved = w.integration_parameters.dt;
         w.integration_parameters.dt = 0.0;
@@ -236,7 +241,7 @@ impl World {
     fn apply_all(&mut self, dt: f32) {
         let w = &mut self.physics;
         for car in &mut self.cars {
-            if car.was_dormant() {
+            if car.was_dormant() || !car.needs_apply() {
                 continue;
             }
             car.apply(&mut w.bodies, &w.colliders, dt);

@@ -101,7 +101,7 @@ fn a_resting_car_wakes_within_one_step_when_touched() {
     let mut woke = None;
     for step in 0..120 {
         w.step(DT);
-        if !w.car(id).was_dormant() {
+        if !w.car(id).car().is_at_rest() {
             woke.get_or_insert(step);
         }
     }
@@ -156,4 +156,44 @@ fn a_resting_car_wakes_within_one_step_when_its_ground_moves() {
     // It rides along: 2 s at 0.5 m/s.
     let v = w.body(id).linvel();
     assert!((v.z + 0.5).abs() < 0.02, "car velocity {v}");
+}
+
+#[test]
+fn a_collider_appearing_under_a_resting_car_is_felt_at_the_next_step() {
+    let (mut w, id) = parked(3.0);
+    assert!(w.car(id).was_dormant());
+    let fl = w
+        .car(id)
+        .car()
+        .spec()
+        .hardpoint(gripline::Corner::FrontLeft);
+    let p = w.body(id).translation();
+    // A 3 cm plate under the front-left wheel, added through the world.
+    let plate = w.add_fixed(
+        ColliderBuilder::cuboid(0.3, 0.015, 0.3).translation(Vec3::new(
+            p.x + fl.x,
+            0.015,
+            p.z + fl.z,
+        )),
+    );
+    w.step(DT);
+    assert!(!w.car(id).was_dormant());
+    assert!(
+        w.car(id).hits()[0].is_some_and(|h| h.collider == plate),
+        "the plate was not felt"
+    );
+    assert!(
+        !w.car(id).car().is_at_rest(),
+        "a changed contact wakes the car"
+    );
+    // Elsewhere, a new collider costs a resting car one sense and no wake-up.
+    let (mut w, id) = parked(3.0);
+    let before = *w.body(id).position();
+    w.add_fixed(ColliderBuilder::cuboid(1.0, 1.0, 1.0).translation(Vec3::new(50.0, 1.0, 50.0)));
+    w.step(DT);
+    assert!(!w.car(id).was_dormant() && w.car(id).car().is_at_rest());
+    assert!(w.body(id).is_sleeping(), "a car still at rest stays asleep");
+    w.step(DT);
+    assert!(w.car(id).was_dormant());
+    assert_eq!(*w.body(id).position(), before);
 }

@@ -263,6 +263,9 @@ fn with_query_reuse_a_collider_appearing_under_a_wheel_is_felt_after_exactly_the
         0.0,
         CarOptions {
             query_reuse_steps: REUSE,
+            // Sensing every step, as a car does until it rests (a resting car senses afresh
+            // once when colliders change: `rest.rs`).
+            rest: false,
             ..Default::default()
         },
     );
