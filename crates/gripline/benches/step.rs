@@ -63,12 +63,6 @@ fn step(c: &mut Criterion) {
 
 fn per_wheel(c: &mut Criterion) {
     let spec = car();
-    c.bench_function("tyre/slip_angle", |b| {
-        b.iter(|| gripline::tyre::slip_angle(black_box(24.0), black_box(-0.7), 0.5))
-    });
-    c.bench_function("tyre/lateral_mu_magic", |b| {
-        b.iter(|| gripline::tyre::lateral_mu_magic(black_box(0.05), 11.0, 1.35, 1.0))
-    });
     c.bench_function("tyre/grip_at_load (load sensitivity)", |b| {
         b.iter(|| spec.grip_at_load(Corner::FrontLeft, black_box(4650.0)))
     });

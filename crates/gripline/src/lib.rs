@@ -79,7 +79,6 @@ pub mod spec;
 pub mod step;
 pub mod suspension;
 pub mod tyre;
-pub mod utils;
 mod valid;
 pub mod weight;
 

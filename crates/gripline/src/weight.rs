@@ -44,34 +44,6 @@ pub fn lateral_transfer(
     (a_right / gravity * axle_load * h / track).clamp(-max, max)
 }
 
-/// The four wheel loads (N) after eqs. 4.1.7–4.1.9, in `Corner` order.
-///
-/// ```
-/// // 1000 kg, b = c = 1.25 m, h = 0.5 m, braking at 5 m/s²: ΔW = 0.5/2.5·1000·(−5) = −1000 N.
-/// let w = gripline::weight::wheel_loads(1000.0, 9.81, 1.25, 1.25, 0.5, [1.5, 1.5],
-///     -5.0, 0.0, [f32::MAX; 3]);
-/// assert!((w[0] - (2452.5 + 500.0)).abs() < 0.1); // front wheels gain 500 N each
-/// ```
-#[allow(clippy::too_many_arguments)]
-pub fn wheel_loads(
-    mass: f32,
-    gravity: f32,
-    b: f32,
-    c: f32,
-    h: f32,
-    tracks: [f32; 2],
-    a_forward: f32,
-    a_right: f32,
-    max: [f32; 3],
-) -> [f32; 4] {
-    let [wf, wr] = static_wheel_loads(mass * gravity, b, c);
-    let dl = longitudinal_transfer(h, b + c, mass, a_forward, max[0]);
-    let (wf, wr) = (wf - dl * 0.5, wr + dl * 0.5);
-    let df = lateral_transfer(a_right, gravity, 2.0 * wf, h, tracks[0], max[1]);
-    let dr = lateral_transfer(a_right, gravity, 2.0 * wr, h, tracks[1], max[2]);
-    [wf + df, wf - df, wr + dr, wr - dr]
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -101,44 +73,10 @@ mod tests {
     }
 
     #[test]
-    fn accelerating_loads_the_rear() {
-        let w = wheel_loads(
-            1000.0,
-            9.81,
-            1.25,
-            1.25,
-            0.5,
-            [1.5, 1.5],
-            5.0,
-            0.0,
-            [f32::MAX; 3],
-        );
-        assert!(w[2] > w[0] && w[3] > w[1]);
-        assert!((w.iter().sum::<f32>() - 9810.0).abs() < 0.1);
-    }
-
-    #[test]
     fn lateral_transfer_by_hand() {
         // Right turn, a = 0.8 g, axle load 6000 N, h = 0.5, t = 1.5: 0.8·6000·0.5/1.5 = 1600 N to the left.
         let d = lateral_transfer(0.8 * 9.81, 9.81, 6000.0, 0.5, 1.5, 1.0e9);
         assert!((d - 1600.0).abs() < 0.1, "{d}");
-        let w = wheel_loads(
-            1000.0,
-            9.81,
-            1.25,
-            1.25,
-            0.5,
-            [1.5, 1.6],
-            0.0,
-            3.0,
-            [f32::MAX; 3],
-        );
-        assert!(
-            w[0] > w[1] && w[2] > w[3],
-            "left (outer) wheels gain in a right turn"
-        );
-        // Per-axle track: the rear (wider) transfers less: 3/9.81·4905·0.5/1.6 vs /1.5.
-        assert!(((w[2] - w[3]) / 2.0 - 3.0 / 9.81 * 4905.0 * 0.5 / 1.6).abs() < 0.1);
         assert_eq!(lateral_transfer(9.0, 9.81, 6000.0, 0.5, 1.5, 300.0), 300.0);
         assert_eq!(lateral_transfer(9.0, 0.0, 6000.0, 0.5, 1.5, 300.0), 0.0);
     }

@@ -2,6 +2,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod oracle;
 use glam::Vec3;
 use gripline::engine::{engine_speed_from_road, rpm};
 use gripline::forces::rolling_resistance_coefficient;
@@ -677,11 +678,11 @@ fn the_yaw_torque_of_the_tyre_forces_is_eq_3_1_5() {
         .sum();
     // ... against eq. 3.1.5 from the lateral forces and steer angles.
     let t = out.telemetry;
-    let planar = gripline::dynamics::PlanarTyreForces {
+    let planar = oracle::PlanarTyreForces {
         lateral: t.wheels.map(|w| w.lateral_force_n),
         steer: t.wheels.map(|w| w.steer_rad),
     };
-    let eq = gripline::dynamics::yaw_torque(
+    let eq = oracle::yaw_torque(
         &planar,
         spec.cg_to_front_axle(),
         spec.cg_to_rear_axle(),
@@ -698,8 +699,8 @@ fn the_yaw_torque_of_the_tyre_forces_is_eq_3_1_5() {
     for (c, w) in Corner::ALL.into_iter().zip(t.wheels) {
         // The clamp is μ at this wheel's load (load sensitivity).
         let mu = spec.grip_at_load(c, w.load_n);
-        let expect = gripline::tyre::lateral_force(
-            gripline::tyre::lateral_mu_linear(w.slip_angle_rad, 15.0, mu),
+        let expect = oracle::lateral_force(
+            oracle::lateral_mu_linear(w.slip_angle_rad, 15.0, mu),
             w.load_n,
         );
         let start = first.telemetry.wheels[c.index()].slip_angle_rad;
