@@ -67,6 +67,18 @@ fn run(app: &mut App, frames: usize) {
     }
 }
 
+/// Updates until the car file has loaded and the car is built (the asset server reads it on
+/// another thread: how many frames that takes depends on the machine's load), at most 600.
+fn until_built(app: &mut App, car: Entity) {
+    for _ in 0..600 {
+        if app.world().get::<GriplineCarState>(car).is_some() {
+            return;
+        }
+        app.update();
+    }
+    panic!("the car was not built in 600 frames");
+}
+
 fn car_state(app: &mut App, e: Entity) -> (Transform, CarTelemetry) {
     let w = app.world();
     (
@@ -89,6 +101,7 @@ fn a_car_from_a_car_file_settles_accelerates_and_turns() {
         ))
         .id();
     // Load, build and settle.
+    until_built(&mut app, car);
     run(&mut app, 120);
     let (t, tel) = car_state(&mut app, car);
     let h = app
@@ -236,6 +249,7 @@ fn a_users_external_force_adds_to_the_cars_own_forces() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
     let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
+    until_built(&mut app, car);
     run(&mut app, 120);
     let (t0, _) = car_state(&mut app, car);
     // A tow: 2 kN forward, in neutral with no brakes, for 2 s. Rolling resistance takes
@@ -281,6 +295,7 @@ fn an_edited_car_file_is_re_applied_to_the_running_car_its_mass_and_collider() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
     let (handle, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
+    until_built(&mut app, car);
     run(&mut app, 30);
     let mass = |app: &App| {
         app.world()
@@ -338,6 +353,7 @@ fn a_users_external_impulse_adds_to_the_cars_own_forces() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
     let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
+    until_built(&mut app, car);
     app.world_mut()
         .entity_mut(car)
         .insert(CarInput(DriverInput {
@@ -389,6 +405,7 @@ fn a_car_on_a_dynamic_deck_pushes_it_and_takes_its_push_back_when_despawned() {
         .unwrap()
         .translation
         .y = 0.1;
+    until_built(&mut app, car);
     run(&mut app, 120);
     let user_force = |app: &mut App| {
         let handle = app.world().get::<RapierRigidBodyHandle>(deck).unwrap().0;
@@ -432,6 +449,7 @@ fn a_cars_events_arrive_as_messages_with_its_entity() {
     app.init_resource::<CarEvents>()
         .add_systems(FixedPostUpdate, collect_events);
     let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
+    until_built(&mut app, car);
     run(&mut app, 60);
     app.world_mut().get_mut::<CarInput>(car).unwrap().0 = DriverInput {
         throttle: 1.0,

@@ -32,6 +32,7 @@ use gripline::{load_car_str, CarSpec, Corner, ValidCarSpec};
 use serde_json::{json, Value as Json};
 use toml_edit::{DocumentMut, Item, Table, Value};
 
+use crate::report::{cell, json_number as num};
 use crate::validate::{measure, published_figures, MEASURES};
 
 /// An error in what was asked of the fitter, naming the option or path and the reason.
@@ -435,22 +436,6 @@ pub struct FitReport {
 
 fn pct(sim: f64, target: f64) -> f64 {
     (sim - target) / target * 100.0
-}
-
-fn num(v: f64) -> Json {
-    if v.is_finite() {
-        json!((v * 1e6).round() / 1e6)
-    } else {
-        Json::Null
-    }
-}
-
-fn cell(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.3}")
-    } else {
-        "-".into()
-    }
 }
 
 /// `v` rounded to four significant digits, the precision a fitted value is written with.

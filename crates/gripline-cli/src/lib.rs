@@ -11,5 +11,6 @@ pub mod bench;
 pub mod check;
 pub mod fit;
 pub mod plot;
+pub mod report;
 pub mod scenarios;
 pub mod validate;

@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 
 use clap::{Parser, Subcommand};
 use gripline::{load_car_file, ValidCarSpec};
+use gripline_cli::report::{cell as fmt, json_number as num};
 use gripline_cli::scenarios::{run, Outcome, Scenario};
 use gripline_cli::{check, plot, validate};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -158,22 +159,6 @@ fn check_dt(dt: f32) -> Result<f32, String> {
         Ok(dt)
     } else {
         Err(format!("--dt: {dt} is not a time step in (0, 0.1] s"))
-    }
-}
-
-fn num(v: f64) -> Value {
-    if v.is_finite() {
-        json!((v * 1e6).round() / 1e6)
-    } else {
-        Value::Null
-    }
-}
-
-fn fmt(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.3}")
-    } else {
-        "-".to_string()
     }
 }
 
