@@ -375,8 +375,15 @@ fn a_left_steer_yaws_left() {
 
 #[test]
 fn steady_cornering_never_exceeds_mu_g() {
+    // Bounded on both sides: the path's lateral acceleration never exceeds μ·g (the tyres'
+    // peak, less what load transfer and load sensitivity take), and the tyres deliver their
+    // grip: at every steer the car corners at more than 0.6·μ·g and at its best above 0.8·μ·g
+    // (its skidpad figure is 0.94·μ·g). A tyre model with half the grip, or one that ignored
+    // the friction limit, fails one side.
     let spec = car("mustang-gt-2015");
     let mu = spec.max_grip(Corner::FrontLeft);
+    let mu_g = mu * gripline::STANDARD_GRAVITY;
+    let mut best = 0.0f32;
     for steer in [0.1, 0.3, 1.0] {
         let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
         sim.set_forward_speed(20.0);
@@ -397,12 +404,21 @@ fn steady_cornering_never_exceeds_mu_g() {
             }
         }
         assert!(
-            peak <= mu * 9.81 * 1.01,
-            "steer {steer}: {peak} m/s² > μ·g = {}",
-            mu * 9.81
+            peak <= mu_g * 1.01,
+            "steer {steer}: {peak} m/s² > μ·g = {mu_g}"
         );
-        assert!(peak > 0.5, "it corners");
+        assert!(
+            peak > 0.6 * mu_g,
+            "steer {steer}: {peak} m/s², under 0.6·μ·g = {}",
+            0.6 * mu_g
+        );
+        best = best.max(peak);
     }
+    assert!(
+        best > 0.8 * mu_g,
+        "at best {best} m/s², under 0.8·μ·g = {}",
+        0.8 * mu_g
+    );
 }
 
 #[test]
