@@ -715,14 +715,20 @@ fn the_yaw_torque_of_the_tyre_forces_is_eq_3_1_5() {
     for (c, w) in Corner::ALL.into_iter().zip(t.wheels) {
         // The clamp is μ at this wheel's load (load sensitivity).
         let mu = spec.grip_at_load(c, w.load_n);
+        // The car file's cornering stiffness for this axle (C_cs of eq. 3.1.2).
+        let tyres = &spec.spec().tyres;
+        let cs = match c.axle() {
+            gripline::Axle::Front => tyres.front.cornering_stiffness_per_rad,
+            gripline::Axle::Rear => tyres.rear.cornering_stiffness_per_rad,
+        };
         let expect = oracle::lateral_force(
-            oracle::lateral_mu_linear(w.slip_angle_rad, 15.0, mu),
+            oracle::lateral_mu_linear(w.slip_angle_rad, cs, mu),
             w.load_n,
         );
         let start = first.telemetry.wheels[c.index()].slip_angle_rad;
-        let saturated = w.slip_angle_rad.abs() * 15.0 >= mu;
+        let saturated = w.slip_angle_rad.abs() * cs >= mu;
         // (In tan α, at this wheel's load, which moved a little within the step: 5 %.)
-        let shed = 1.05 * 0.5 * 15.0 * w.load_n * (start.tan() - w.slip_angle_rad.tan()).abs();
+        let shed = 1.05 * 0.5 * cs * w.load_n * (start.tan() - w.slip_angle_rad.tan()).abs();
         let tolerance = if saturated { shed } else { 0.01 * expect.abs() } + 1.0;
         assert!(
             (w.lateral_force_n - expect).abs() <= tolerance
