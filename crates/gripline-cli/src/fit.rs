@@ -32,7 +32,7 @@ use gripline::{load_car_str, CarSpec, Corner, ValidCarSpec};
 use serde_json::{json, Value as Json};
 use toml_edit::{DocumentMut, Item, Table, Value};
 
-use crate::report::{cell, json_number as num};
+use crate::report::{cell, json_number as num, percent_error as pct};
 use crate::validate::{measure, published_figures, MEASURES};
 
 /// An error in what was asked of the fitter, naming the option or path and the reason.
@@ -432,10 +432,6 @@ pub struct FitReport {
     pub warnings: Vec<String>,
     /// The car file with the fitted values, its comments and layout kept.
     pub fitted_toml: String,
-}
-
-fn pct(sim: f64, target: f64) -> f64 {
-    (sim - target) / target * 100.0
 }
 
 /// `v` rounded to four significant digits, the precision a fitted value is written with.

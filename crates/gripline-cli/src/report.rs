@@ -20,3 +20,8 @@ pub fn cell(v: f64) -> String {
         "-".to_string()
     }
 }
+
+/// (simulated − target) / target, in percent: the error `validate` and `fit` report.
+pub fn percent_error(simulated: f64, target: f64) -> f64 {
+    (simulated - target) / target * 100.0
+}

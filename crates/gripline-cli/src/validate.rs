@@ -96,7 +96,7 @@ pub fn validate(
             name,
             simulated,
             published,
-            error_pct: (simulated - published) / published * 100.0,
+            error_pct: crate::report::percent_error(simulated, published),
         })
         .collect()
 }
