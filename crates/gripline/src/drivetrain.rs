@@ -12,7 +12,7 @@
 use crate::engine::torque_at;
 use crate::fastmath::exp;
 use crate::input::{DriverInput, Selector};
-use crate::valid::ValidCarSpec;
+use crate::model::ValidCarSpec;
 
 /// The selected gear.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]

@@ -1,7 +1,7 @@
 //! Engine speed, torque curve and wheel torque (paper §4.1–4.2). Engine speeds are rad/s;
 //! [`rpm`] and [`from_rpm`] convert at the edges.
 
-use crate::valid::RAD_S_PER_RPM;
+use crate::model::RAD_S_PER_RPM;
 
 /// rad/s → rpm.
 pub fn rpm(rad_s: f32) -> f32 {

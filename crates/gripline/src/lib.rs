@@ -73,6 +73,7 @@ pub mod forces;
 pub mod frame;
 mod input;
 mod load;
+mod model;
 pub mod sandbox;
 pub mod sound;
 pub mod spec;
@@ -87,10 +88,10 @@ pub use error::{LoadError, SpecError};
 pub use frame::{Axle, Corner};
 pub use input::{Assists, DriverInput, Selector};
 pub use load::{load_car_file, load_car_str};
+pub use model::{ValidCarSpec, CAST_MARGIN_M, MAX_CAR_FILE_BYTES, RAD_S_PER_RPM, STANDARD_GRAVITY};
 pub use spec::CarSpec;
 pub use step::{
     step, Anchor, Car, CarState, ChassisState, Faults, ForceAtPoint, Forces, GroundBody, Rest,
     Sensed, StepOutput, Telemetry, WheelContact, WheelState, WheelTelemetry, PUSH_ACCELERATION,
     REST_AFTER_S,
 };
-pub use valid::{ValidCarSpec, CAST_MARGIN_M, MAX_CAR_FILE_BYTES, RAD_S_PER_RPM, STANDARD_GRAVITY};

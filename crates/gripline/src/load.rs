@@ -3,8 +3,8 @@
 use std::path::Path;
 
 use crate::error::LoadError;
+use crate::model::{ValidCarSpec, MAX_CAR_FILE_BYTES};
 use crate::spec::CarSpec;
-use crate::valid::{ValidCarSpec, MAX_CAR_FILE_BYTES};
 
 /// The tables a car file must have.
 const REQUIRED_TABLES: [&str; 4] = ["chassis", "axles", "engine", "transmission"];

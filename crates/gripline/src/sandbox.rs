@@ -6,8 +6,8 @@ use glam::{Quat, Vec3};
 
 use crate::frame::Corner;
 use crate::input::DriverInput;
+use crate::model::{ValidCarSpec, STANDARD_GRAVITY};
 use crate::step::{Car, ChassisState, Sensed, StepOutput, Telemetry, WheelContact};
-use crate::valid::{ValidCarSpec, STANDARD_GRAVITY};
 
 /// A contact source: where a ray from `origin` along unit `direction` meets the ground within
 /// `max_distance`, as (point, normal, distance, surface friction).

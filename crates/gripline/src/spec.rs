@@ -326,7 +326,7 @@ impl Default for SuspensionSpec {
 /// The lateral force curve of a tyre (the longitudinal curve is always a Magic Formula).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
-pub enum TyreModel {
+pub enum TyreCurve {
     /// The paper's model (eqs. 3.1.2–3.1.3): slip angle × cornering stiffness, clamped at max grip.
     #[default]
     Linear,
@@ -352,7 +352,7 @@ pub struct TyreSpec {
     pub pressure_bar: f32,
     /// Shape of the lateral force curve.
     #[serde(default)]
-    pub model: TyreModel,
+    pub model: TyreCurve,
     /// Shape factor C of the `magic_formula` model (1.3–1.5 for lateral force). Ignored by `linear`.
     #[serde(default = "default_shape")]
     pub shape_factor: f32,
@@ -426,7 +426,7 @@ impl Default for TyreSpec {
             max_grip: default_grip(),
             cornering_stiffness_per_rad: default_cornering_stiffness(),
             pressure_bar: default_pressure(),
-            model: TyreModel::Linear,
+            model: TyreCurve::Linear,
             shape_factor: default_shape(),
             curvature: 0.0,
             load_sensitivity: default_load_sensitivity(),

@@ -54,9 +54,9 @@ use crate::fastmath::{atan, exp, sin_cos, wrap_angle};
 use crate::forces::rolling_resistance_coefficient;
 use crate::frame::{Axle, Corner, FORWARD, RIGHT, UP};
 use crate::input::DriverInput;
+use crate::model::ValidCarSpec;
 use crate::spec::DifferentialKind;
 use crate::tyre::combined_force;
-use crate::valid::ValidCarSpec;
 use crate::weight::{lateral_transfer, longitudinal_transfer};
 
 /// What one wheel's ray or shape cast found. World space.
@@ -962,7 +962,7 @@ struct Suspension {
 }
 
 /// The rubber bump stop's push (N) and rate (N/m) at compression `x`.
-fn rubber(a: &crate::valid::AxleModel, x: f32) -> (f32, f32) {
+fn rubber(a: &crate::model::AxleModel, x: f32) -> (f32, f32) {
     if a.bump_rubber <= 0.0 {
         return (0.0, 0.0);
     }
@@ -1748,7 +1748,7 @@ fn transfer_stage(
     let a_right = tyre_force.dot(body.right) / m;
     let wl = spec.b + spec.c;
     let dl = longitudinal_transfer(spec.cg_height, wl, m, a_fwd, spec.max_long_transfer);
-    let scale = body.g_mag * (1.0 / crate::valid::STANDARD_GRAVITY);
+    let scale = body.g_mag * (1.0 / crate::model::STANDARD_GRAVITY);
     let front_axle = (2.0 * spec.axles[0].static_load * scale - dl).max(0.0);
     let rear_axle = (2.0 * spec.axles[1].static_load * scale + dl).max(0.0);
     let axle_loads = [front_axle, rear_axle];

@@ -1,261 +1,56 @@
 //! Validation: a [`CarSpec`] becomes a [`ValidCarSpec`] in SI units with every derived value
-//! computed once, or a [`SpecError`] naming the field.
+//! computed once, or a [`SpecError`] naming the field. Every check goes through [`fail_if`], which
+//! names the field path; the model types it fills live in `model.rs`.
 
 use glam::Vec3;
 
 use crate::error::SpecError;
 use crate::frame::{Axle, Corner};
-use crate::spec::{
-    CarSpec, DifferentialKind, DifferentialSpec, Layout, SuspensionSpec, TyreModel, TyreSpec,
+use crate::model::{
+    AssistModel, AxleModel, DiffModel, EngineModel, GearboxModel, SimModel, TyreModel,
+    ValidCarSpec, LONGITUDINAL_GRIP_RATIO, RAD_S_PER_RPM, STANDARD_GRAVITY,
 };
+use crate::spec::{CarSpec, DifferentialSpec, Layout, SuspensionSpec, TyreCurve, TyreSpec};
 use crate::tyre::CurveShape;
 
 use crate::weight::static_wheel_loads;
-
-/// Standard gravity (m/s²), used for the static loads the spring preload and ride frequency are derived from.
-pub const STANDARD_GRAVITY: f32 = 9.81;
-
-/// Default peak longitudinal μ over peak lateral μ: pDx1/pDy1 = 1.1739/1.0489 = 1.12 of the
-/// ADAMS-handbook passenger-tyre Magic Formula set, the set the class values of the
-/// longitudinal slip stiffness (pKx1) and shape factors (pCx1, pCy1) come from (Pacejka's
-/// MF6.1 205/60R15 gives 1.19); see docs/sources.md.
-pub const LONGITUDINAL_GRIP_RATIO: f32 = 1.12;
-
-/// Bytes a car file may have at most; a larger file is not a car file.
-pub const MAX_CAR_FILE_BYTES: usize = 1 << 20;
-
-/// Engine speed conversion: rad/s per rpm.
-pub const RAD_S_PER_RPM: f32 = std::f32::consts::PI / 30.0;
-
-/// A car spec that passed validation, in SI units, with its derived values.
-///
-/// Built only by [`CarSpec::validate`]; to change a car, change its `CarSpec` and validate again
-/// (cheap: no per-step cost).
-///
-/// ```
-/// let car = gripline::CarSpec::default().validate()?;
-/// // Static loads sum to the weight (paper eq. 4.1.7).
-/// let sum: f32 = car.static_wheel_loads().iter().sum();
-/// assert!((sum - car.mass() * 9.81).abs() < 1.0);
-/// # Ok::<(), gripline::SpecError>(())
-/// ```
-#[derive(Debug, Clone, PartialEq)]
-pub struct ValidCarSpec {
-    pub(crate) spec: CarSpec,
-    pub(crate) mass: f32,
-    /// 1 / mass.
-    pub(crate) inv_mass: f32,
-    /// Principal moments in the body frame: x = pitch, y = yaw, z = roll (kg·m²).
-    pub(crate) inertia: Vec3,
-    /// 1 / inertia, per axis (the step multiplies by it).
-    pub(crate) inv_inertia: Vec3,
-    pub(crate) b: f32,
-    pub(crate) c: f32,
-    pub(crate) cg_height: f32,
-    pub(crate) max_long_transfer: f32,
-    pub(crate) airborne_drop: f32,
-    pub(crate) axles: [AxleModel; 2],
-    pub(crate) hardpoints: [Vec3; 4],
-    pub(crate) engine: EngineModel,
-    pub(crate) gearbox: GearboxModel,
-    pub(crate) drive_share: [f32; 4],
-    pub(crate) brake_torque: [f32; 4],
-    pub(crate) handbrake_torque: [f32; 4],
-    /// ½·ρ·C_d·A or C_drag (kg/m): drag = −k·v·|v|.
-    pub(crate) drag_k: f32,
-    /// ½·ρ·C_L·A (kg/m): lift = k·v² along the body's up axis (negative: downforce).
-    pub(crate) lift_k: f32,
-    /// Share of the lift on the front axle.
-    pub(crate) lift_front: f32,
-    /// Differentials: front axle, rear axle, centre.
-    pub(crate) diffs: [DiffModel; 3],
-    pub(crate) assists: AssistModel,
-    pub(crate) sim: SimModel,
-}
-
-/// Derived differential values.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct DiffModel {
-    pub kind: DifferentialKind,
-    /// Locking torque with no input torque (N·m).
-    pub preload: f32,
-    /// Locking torque per N·m of input torque, driving and coasting.
-    pub power_lock: f32,
-    pub coast_lock: f32,
-}
-
-/// Which assists the car has.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct AssistModel {
-    pub abs: bool,
-    pub tcs: bool,
-    pub esc: bool,
-    /// Slip ratio ABS and TCS aim at; `None`: the tyre's peak.
-    pub target_slip: Option<f32>,
-}
-
-/// How much further than a wheel at full droop its cast reaches (m): a falling car (6 m/s
-/// after a 2 m drop) covers 0.21 m in a 1/30 s step, and the step must see the ground it will
-/// touch (beyond full droop a contact carries no load).
-pub const CAST_MARGIN_M: f32 = 0.3;
-
-/// Derived per-axle values.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct AxleModel {
-    pub track: f32,
-    pub radius: f32,
-    /// 1 / radius (the step multiplies by it).
-    pub inv_radius: f32,
-    pub max_steer: f32,
-    pub ackermann: f32,
-    pub static_load: f32,
-    pub spring: f32,
-    pub bump_damping: f32,
-    pub rebound_damping: f32,
-    pub rest_length: f32,
-    pub bump_travel: f32,
-    pub droop_travel: f32,
-    pub bump_stop: f32,
-    /// Length of the rubber bump stop's progressive part, before full bump (m).
-    pub bump_rubber: f32,
-    /// The spring's push at rest: the static load less the unsprung weight (N).
-    pub preload: f32,
-    /// Unsprung mass of one corner (kg) and its inverse.
-    pub unsprung: f32,
-    pub inv_unsprung: f32,
-    /// Corner mass over corner sprung mass: rows between a wheel and the body see the body
-    /// as its sprung mass (its inverse mass and inertia scaled by this).
-    pub sprung_scale: f32,
-    /// Tyre radial stiffness (N/m) and damping (N·s/m), and its deflection at the static load (m).
-    pub tyre_rate: f32,
-    pub tyre_damping: f32,
-    pub static_deflection: f32,
-    pub max_lat_transfer: f32,
-    /// Anti-roll bar rate at the wheel (N/m).
-    pub anti_roll: f32,
-    /// Spin inertia of one wheel (kg·m²) and its inverse.
-    pub wheel_inertia: f32,
-    pub inv_wheel_inertia: f32,
-    pub tyre: TyreModelParams,
-}
-
-/// Derived tyre values.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct TyreModelParams {
-    /// Peak lateral μ at the nominal load.
-    pub mu: f32,
-    /// Peak longitudinal μ over peak lateral μ.
-    pub long_ratio: f32,
-    /// Lateral stiffness per unit load (1/rad) and the lateral curve.
-    pub cornering_stiffness: f32,
-    pub lateral: CurveShape,
-    /// Longitudinal stiffness per unit load (per unit slip ratio) and the longitudinal curve.
-    pub long_stiffness: f32,
-    pub longitudinal: CurveShape,
-    pub pressure_pa: f32,
-    pub model: TyreModel,
-    /// Magic Formula shape factor C of the lateral curve (unused by the linear model).
-    pub mf_c: f32,
-    /// Load-sensitivity exponent and its reference load (N).
-    pub load_sensitivity: f32,
-    pub nominal_load: f32,
-}
-
-impl TyreModelParams {
-    /// Peak μ at a load W (N): μ·(W/W₀)^s, before the surface factor.
-    #[inline]
-    pub fn mu_at(&self, load: f32) -> f32 {
-        if self.load_sensitivity == 0.0 {
-            return self.mu;
-        }
-        self.mu
-            * crate::fastmath::powf(load.max(1.0) / self.nominal_load, self.load_sensitivity)
-                .min(3.0)
-    }
-}
-
-/// Derived engine values; speeds in rad/s.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct EngineModel {
-    pub curve: Vec<(f32, f32)>,
-    pub idle: f32,
-    pub redline: f32,
-    pub hysteresis: f32,
-    pub launch: f32,
-    pub brake_torque: f32,
-    /// Rotating inertia (kg·m²) and its inverse.
-    pub inertia: f32,
-    pub inv_inertia: f32,
-    /// Torque the clutch passes before it slips (N·m).
-    pub clutch_torque: f32,
-    pub anti_stall: bool,
-    /// Highest torque of the curve (N·m).
-    pub peak_torque: f32,
-    pub cylinders: u32,
-}
-
-/// Derived gearbox values; speeds in rad/s.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct GearboxModel {
-    pub ratios: Vec<f32>,
-    pub reverse: f32,
-    pub final_drive: f32,
-    pub loss: f32,
-    pub automatic: bool,
-    pub upshift: f32,
-    pub downshift: f32,
-    pub part_throttle_scale: f32,
-    pub shift_time: f32,
-}
-
-/// Derived numerical settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct SimModel {
-    pub max_substep: f32,
-    pub static_speed: f32,
-    pub slip_speed: f32,
-    /// 1 / (slip_speed − static_speed): the static-to-sliding blend's scale.
-    pub inv_blend_band: f32,
-    pub iterations: u32,
-    /// cos of the steepest contact slope a wheel stands on, and its tangent.
-    pub cos_max_slope: f32,
-    pub tan_max_slope: f32,
-}
 
 fn num(v: f32) -> String {
     format!("{v}")
 }
 
-fn finite(path: &str, v: f32) -> Result<f32, SpecError> {
-    if v.is_finite() {
-        Ok(v)
+/// The one check every rule goes through: when `bad`, the error names the field `path` (as in
+/// the car file, e.g. `suspension.front.spring_n_per_m`) and `reason` says what is wrong with
+/// it (the reason is only formatted when the check fails).
+fn fail_if<S: Into<String>>(
+    bad: bool,
+    path: impl Into<String>,
+    reason: impl FnOnce() -> S,
+) -> Result<(), SpecError> {
+    if bad {
+        Err(SpecError::new(path, reason()))
     } else {
-        Err(SpecError::new(
-            path,
-            format!("{} is not a finite number", num(v)),
-        ))
+        Ok(())
     }
+}
+
+fn finite(path: &str, v: f32) -> Result<f32, SpecError> {
+    fail_if(!v.is_finite(), path, || {
+        format!("{} is not a finite number", num(v))
+    })?;
+    Ok(v)
 }
 
 fn positive(path: &str, v: f32) -> Result<f32, SpecError> {
     finite(path, v)?;
-    if v > 0.0 {
-        Ok(v)
-    } else {
-        Err(SpecError::new(path, format!("{} must be positive", num(v))))
-    }
+    fail_if(v <= 0.0, path, || format!("{} must be positive", num(v)))?;
+    Ok(v)
 }
 
 fn non_negative(path: &str, v: f32) -> Result<f32, SpecError> {
     finite(path, v)?;
-    if v >= 0.0 {
-        Ok(v)
-    } else {
-        Err(SpecError::new(
-            path,
-            format!("{} must not be negative", num(v)),
-        ))
-    }
+    fail_if(v < 0.0, path, || format!("{} must not be negative", num(v)))?;
+    Ok(v)
 }
 
 /// A positive value within what any road vehicle has, named as `what` in the error: it
@@ -263,31 +58,23 @@ fn non_negative(path: &str, v: f32) -> Result<f32, SpecError> {
 /// validates but cannot drive.
 fn plausible(path: &str, v: f32, lo: f32, hi: f32, what: &str) -> Result<f32, SpecError> {
     positive(path, v)?;
-    if (lo..=hi).contains(&v) {
-        Ok(v)
-    } else {
-        Err(SpecError::new(
-            path,
-            format!(
-                "{} is not a plausible {what} ({} to {}; check the unit)",
-                num(v),
-                num(lo),
-                num(hi)
-            ),
-        ))
-    }
+    fail_if(!(lo..=hi).contains(&v), path, || {
+        format!(
+            "{} is not a plausible {what} ({} to {}; check the unit)",
+            num(v),
+            num(lo),
+            num(hi)
+        )
+    })?;
+    Ok(v)
 }
 
 fn in_range(path: &str, v: f32, lo: f32, hi: f32) -> Result<f32, SpecError> {
     finite(path, v)?;
-    if (lo..=hi).contains(&v) {
-        Ok(v)
-    } else {
-        Err(SpecError::new(
-            path,
-            format!("{} is outside {}..={}", num(v), num(lo), num(hi)),
-        ))
-    }
+    fail_if(!(lo..=hi).contains(&v), path, || {
+        format!("{} is outside {}..={}", num(v), num(lo), num(hi))
+    })?;
+    Ok(v)
 }
 
 impl CarSpec {
@@ -301,9 +88,7 @@ impl CarSpec {
     /// ```
     pub fn validate(&self) -> Result<ValidCarSpec, SpecError> {
         let s = self;
-        if s.name.trim().is_empty() {
-            return Err(SpecError::new("name", "must not be empty"));
-        }
+        fail_if(s.name.trim().is_empty(), "name", || "must not be empty")?;
         let ch = &s.chassis;
         // From a kart with its driver to a loaded 40 t truck, and the body sizes between.
         let mass = plausible(
@@ -330,16 +115,17 @@ impl CarSpec {
         )?;
         let (b, c) = axle_positions(s)?;
         let cg_height = positive("chassis.cg_height_m", ch.cg_height_m)?;
-        if cg_height >= height.max(0.0) + 1.0 {
-            return Err(SpecError::new(
-                "chassis.cg_height_m",
+        fail_if(
+            cg_height >= height.max(0.0) + 1.0,
+            "chassis.cg_height_m",
+            || {
                 format!(
                     "{} is far above the body height {}",
                     num(cg_height),
                     num(height)
-                ),
-            ));
-        }
+                )
+            },
+        )?;
         // Paper eq. 3.1.7: the box inertia, overridable per axis.
         let box_i = crate::dynamics::box_inertia(mass, length, width, height);
         let inertia = Vec3::new(
@@ -473,54 +259,36 @@ fn axle_positions(s: &CarSpec) -> Result<(f32, f32), SpecError> {
         .front_weight_fraction
         .map(|f| {
             finite("chassis.front_weight_fraction", f)?;
-            if f > 0.0 && f < 1.0 {
-                Ok(f)
-            } else {
-                Err(SpecError::new(
-                    "chassis.front_weight_fraction",
-                    format!("{} must be between 0 and 1", num(f)),
-                ))
-            }
+            fail_if(
+                !(f > 0.0 && f < 1.0),
+                "chassis.front_weight_fraction",
+                || format!("{} must be between 0 and 1", num(f)),
+            )?;
+            Ok(f)
         })
         .transpose()?;
-    if f.is_some() && (b.is_some() || c.is_some()) {
-        return Err(SpecError::new(
-            "chassis.front_weight_fraction",
-            "is given together with cg_to_front_axle_m or cg_to_rear_axle_m; give one or the other",
-        ));
-    }
+    fail_if(
+        f.is_some() && (b.is_some() || c.is_some()),
+        "chassis.front_weight_fraction",
+        || "is given together with cg_to_front_axle_m or cg_to_rear_axle_m; give one or the other",
+    )?;
     match (wb, b, c, f) {
         (wb, Some(b), Some(c), None) => {
             if let Some(wb) = wb {
-                if (b + c - wb).abs() > 0.005 {
-                    return Err(SpecError::new(
-                        "chassis.wheelbase_m",
-                        format!(
+                fail_if((b + c - wb).abs() > 0.005, "chassis.wheelbase_m", || format!(
                             "{} does not equal cg_to_front_axle_m + cg_to_rear_axle_m = {}",
                             num(wb),
                             num(b + c)
-                        ),
-                    ));
-                }
+                        ))?;
             }
             Ok((b, c))
         }
         (Some(wb), Some(b), None, None) => {
-            if b >= wb {
-                return Err(SpecError::new(
-                    "chassis.cg_to_front_axle_m",
-                    format!("{} is not shorter than the wheelbase {}", num(b), num(wb)),
-                ));
-            }
+            fail_if(b >= wb, "chassis.cg_to_front_axle_m", || format!("{} is not shorter than the wheelbase {}", num(b), num(wb)))?;
             Ok((b, wb - b))
         }
         (Some(wb), None, Some(c), None) => {
-            if c >= wb {
-                return Err(SpecError::new(
-                    "chassis.cg_to_rear_axle_m",
-                    format!("{} is not shorter than the wheelbase {}", num(c), num(wb)),
-                ));
-            }
+            fail_if(c >= wb, "chassis.cg_to_rear_axle_m", || format!("{} is not shorter than the wheelbase {}", num(c), num(wb)))?;
             Ok((wb - c, c))
         }
         // W_f = c/L·W, so the front weight fraction is c/L.
@@ -561,16 +329,13 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
     let rest_length = positive(&q("rest_length_m"), sus.rest_length_m)?;
     let bump_travel = positive(&q("bump_travel_m"), sus.bump_travel_m)?;
     let droop_travel = positive(&q("droop_travel_m"), sus.droop_travel_m)?;
-    if bump_travel >= rest_length {
-        return Err(SpecError::new(
-            q("bump_travel_m"),
-            format!(
-                "{} leaves no suspension length: it must be below rest_length_m {}",
-                num(bump_travel),
-                num(rest_length)
-            ),
-        ));
-    }
+    fail_if(bump_travel >= rest_length, q("bump_travel_m"), || {
+        format!(
+            "{} leaves no suspension length: it must be below rest_length_m {}",
+            num(bump_travel),
+            num(rest_length)
+        )
+    })?;
     let corner_mass = wheel_load / STANDARD_GRAVITY;
     let spring = match (sus.spring_n_per_m, sus.ride_frequency_hz) {
         (Some(_), Some(_)) => {
@@ -634,30 +399,24 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
         opt_non_negative(&q("bump_stop_n_per_m"), sus.bump_stop_n_per_m)?.unwrap_or(10.0 * spring);
     let bump_rubber =
         opt_non_negative(&q("bump_rubber_m"), sus.bump_rubber_m)?.unwrap_or(0.3 * bump_travel);
-    if bump_rubber > bump_travel {
-        return Err(SpecError::new(
-            q("bump_rubber_m"),
-            format!(
-                "{} is longer than the bump travel {}",
-                num(bump_rubber),
-                num(bump_travel)
-            ),
-        ));
-    }
+    fail_if(bump_rubber > bump_travel, q("bump_rubber_m"), || {
+        format!(
+            "{} is longer than the bump travel {}",
+            num(bump_rubber),
+            num(bump_travel)
+        )
+    })?;
     // parameters.md: unsprung mass 30–50 kg per corner, about 10 % of a corner's mass in the
     // DOT/CommonRoad sets (33 kg of 275, 32 of 325, 40 of 425).
     let unsprung =
         opt_positive(&p("unsprung_mass_kg"), a.unsprung_mass_kg)?.unwrap_or(0.1 * corner_mass);
-    if unsprung > 0.5 * corner_mass {
-        return Err(SpecError::new(
-            p("unsprung_mass_kg"),
-            format!(
-                "{} is more than half of the corner's mass {}",
-                num(unsprung),
-                num(corner_mass)
-            ),
-        ));
-    }
+    fail_if(unsprung > 0.5 * corner_mass, p("unsprung_mass_kg"), || {
+        format!(
+            "{} is more than half of the corner's mass {}",
+            num(unsprung),
+            num(corner_mass)
+        )
+    })?;
 
     let tyre: &TyreSpec = match axle {
         Axle::Front => &s.tyres.front,
@@ -715,8 +474,8 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
     )?
     .unwrap_or(0.1 * (tyre_rate * unsprung).sqrt());
     let lateral = match tyre.model {
-        TyreModel::Linear => CurveShape::linear(),
-        TyreModel::MagicFormula => CurveShape::magic(mf_c, mf_e),
+        TyreCurve::Linear => CurveShape::linear(),
+        TyreCurve::MagicFormula => CurveShape::magic(mf_c, mf_e),
     };
     Ok(AxleModel {
         track,
@@ -744,7 +503,7 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
         anti_roll,
         wheel_inertia,
         inv_wheel_inertia: 1.0 / wheel_inertia,
-        tyre: TyreModelParams {
+        tyre: TyreModel {
             mu,
             long_ratio: long_mu / mu,
             cornering_stiffness: cs,
@@ -752,7 +511,6 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
             long_stiffness,
             longitudinal: CurveShape::magic(long_c, long_e),
             pressure_pa: pressure * 1.0e5,
-            model: tyre.model,
             mf_c,
             load_sensitivity,
             nominal_load,
@@ -762,38 +520,26 @@ fn axle_model(s: &CarSpec, axle: Axle, wheel_load: f32) -> Result<AxleModel, Spe
 
 fn engine_model(s: &CarSpec) -> Result<EngineModel, SpecError> {
     let e = &s.engine;
-    if e.torque_curve.len() < 2 {
-        return Err(SpecError::new(
-            "engine.torque_curve",
-            format!("has {} point(s); it needs at least 2", e.torque_curve.len()),
-        ));
-    }
+    fail_if(e.torque_curve.len() < 2, "engine.torque_curve", || {
+        format!("has {} point(s); it needs at least 2", e.torque_curve.len())
+    })?;
     let mut curve = Vec::with_capacity(e.torque_curve.len());
     let mut prev = f32::NEG_INFINITY;
     for (i, [rpm, nm]) in e.torque_curve.iter().copied().enumerate() {
         let path = format!("engine.torque_curve[{i}]");
-        if !rpm.is_finite() || rpm < 0.0 {
-            return Err(SpecError::new(
-                path,
-                format!("rpm {} must be a non-negative number", num(rpm)),
-            ));
-        }
-        if !nm.is_finite() || nm < 0.0 {
-            return Err(SpecError::new(
-                path,
-                format!("torque {} N·m must be a non-negative number", num(nm)),
-            ));
-        }
-        if rpm <= prev {
-            return Err(SpecError::new(
-                path,
-                format!(
-                    "rpm {} is not above the previous point {}",
-                    num(rpm),
-                    num(prev)
-                ),
-            ));
-        }
+        fail_if(!rpm.is_finite() || rpm < 0.0, &path, || {
+            format!("rpm {} must be a non-negative number", num(rpm))
+        })?;
+        fail_if(!nm.is_finite() || nm < 0.0, &path, || {
+            format!("torque {} N·m must be a non-negative number", num(nm))
+        })?;
+        fail_if(rpm <= prev, &path, || {
+            format!(
+                "rpm {} is not above the previous point {}",
+                num(rpm),
+                num(prev)
+            )
+        })?;
         prev = rpm;
         curve.push((rpm * RAD_S_PER_RPM, nm));
     }
@@ -802,43 +548,33 @@ fn engine_model(s: &CarSpec) -> Result<EngineModel, SpecError> {
     let idle_rpm = positive("engine.idle_rpm", e.idle_rpm)?;
     let redline_rpm = e.redline_rpm.unwrap_or(last_rpm);
     positive("engine.redline_rpm", redline_rpm)?;
-    if redline_rpm <= idle_rpm {
-        return Err(SpecError::new(
-            "engine.redline_rpm",
-            format!(
-                "{} is not above idle_rpm {}",
-                num(redline_rpm),
-                num(idle_rpm)
-            ),
-        ));
-    }
-    if redline_rpm > last_rpm + 1.0 {
-        return Err(SpecError::new(
-            "engine.redline_rpm",
-            format!(
-                "{} is beyond the torque curve's last point at {} rpm",
-                num(redline_rpm),
-                num(last_rpm)
-            ),
-        ));
-    }
-    if idle_rpm < first_rpm * 0.5 {
-        return Err(SpecError::new(
-            "engine.idle_rpm",
-            format!(
-                "{} is far below the torque curve's first point at {} rpm",
-                num(idle_rpm),
-                num(first_rpm)
-            ),
-        ));
-    }
+    fail_if(redline_rpm <= idle_rpm, "engine.redline_rpm", || {
+        format!(
+            "{} is not above idle_rpm {}",
+            num(redline_rpm),
+            num(idle_rpm)
+        )
+    })?;
+    fail_if(redline_rpm > last_rpm + 1.0, "engine.redline_rpm", || {
+        format!(
+            "{} is beyond the torque curve's last point at {} rpm",
+            num(redline_rpm),
+            num(last_rpm)
+        )
+    })?;
+    fail_if(idle_rpm < first_rpm * 0.5, "engine.idle_rpm", || {
+        format!(
+            "{} is far below the torque curve's first point at {} rpm",
+            num(idle_rpm),
+            num(first_rpm)
+        )
+    })?;
     let hyst = non_negative("engine.limiter_hysteresis_rpm", e.limiter_hysteresis_rpm)?;
-    if hyst >= redline_rpm - idle_rpm {
-        return Err(SpecError::new(
-            "engine.limiter_hysteresis_rpm",
-            format!("{} is not below redline − idle", num(hyst)),
-        ));
-    }
+    fail_if(
+        hyst >= redline_rpm - idle_rpm,
+        "engine.limiter_hysteresis_rpm",
+        || format!("{} is not below redline − idle", num(hyst)),
+    )?;
     let peak_rpm = e
         .torque_curve
         .iter()
@@ -853,29 +589,23 @@ fn engine_model(s: &CarSpec) -> Result<EngineModel, SpecError> {
     let launch_rpm = match e.launch_rpm {
         Some(l) => {
             let l = finite("engine.launch_rpm", l)?;
-            if l < idle_rpm || l > redline_rpm {
-                return Err(SpecError::new(
-                    "engine.launch_rpm",
-                    format!(
-                        "{} is outside idle_rpm..=redline_rpm ({}..={})",
-                        num(l),
-                        num(idle_rpm),
-                        num(redline_rpm)
-                    ),
-                ));
-            }
+            fail_if(l < idle_rpm || l > redline_rpm, "engine.launch_rpm", || {
+                format!(
+                    "{} is outside idle_rpm..=redline_rpm ({}..={})",
+                    num(l),
+                    num(idle_rpm),
+                    num(redline_rpm)
+                )
+            })?;
             l
         }
         None => peak_rpm.clamp(idle_rpm, redline_rpm - hyst),
     };
     let brake = non_negative("engine.engine_brake_torque_nm", e.engine_brake_torque_nm)?;
     let inertia = in_range("engine.inertia_kg_m2", e.inertia_kg_m2, 0.01, 10.0)?;
-    if !(1..=16).contains(&e.cylinders) {
-        return Err(SpecError::new(
-            "engine.cylinders",
-            format!("{} is not an engine's: give 1 to 16 cylinders", e.cylinders),
-        ));
-    }
+    fail_if(!(1..=16).contains(&e.cylinders), "engine.cylinders", || {
+        format!("{} is not an engine's: give 1 to 16 cylinders", e.cylinders)
+    })?;
     let peak_torque = e.torque_curve.iter().map(|p| p[1]).fold(0.0f32, f32::max);
     let clutch_torque =
         opt_positive("engine.clutch_torque_nm", e.clutch_torque_nm)?.unwrap_or(1.5 * peak_torque);
@@ -901,31 +631,22 @@ fn gearbox_model(
     layout: Layout,
 ) -> Result<GearboxModel, SpecError> {
     let t = &s.transmission;
-    if t.gear_ratios.is_empty() {
-        return Err(SpecError::new(
-            "transmission.gear_ratios",
-            "is empty: it needs at least one forward gear",
-        ));
-    }
-    if t.gear_ratios.len() > 32 {
-        return Err(SpecError::new(
-            "transmission.gear_ratios",
-            format!(
-                "has {} gears; at most 32 are supported",
-                t.gear_ratios.len()
-            ),
-        ));
-    }
+    fail_if(t.gear_ratios.is_empty(), "transmission.gear_ratios", || {
+        "is empty: it needs at least one forward gear"
+    })?;
+    fail_if(t.gear_ratios.len() > 32, "transmission.gear_ratios", || {
+        format!(
+            "has {} gears; at most 32 are supported",
+            t.gear_ratios.len()
+        )
+    })?;
     let mut prev = f32::INFINITY;
     for (i, &g) in t.gear_ratios.iter().enumerate() {
         let path = format!("transmission.gear_ratios[{i}]");
         positive(&path, g)?;
-        if g >= prev {
-            return Err(SpecError::new(
-                path,
-                format!("{} is not below the previous gear's {}", num(g), num(prev)),
-            ));
-        }
+        fail_if(g >= prev, path, || {
+            format!("{} is not below the previous gear's {}", num(g), num(prev))
+        })?;
         prev = g;
     }
     let reverse = positive(
@@ -940,28 +661,28 @@ fn gearbox_model(
     };
     let loss = t.drivetrain_loss.unwrap_or(default_loss);
     finite("transmission.drivetrain_loss", loss)?;
-    if !(0.0..1.0).contains(&loss) {
-        return Err(SpecError::new(
-            "transmission.drivetrain_loss",
-            format!("{} must be at least 0 and below 1", num(loss)),
-        ));
-    }
+    fail_if(
+        !(0.0..1.0).contains(&loss),
+        "transmission.drivetrain_loss",
+        || format!("{} must be at least 0 and below 1", num(loss)),
+    )?;
     let rpm = |v: f32| v / RAD_S_PER_RPM;
     let up_rpm = t
         .upshift_rpm
         .unwrap_or(rpm(engine.redline) - rpm(engine.hysteresis));
     finite("transmission.upshift_rpm", up_rpm)?;
-    if up_rpm > rpm(engine.redline) + 0.5 || up_rpm <= rpm(engine.idle) {
-        return Err(SpecError::new(
-            "transmission.upshift_rpm",
+    fail_if(
+        up_rpm > rpm(engine.redline) + 0.5 || up_rpm <= rpm(engine.idle),
+        "transmission.upshift_rpm",
+        || {
             format!(
                 "{} is outside idle..=redline ({}..={})",
                 num(up_rpm),
                 num(rpm(engine.idle)),
                 num(rpm(engine.redline))
-            ),
-        ));
-    }
+            )
+        },
+    )?;
     let min_step = t
         .gear_ratios
         .windows(2)
@@ -971,16 +692,17 @@ fn gearbox_model(
         .downshift_rpm
         .unwrap_or((0.9 * up_rpm * min_step).max(rpm(engine.idle)));
     finite("transmission.downshift_rpm", down_rpm)?;
-    if down_rpm >= up_rpm || down_rpm < 0.0 {
-        return Err(SpecError::new(
-            "transmission.downshift_rpm",
+    fail_if(
+        down_rpm >= up_rpm || down_rpm < 0.0,
+        "transmission.downshift_rpm",
+        || {
             format!(
                 "{} must be below upshift_rpm {}",
                 num(down_rpm),
                 num(up_rpm)
-            ),
-        ));
-    }
+            )
+        },
+    )?;
     let scale = in_range(
         "transmission.part_throttle_shift_scale",
         t.part_throttle_shift_scale,
@@ -1062,22 +784,22 @@ fn sim_model(s: &CarSpec) -> Result<SimModel, SpecError> {
         5.0,
     )?;
     let slip_speed = in_range("simulation.slip_speed_m_s", m.slip_speed_m_s, 0.05, 20.0)?;
-    if slip_speed <= static_speed {
-        return Err(SpecError::new(
-            "simulation.slip_speed_m_s",
+    fail_if(
+        slip_speed <= static_speed,
+        "simulation.slip_speed_m_s",
+        || {
             format!(
                 "{} is not above static_friction_speed_m_s {}",
                 num(slip_speed),
                 num(static_speed)
-            ),
-        ));
-    }
-    if m.solver_iterations == 0 || m.solver_iterations > 64 {
-        return Err(SpecError::new(
-            "simulation.solver_iterations",
-            format!("{} is outside 1..=64", m.solver_iterations),
-        ));
-    }
+            )
+        },
+    )?;
+    fail_if(
+        m.solver_iterations == 0 || m.solver_iterations > 64,
+        "simulation.solver_iterations",
+        || format!("{} is outside 1..=64", m.solver_iterations),
+    )?;
     let slope = in_range(
         "simulation.max_contact_slope_deg",
         m.max_contact_slope_deg,
@@ -1094,267 +816,4 @@ fn sim_model(s: &CarSpec) -> Result<SimModel, SpecError> {
         inv_blend_band: 1.0 / (slip_speed - static_speed),
         iterations: m.solver_iterations,
     })
-}
-
-impl ValidCarSpec {
-    /// The spec this was validated from.
-    pub fn spec(&self) -> &CarSpec {
-        &self.spec
-    }
-    /// The car's name.
-    pub fn name(&self) -> &str {
-        &self.spec.name
-    }
-    /// Mass (kg).
-    pub fn mass(&self) -> f32 {
-        self.mass
-    }
-    /// Principal moments of inertia in the body frame (kg·m²): x = pitch, y = yaw, z = roll.
-    pub fn inertia(&self) -> Vec3 {
-        self.inertia
-    }
-    /// b: centre of gravity to front axle (m).
-    pub fn cg_to_front_axle(&self) -> f32 {
-        self.b
-    }
-    /// c: centre of gravity to rear axle (m).
-    pub fn cg_to_rear_axle(&self) -> f32 {
-        self.c
-    }
-    /// Wheelbase b + c (m).
-    pub fn wheelbase(&self) -> f32 {
-        self.b + self.c
-    }
-    /// Height of the centre of gravity above the ground at rest (m).
-    pub fn cg_height(&self) -> f32 {
-        self.cg_height
-    }
-    /// Track width of an axle (m).
-    pub fn track(&self, axle: Axle) -> f32 {
-        self.axles[axle.index()].track
-    }
-    /// Wheel radius at a corner (m).
-    pub fn wheel_radius(&self, corner: Corner) -> f32 {
-        self.axles[corner.axle().index()].radius
-    }
-    /// Suspension hard point of a corner in the body frame, relative to the centre of gravity (m).
-    /// The wheel's ray starts here and points along the body's −Y.
-    pub fn hardpoint(&self, corner: Corner) -> Vec3 {
-        self.hardpoints[corner.index()]
-    }
-    /// Suspension length at rest (hard point to wheel centre) at a corner (m).
-    pub fn rest_length(&self, corner: Corner) -> f32 {
-        self.axles[corner.axle().index()].rest_length
-    }
-    /// Longest suspension length, at full droop (m).
-    pub fn max_length(&self, corner: Corner) -> f32 {
-        let a = &self.axles[corner.axle().index()];
-        a.rest_length + a.droop_travel
-    }
-    /// Shortest suspension length, at the bump stop (m).
-    pub fn min_length(&self, corner: Corner) -> f32 {
-        let a = &self.axles[corner.axle().index()];
-        a.rest_length - a.bump_travel
-    }
-    /// How far a wheel's ray reaches below its hard point (m): full droop + the tyre's free
-    /// radius + [`CAST_MARGIN_M`], so ground the wheel meets within a step is sensed at its start.
-    pub fn ray_length(&self, corner: Corner) -> f32 {
-        self.max_length(corner) + self.free_radius(corner) + CAST_MARGIN_M
-    }
-    /// How far a shape cast moves the wheel below its hard point (m): full droop +
-    /// [`CAST_MARGIN_M`].
-    pub fn cast_travel(&self, corner: Corner) -> f32 {
-        self.max_length(corner) + CAST_MARGIN_M
-    }
-    /// Radius of a corner's tyre with no load (m): the loaded radius plus its static deflection.
-    pub fn free_radius(&self, corner: Corner) -> f32 {
-        let a = &self.axles[corner.axle().index()];
-        a.radius + a.static_deflection
-    }
-    /// Unsprung mass of one wheel of a corner (kg).
-    pub fn unsprung_mass(&self, corner: Corner) -> f32 {
-        self.axles[corner.axle().index()].unsprung
-    }
-    /// Radial stiffness of a corner's tyre (N/m).
-    pub fn tyre_radial_stiffness(&self, corner: Corner) -> f32 {
-        self.axles[corner.axle().index()].tyre_rate
-    }
-    /// Static load of one wheel on flat ground under standard gravity (N), paper eq. 4.1.7.
-    pub fn static_wheel_loads(&self) -> [f32; 4] {
-        let f = self.axles[0].static_load;
-        let r = self.axles[1].static_load;
-        [f, f, r, r]
-    }
-    /// Wheel rate of a corner's spring (N/m).
-    pub fn spring_rate(&self, corner: Corner) -> f32 {
-        self.axles[corner.axle().index()].spring
-    }
-    /// Peak tyre friction μ at a corner at the tyre's nominal load, before the surface factor.
-    pub fn max_grip(&self, corner: Corner) -> f32 {
-        self.axles[corner.axle().index()].tyre.mu
-    }
-    /// Peak tyre friction μ at a corner under a load (N), with load sensitivity.
-    pub fn grip_at_load(&self, corner: Corner, load_n: f32) -> f32 {
-        self.axles[corner.axle().index()].tyre.mu_at(load_n)
-    }
-    /// Slip ratio at the peak of a corner's longitudinal tyre curve under a load (N), on a
-    /// surface of friction 1.
-    pub fn peak_slip_ratio(&self, corner: Corner, load_n: f32) -> f32 {
-        let t = &self.axles[corner.axle().index()].tyre;
-        t.longitudinal
-            .peak_slip(t.mu_at(load_n) * t.long_ratio, t.long_stiffness)
-    }
-    /// Pure-slip longitudinal tyre force of a corner (N) at a load (N) and slip ratio, on a
-    /// surface of friction 1: the car's own tyre curve.
-    pub fn tyre_force_longitudinal(&self, corner: Corner, load_n: f32, slip_ratio: f32) -> f32 {
-        let t = &self.axles[corner.axle().index()].tyre;
-        let mu = t.mu_at(load_n) * t.long_ratio;
-        let kp = t.longitudinal.peak_slip(mu, t.long_stiffness);
-        let ap = t.lateral.peak_slip(t.mu_at(load_n), t.cornering_stiffness);
-        crate::tyre::combined_force(
-            &t.longitudinal,
-            &t.lateral,
-            slip_ratio,
-            0.0,
-            kp,
-            ap,
-            mu,
-            t.mu_at(load_n),
-        )
-        .0 * load_n
-    }
-    /// Pure-slip lateral tyre force of a corner (N) at a load (N) and slip angle (rad), on a
-    /// surface of friction 1.
-    pub fn tyre_force_lateral(&self, corner: Corner, load_n: f32, slip_angle_rad: f32) -> f32 {
-        let t = &self.axles[corner.axle().index()].tyre;
-        let mu = t.mu_at(load_n);
-        let kp = t
-            .longitudinal
-            .peak_slip(mu * t.long_ratio, t.long_stiffness);
-        let ap = t.lateral.peak_slip(mu, t.cornering_stiffness);
-        crate::tyre::combined_force(
-            &t.longitudinal,
-            &t.lateral,
-            0.0,
-            libm::tanf(slip_angle_rad),
-            kp,
-            ap,
-            mu * t.long_ratio,
-            mu,
-        )
-        .1 * load_n
-    }
-    /// Peak longitudinal tyre friction μ at a corner under a load (N), with load sensitivity.
-    pub fn longitudinal_grip_at_load(&self, corner: Corner, load_n: f32) -> f32 {
-        let t = &self.axles[corner.axle().index()].tyre;
-        t.mu_at(load_n) * t.long_ratio
-    }
-    /// Torque the clutch passes before it slips (N·m at the engine).
-    pub fn clutch_torque(&self) -> f32 {
-        self.engine.clutch_torque
-    }
-    /// Spin inertia of a corner's wheel (kg·m²).
-    pub fn wheel_inertia(&self, corner: Corner) -> f32 {
-        self.axles[corner.axle().index()].wheel_inertia
-    }
-    /// Rotating inertia of the engine (kg·m²).
-    pub fn engine_inertia(&self) -> f32 {
-        self.engine.inertia
-    }
-    /// Forward gear ratios.
-    pub fn gear_ratios(&self) -> &[f32] {
-        &self.gearbox.ratios
-    }
-    /// Final drive ratio.
-    pub fn final_drive(&self) -> f32 {
-        self.gearbox.final_drive
-    }
-    /// Drivetrain loss η.
-    pub fn drivetrain_loss(&self) -> f32 {
-        self.gearbox.loss
-    }
-    /// Rev limiter speed (rad/s).
-    pub fn redline(&self) -> f32 {
-        self.engine.redline
-    }
-    /// Number of cylinders (for an engine sound).
-    pub fn cylinders(&self) -> u32 {
-        self.engine.cylinders
-    }
-    /// Highest torque of the full-throttle curve (N·m).
-    pub fn peak_torque(&self) -> f32 {
-        self.engine.peak_torque
-    }
-    /// Idle speed (rad/s).
-    pub fn idle(&self) -> f32 {
-        self.engine.idle
-    }
-    /// Full-throttle upshift speed (rad/s).
-    pub fn upshift_speed(&self) -> f32 {
-        self.gearbox.upshift
-    }
-    /// Full-throttle engine torque at an engine speed (N·m), from the torque curve.
-    pub fn engine_torque(&self, engine_speed_rad_s: f32) -> f32 {
-        crate::engine::torque_at(&self.engine.curve, engine_speed_rad_s)
-    }
-    /// Torque-curve points as (rad/s, N·m).
-    pub fn torque_curve(&self) -> &[(f32, f32)] {
-        &self.engine.curve
-    }
-    /// Drag constant k of F = −k·v·|v| (kg/m): ½·ρ·C_d·A, or the lumped C_drag.
-    pub fn drag_constant(&self) -> f32 {
-        self.drag_k
-    }
-    /// Share of the drive torque each wheel receives.
-    pub fn drive_share(&self) -> [f32; 4] {
-        self.drive_share
-    }
-    /// Brake torque of each wheel at full pedal (N·m).
-    pub fn brake_torque(&self) -> [f32; 4] {
-        self.brake_torque
-    }
-    /// Handbrake torque of each wheel (N·m).
-    pub fn handbrake_torque(&self) -> [f32; 4] {
-        self.handbrake_torque
-    }
-    /// Tyre pressure at a corner (Pa).
-    pub fn tyre_pressure(&self, corner: Corner) -> f32 {
-        self.axles[corner.axle().index()].tyre.pressure_pa
-    }
-    /// Longest internal substep (s).
-    pub fn max_substep(&self) -> f32 {
-        self.sim.max_substep
-    }
-    /// Steady-state force balance on level ground at speed `v` (m/s) in forward gear index
-    /// `gear` (0 = first) at full throttle (N): drive force (eqs. 4.1.1, 4.1.3, 2.1.3) minus
-    /// rolling resistance at the static loads (eq. 2.1.7) and drag (eq. 2.1.8). `None` past the
-    /// redline or for a gear the box does not have. Its zero is the drag-limited top speed.
-    pub fn net_drive_force(&self, gear: usize, v: f32) -> Option<f32> {
-        let ratio = self.gearbox.ratios.get(gear)? * self.gearbox.final_drive;
-        let driven = Corner::ALL
-            .into_iter()
-            .find(|c| self.drive_share[c.index()] > 0.0)
-            .unwrap_or(Corner::RearLeft);
-        let r = self.wheel_radius(driven);
-        let w = crate::engine::engine_speed_from_road(v, ratio, 1.0, r);
-        if w > self.engine.redline {
-            return None;
-        }
-        let drive =
-            crate::engine::wheel_torque(self.engine_torque(w), ratio, 1.0, self.gearbox.loss, 1.0)
-                / r;
-        let loads = self.static_wheel_loads();
-        let rr: f32 = Corner::ALL
-            .iter()
-            .map(|&c| {
-                loads[c.index()]
-                    * crate::forces::rolling_resistance_coefficient(self.tyre_pressure(c), v)
-            })
-            .sum();
-        Some(drive - rr - self.drag_k * v * v)
-    }
-    /// Published figures from the car file, if any.
-    pub fn published(&self) -> Option<&crate::spec::PublishedFigures> {
-        self.spec.published.as_ref()
-    }
 }

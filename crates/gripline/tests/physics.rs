@@ -1107,7 +1107,7 @@ fn the_magic_formula_tyre_reproduces_the_mf61_peaks() {
     // curves peak where the MF6.1 equations do (κ ≈ 0.12, μx ≈ 1.04; α ≈ 9.4°, μy ≈ 0.88).
     let mut s = CarSpec::default();
     for t in [&mut s.tyres.front, &mut s.tyres.rear] {
-        t.model = gripline::spec::TyreModel::MagicFormula;
+        t.model = gripline::spec::TyreCurve::MagicFormula;
         t.max_grip = 0.8785;
         t.shape_factor = 1.338;
         t.curvature = -0.8057 * (1.0 - 0.09854);

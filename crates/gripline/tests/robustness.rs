@@ -152,7 +152,7 @@ fn spec() -> impl Strategy<Value = gripline::ValidCarSpec> {
                 s.assists.tcs = flags[1];
                 s.assists.esc = flags[2];
                 if flags[3] {
-                    s.tyres.front.model = gripline::spec::TyreModel::MagicFormula;
+                    s.tyres.front.model = gripline::spec::TyreCurve::MagicFormula;
                 }
                 s.axles.rear.wheel_inertia_kg_m2 = Some(inertia);
                 s.suspension.front.anti_roll_bar_n_per_m = bar;

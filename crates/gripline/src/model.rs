@@ -1,0 +1,482 @@
+//! The validated car: [`ValidCarSpec`] and the derived per-axle, tyre, engine, gearbox,
+//! differential, assist and numerical models the step reads, with the getters a host reads them
+//! by. Built only by `valid.rs` (from a [`CarSpec`]); the step reaches into the `pub(crate)`
+//! fields, nothing outside the crate can change them.
+
+use glam::Vec3;
+
+use crate::frame::{Axle, Corner};
+use crate::spec::{CarSpec, DifferentialKind};
+use crate::tyre::CurveShape;
+
+/// Standard gravity (m/s²), used for the static loads the spring preload and ride frequency are derived from.
+pub const STANDARD_GRAVITY: f32 = 9.81;
+
+/// Default peak longitudinal μ over peak lateral μ: pDx1/pDy1 = 1.1739/1.0489 = 1.12 of the
+/// ADAMS-handbook passenger-tyre Magic Formula set, the set the class values of the
+/// longitudinal slip stiffness (pKx1) and shape factors (pCx1, pCy1) come from (Pacejka's
+/// MF6.1 205/60R15 gives 1.19); see docs/sources.md.
+pub const LONGITUDINAL_GRIP_RATIO: f32 = 1.12;
+
+/// Bytes a car file may have at most; a larger file is not a car file.
+pub const MAX_CAR_FILE_BYTES: usize = 1 << 20;
+
+/// Engine speed conversion: rad/s per rpm.
+pub const RAD_S_PER_RPM: f32 = std::f32::consts::PI / 30.0;
+
+/// A car spec that passed validation, in SI units, with its derived values.
+///
+/// Built only by [`CarSpec::validate`]; to change a car, change its `CarSpec` and validate again
+/// (cheap: no per-step cost).
+///
+/// ```
+/// let car = gripline::CarSpec::default().validate()?;
+/// // Static loads sum to the weight (paper eq. 4.1.7).
+/// let sum: f32 = car.static_wheel_loads().iter().sum();
+/// assert!((sum - car.mass() * 9.81).abs() < 1.0);
+/// # Ok::<(), gripline::SpecError>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidCarSpec {
+    pub(crate) spec: CarSpec,
+    pub(crate) mass: f32,
+    /// 1 / mass.
+    pub(crate) inv_mass: f32,
+    /// Principal moments in the body frame: x = pitch, y = yaw, z = roll (kg·m²).
+    pub(crate) inertia: Vec3,
+    /// 1 / inertia, per axis (the step multiplies by it).
+    pub(crate) inv_inertia: Vec3,
+    pub(crate) b: f32,
+    pub(crate) c: f32,
+    pub(crate) cg_height: f32,
+    pub(crate) max_long_transfer: f32,
+    pub(crate) airborne_drop: f32,
+    pub(crate) axles: [AxleModel; 2],
+    pub(crate) hardpoints: [Vec3; 4],
+    pub(crate) engine: EngineModel,
+    pub(crate) gearbox: GearboxModel,
+    pub(crate) drive_share: [f32; 4],
+    pub(crate) brake_torque: [f32; 4],
+    pub(crate) handbrake_torque: [f32; 4],
+    /// ½·ρ·C_d·A or C_drag (kg/m): drag = −k·v·|v|.
+    pub(crate) drag_k: f32,
+    /// ½·ρ·C_L·A (kg/m): lift = k·v² along the body's up axis (negative: downforce).
+    pub(crate) lift_k: f32,
+    /// Share of the lift on the front axle.
+    pub(crate) lift_front: f32,
+    /// Differentials: front axle, rear axle, centre.
+    pub(crate) diffs: [DiffModel; 3],
+    pub(crate) assists: AssistModel,
+    pub(crate) sim: SimModel,
+}
+
+/// Derived differential values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct DiffModel {
+    pub kind: DifferentialKind,
+    /// Locking torque with no input torque (N·m).
+    pub preload: f32,
+    /// Locking torque per N·m of input torque, driving and coasting.
+    pub power_lock: f32,
+    pub coast_lock: f32,
+}
+
+/// Which assists the car has.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct AssistModel {
+    pub abs: bool,
+    pub tcs: bool,
+    pub esc: bool,
+    /// Slip ratio ABS and TCS aim at; `None`: the tyre's peak.
+    pub target_slip: Option<f32>,
+}
+
+/// How much further than a wheel at full droop its cast reaches (m): a falling car (6 m/s
+/// after a 2 m drop) covers 0.21 m in a 1/30 s step, and the step must see the ground it will
+/// touch (beyond full droop a contact carries no load).
+pub const CAST_MARGIN_M: f32 = 0.3;
+
+/// Derived per-axle values.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct AxleModel {
+    pub track: f32,
+    pub radius: f32,
+    /// 1 / radius (the step multiplies by it).
+    pub inv_radius: f32,
+    pub max_steer: f32,
+    pub ackermann: f32,
+    pub static_load: f32,
+    pub spring: f32,
+    pub bump_damping: f32,
+    pub rebound_damping: f32,
+    pub rest_length: f32,
+    pub bump_travel: f32,
+    pub droop_travel: f32,
+    pub bump_stop: f32,
+    /// Length of the rubber bump stop's progressive part, before full bump (m).
+    pub bump_rubber: f32,
+    /// The spring's push at rest: the static load less the unsprung weight (N).
+    pub preload: f32,
+    /// Unsprung mass of one corner (kg) and its inverse.
+    pub unsprung: f32,
+    pub inv_unsprung: f32,
+    /// Corner mass over corner sprung mass: rows between a wheel and the body see the body
+    /// as its sprung mass (its inverse mass and inertia scaled by this).
+    pub sprung_scale: f32,
+    /// Tyre radial stiffness (N/m) and damping (N·s/m), and its deflection at the static load (m).
+    pub tyre_rate: f32,
+    pub tyre_damping: f32,
+    pub static_deflection: f32,
+    pub max_lat_transfer: f32,
+    /// Anti-roll bar rate at the wheel (N/m).
+    pub anti_roll: f32,
+    /// Spin inertia of one wheel (kg·m²) and its inverse.
+    pub wheel_inertia: f32,
+    pub inv_wheel_inertia: f32,
+    pub tyre: TyreModel,
+}
+
+/// Derived tyre values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct TyreModel {
+    /// Peak lateral μ at the nominal load.
+    pub mu: f32,
+    /// Peak longitudinal μ over peak lateral μ.
+    pub long_ratio: f32,
+    /// Lateral stiffness per unit load (1/rad) and the lateral curve.
+    pub cornering_stiffness: f32,
+    pub lateral: CurveShape,
+    /// Longitudinal stiffness per unit load (per unit slip ratio) and the longitudinal curve.
+    pub long_stiffness: f32,
+    pub longitudinal: CurveShape,
+    pub pressure_pa: f32,
+    /// Magic Formula shape factor C of the lateral curve (unused by the linear model).
+    pub mf_c: f32,
+    /// Load-sensitivity exponent and its reference load (N).
+    pub load_sensitivity: f32,
+    pub nominal_load: f32,
+}
+
+impl TyreModel {
+    /// Peak μ at a load W (N): μ·(W/W₀)^s, before the surface factor.
+    #[inline]
+    pub fn mu_at(&self, load: f32) -> f32 {
+        if self.load_sensitivity == 0.0 {
+            return self.mu;
+        }
+        self.mu
+            * crate::fastmath::powf(load.max(1.0) / self.nominal_load, self.load_sensitivity)
+                .min(3.0)
+    }
+}
+
+/// Derived engine values; speeds in rad/s.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct EngineModel {
+    pub curve: Vec<(f32, f32)>,
+    pub idle: f32,
+    pub redline: f32,
+    pub hysteresis: f32,
+    pub launch: f32,
+    pub brake_torque: f32,
+    /// Rotating inertia (kg·m²) and its inverse.
+    pub inertia: f32,
+    pub inv_inertia: f32,
+    /// Torque the clutch passes before it slips (N·m).
+    pub clutch_torque: f32,
+    pub anti_stall: bool,
+    /// Highest torque of the curve (N·m).
+    pub peak_torque: f32,
+    pub cylinders: u32,
+}
+
+/// Derived gearbox values; speeds in rad/s.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct GearboxModel {
+    pub ratios: Vec<f32>,
+    pub reverse: f32,
+    pub final_drive: f32,
+    pub loss: f32,
+    pub automatic: bool,
+    pub upshift: f32,
+    pub downshift: f32,
+    pub part_throttle_scale: f32,
+    pub shift_time: f32,
+}
+
+/// Derived numerical settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SimModel {
+    pub max_substep: f32,
+    pub static_speed: f32,
+    pub slip_speed: f32,
+    /// 1 / (slip_speed − static_speed): the static-to-sliding blend's scale.
+    pub inv_blend_band: f32,
+    pub iterations: u32,
+    /// cos of the steepest contact slope a wheel stands on, and its tangent.
+    pub cos_max_slope: f32,
+    pub tan_max_slope: f32,
+}
+
+impl ValidCarSpec {
+    /// The spec this was validated from.
+    pub fn spec(&self) -> &CarSpec {
+        &self.spec
+    }
+    /// The car's name.
+    pub fn name(&self) -> &str {
+        &self.spec.name
+    }
+    /// Mass (kg).
+    pub fn mass(&self) -> f32 {
+        self.mass
+    }
+    /// Principal moments of inertia in the body frame (kg·m²): x = pitch, y = yaw, z = roll.
+    pub fn inertia(&self) -> Vec3 {
+        self.inertia
+    }
+    /// b: centre of gravity to front axle (m).
+    pub fn cg_to_front_axle(&self) -> f32 {
+        self.b
+    }
+    /// c: centre of gravity to rear axle (m).
+    pub fn cg_to_rear_axle(&self) -> f32 {
+        self.c
+    }
+    /// Wheelbase b + c (m).
+    pub fn wheelbase(&self) -> f32 {
+        self.b + self.c
+    }
+    /// Height of the centre of gravity above the ground at rest (m).
+    pub fn cg_height(&self) -> f32 {
+        self.cg_height
+    }
+    /// Track width of an axle (m).
+    pub fn track(&self, axle: Axle) -> f32 {
+        self.axles[axle.index()].track
+    }
+    /// Wheel radius at a corner (m).
+    pub fn wheel_radius(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].radius
+    }
+    /// Suspension hard point of a corner in the body frame, relative to the centre of gravity (m).
+    /// The wheel's ray starts here and points along the body's −Y.
+    pub fn hardpoint(&self, corner: Corner) -> Vec3 {
+        self.hardpoints[corner.index()]
+    }
+    /// Suspension length at rest (hard point to wheel centre) at a corner (m).
+    pub fn rest_length(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].rest_length
+    }
+    /// Longest suspension length, at full droop (m).
+    pub fn max_length(&self, corner: Corner) -> f32 {
+        let a = &self.axles[corner.axle().index()];
+        a.rest_length + a.droop_travel
+    }
+    /// Shortest suspension length, at the bump stop (m).
+    pub fn min_length(&self, corner: Corner) -> f32 {
+        let a = &self.axles[corner.axle().index()];
+        a.rest_length - a.bump_travel
+    }
+    /// How far a wheel's ray reaches below its hard point (m): full droop + the tyre's free
+    /// radius + [`CAST_MARGIN_M`], so ground the wheel meets within a step is sensed at its start.
+    pub fn ray_length(&self, corner: Corner) -> f32 {
+        self.max_length(corner) + self.free_radius(corner) + CAST_MARGIN_M
+    }
+    /// How far a shape cast moves the wheel below its hard point (m): full droop +
+    /// [`CAST_MARGIN_M`].
+    pub fn cast_travel(&self, corner: Corner) -> f32 {
+        self.max_length(corner) + CAST_MARGIN_M
+    }
+    /// Radius of a corner's tyre with no load (m): the loaded radius plus its static deflection.
+    pub fn free_radius(&self, corner: Corner) -> f32 {
+        let a = &self.axles[corner.axle().index()];
+        a.radius + a.static_deflection
+    }
+    /// Unsprung mass of one wheel of a corner (kg).
+    pub fn unsprung_mass(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].unsprung
+    }
+    /// Radial stiffness of a corner's tyre (N/m).
+    pub fn tyre_radial_stiffness(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].tyre_rate
+    }
+    /// Static load of one wheel on flat ground under standard gravity (N), paper eq. 4.1.7.
+    pub fn static_wheel_loads(&self) -> [f32; 4] {
+        let f = self.axles[0].static_load;
+        let r = self.axles[1].static_load;
+        [f, f, r, r]
+    }
+    /// Wheel rate of a corner's spring (N/m).
+    pub fn spring_rate(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].spring
+    }
+    /// Peak tyre friction μ at a corner at the tyre's nominal load, before the surface factor.
+    pub fn max_grip(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].tyre.mu
+    }
+    /// Peak tyre friction μ at a corner under a load (N), with load sensitivity.
+    pub fn grip_at_load(&self, corner: Corner, load_n: f32) -> f32 {
+        self.axles[corner.axle().index()].tyre.mu_at(load_n)
+    }
+    /// Slip ratio at the peak of a corner's longitudinal tyre curve under a load (N), on a
+    /// surface of friction 1.
+    pub fn peak_slip_ratio(&self, corner: Corner, load_n: f32) -> f32 {
+        let t = &self.axles[corner.axle().index()].tyre;
+        t.longitudinal
+            .peak_slip(t.mu_at(load_n) * t.long_ratio, t.long_stiffness)
+    }
+    /// Pure-slip longitudinal tyre force of a corner (N) at a load (N) and slip ratio, on a
+    /// surface of friction 1: the car's own tyre curve.
+    pub fn tyre_force_longitudinal(&self, corner: Corner, load_n: f32, slip_ratio: f32) -> f32 {
+        let t = &self.axles[corner.axle().index()].tyre;
+        let mu = t.mu_at(load_n) * t.long_ratio;
+        let kp = t.longitudinal.peak_slip(mu, t.long_stiffness);
+        let ap = t.lateral.peak_slip(t.mu_at(load_n), t.cornering_stiffness);
+        crate::tyre::combined_force(
+            &t.longitudinal,
+            &t.lateral,
+            slip_ratio,
+            0.0,
+            kp,
+            ap,
+            mu,
+            t.mu_at(load_n),
+        )
+        .0 * load_n
+    }
+    /// Pure-slip lateral tyre force of a corner (N) at a load (N) and slip angle (rad), on a
+    /// surface of friction 1.
+    pub fn tyre_force_lateral(&self, corner: Corner, load_n: f32, slip_angle_rad: f32) -> f32 {
+        let t = &self.axles[corner.axle().index()].tyre;
+        let mu = t.mu_at(load_n);
+        let kp = t
+            .longitudinal
+            .peak_slip(mu * t.long_ratio, t.long_stiffness);
+        let ap = t.lateral.peak_slip(mu, t.cornering_stiffness);
+        crate::tyre::combined_force(
+            &t.longitudinal,
+            &t.lateral,
+            0.0,
+            libm::tanf(slip_angle_rad),
+            kp,
+            ap,
+            mu * t.long_ratio,
+            mu,
+        )
+        .1 * load_n
+    }
+    /// Peak longitudinal tyre friction μ at a corner under a load (N), with load sensitivity.
+    pub fn longitudinal_grip_at_load(&self, corner: Corner, load_n: f32) -> f32 {
+        let t = &self.axles[corner.axle().index()].tyre;
+        t.mu_at(load_n) * t.long_ratio
+    }
+    /// Torque the clutch passes before it slips (N·m at the engine).
+    pub fn clutch_torque(&self) -> f32 {
+        self.engine.clutch_torque
+    }
+    /// Spin inertia of a corner's wheel (kg·m²).
+    pub fn wheel_inertia(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].wheel_inertia
+    }
+    /// Rotating inertia of the engine (kg·m²).
+    pub fn engine_inertia(&self) -> f32 {
+        self.engine.inertia
+    }
+    /// Forward gear ratios.
+    pub fn gear_ratios(&self) -> &[f32] {
+        &self.gearbox.ratios
+    }
+    /// Final drive ratio.
+    pub fn final_drive(&self) -> f32 {
+        self.gearbox.final_drive
+    }
+    /// Drivetrain loss η.
+    pub fn drivetrain_loss(&self) -> f32 {
+        self.gearbox.loss
+    }
+    /// Rev limiter speed (rad/s).
+    pub fn redline(&self) -> f32 {
+        self.engine.redline
+    }
+    /// Number of cylinders (for an engine sound).
+    pub fn cylinders(&self) -> u32 {
+        self.engine.cylinders
+    }
+    /// Highest torque of the full-throttle curve (N·m).
+    pub fn peak_torque(&self) -> f32 {
+        self.engine.peak_torque
+    }
+    /// Idle speed (rad/s).
+    pub fn idle(&self) -> f32 {
+        self.engine.idle
+    }
+    /// Full-throttle upshift speed (rad/s).
+    pub fn upshift_speed(&self) -> f32 {
+        self.gearbox.upshift
+    }
+    /// Full-throttle engine torque at an engine speed (N·m), from the torque curve.
+    pub fn engine_torque(&self, engine_speed_rad_s: f32) -> f32 {
+        crate::engine::torque_at(&self.engine.curve, engine_speed_rad_s)
+    }
+    /// Torque-curve points as (rad/s, N·m).
+    pub fn torque_curve(&self) -> &[(f32, f32)] {
+        &self.engine.curve
+    }
+    /// Drag constant k of F = −k·v·|v| (kg/m): ½·ρ·C_d·A, or the lumped C_drag.
+    pub fn drag_constant(&self) -> f32 {
+        self.drag_k
+    }
+    /// Share of the drive torque each wheel receives.
+    pub fn drive_share(&self) -> [f32; 4] {
+        self.drive_share
+    }
+    /// Brake torque of each wheel at full pedal (N·m).
+    pub fn brake_torque(&self) -> [f32; 4] {
+        self.brake_torque
+    }
+    /// Handbrake torque of each wheel (N·m).
+    pub fn handbrake_torque(&self) -> [f32; 4] {
+        self.handbrake_torque
+    }
+    /// Tyre pressure at a corner (Pa).
+    pub fn tyre_pressure(&self, corner: Corner) -> f32 {
+        self.axles[corner.axle().index()].tyre.pressure_pa
+    }
+    /// Longest internal substep (s).
+    pub fn max_substep(&self) -> f32 {
+        self.sim.max_substep
+    }
+    /// Steady-state force balance on level ground at speed `v` (m/s) in forward gear index
+    /// `gear` (0 = first) at full throttle (N): drive force (eqs. 4.1.1, 4.1.3, 2.1.3) minus
+    /// rolling resistance at the static loads (eq. 2.1.7) and drag (eq. 2.1.8). `None` past the
+    /// redline or for a gear the box does not have. Its zero is the drag-limited top speed.
+    pub fn net_drive_force(&self, gear: usize, v: f32) -> Option<f32> {
+        let ratio = self.gearbox.ratios.get(gear)? * self.gearbox.final_drive;
+        let driven = Corner::ALL
+            .into_iter()
+            .find(|c| self.drive_share[c.index()] > 0.0)
+            .unwrap_or(Corner::RearLeft);
+        let r = self.wheel_radius(driven);
+        let w = crate::engine::engine_speed_from_road(v, ratio, 1.0, r);
+        if w > self.engine.redline {
+            return None;
+        }
+        let drive =
+            crate::engine::wheel_torque(self.engine_torque(w), ratio, 1.0, self.gearbox.loss, 1.0)
+                / r;
+        let loads = self.static_wheel_loads();
+        let rr: f32 = Corner::ALL
+            .iter()
+            .map(|&c| {
+                loads[c.index()]
+                    * crate::forces::rolling_resistance_coefficient(self.tyre_pressure(c), v)
+            })
+            .sum();
+        Some(drive - rr - self.drag_k * v * v)
+    }
+    /// Published figures from the car file, if any.
+    pub fn published(&self) -> Option<&crate::spec::PublishedFigures> {
+        self.spec.published.as_ref()
+    }
+}
