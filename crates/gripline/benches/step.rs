@@ -54,6 +54,14 @@ fn step(c: &mut Criterion) {
     ];
     for (name, input) in cases {
         let (car, sensed) = driven(input, 8.0);
+        // The solver's work per step, beside its time (a cost: reported here, never asserted).
+        let t = car.clone().step(&input, &sensed, 1.0 / 60.0).telemetry;
+        println!(
+            "{name}: {} substep(s), {} tyre-solver iterations (cap {})",
+            t.substeps,
+            t.solver_iterations,
+            car.spec().spec().simulation.solver_iterations
+        );
         c.bench_function(name, |b| {
             let mut car = car.clone();
             b.iter(|| black_box(car.step(&input, black_box(&sensed), 1.0 / 60.0)));

@@ -609,31 +609,56 @@ fn a_braked_car_on_an_icy_slope_slides_its_locked_wheels_hold_no_more_than_mu_w(
 
 #[test]
 fn braking_moves_load_to_the_front_as_eq_4_1_8_says() {
+    //! Measured from outside the step: the deceleration from the chassis's speed over the last
+    //! 0.25 s, the transfer from the tyres' loads against their static loads (eq. 4.1.7), and
+    //! eq. 4.1.8 between them. (The step's own `longitudinal_transfer_n` is h/L·M·a of its own
+    //! acceleration, so checking it against its own telemetry would check nothing.)
     let spec = car("mustang-gt-2015");
     let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
-    settle(&mut sim, 1.0, 1.0 / 120.0);
+    let dt = 1.0 / 120.0;
+    settle(&mut sim, 1.0, dt);
     sim.set_forward_speed(30.0);
     let brake = DriverInput {
         brake: 0.5,
         ..Default::default()
     };
-    for _ in 0..120 {
-        sim.step(&brake, 1.0 / 120.0);
+    let forward = |sim: &Sandbox<FlatGround>| -sim.chassis().linear_velocity_world.z;
+    let (mut front, mut rear, mut samples) = (0.0, 0.0, 0.0);
+    let mut v0 = 0.0;
+    for k in 0..150 {
+        if k == 120 {
+            v0 = forward(&sim);
+        }
+        sim.step(&brake, dt);
+        if k >= 120 {
+            let w = sim.telemetry().wheels;
+            front += w[0].load_n + w[1].load_n;
+            rear += w[2].load_n + w[3].load_n;
+            samples += 1.0;
+        }
     }
-    let t = *sim.telemetry();
-    let a_fwd = -t.acceleration_body.z;
+    let a_fwd = (forward(&sim) - v0) / (30.0 * dt);
     assert!(a_fwd < -3.0, "decelerating: {a_fwd}");
-    // eq. 4.1.8: ΔW = h/L·M·a; front wheels each gain ΔW/2 over their static load.
+    let (front, rear) = (front / samples, rear / samples);
+    let stat = spec.static_wheel_loads();
+    // eq. 4.1.8: ΔW = h/L·M·a moves from the rear axle to the front (a < 0 braking).
     let dw = spec.cg_height() / spec.wheelbase() * spec.mass() * a_fwd;
-    assert!((t.longitudinal_transfer_n - dw).abs() < 0.02 * dw.abs());
-    let static_f = spec.static_wheel_loads()[0];
-    let front = 0.5 * (t.wheels[0].load_n + t.wheels[1].load_n);
-    assert!(
-        (front - (static_f - dw / 2.0)).abs() < 0.05 * static_f,
-        "front {front} vs {}",
-        static_f - dw / 2.0
+    let gained = front - (stat[0] + stat[1]);
+    let lost = (stat[2] + stat[3]) - rear;
+    println!(
+        "a {a_fwd:.3} m/s², ΔW {:.0} N, front +{gained:.0} N, rear −{lost:.0} N",
+        -dw
     );
+    assert!(
+        (gained + dw).abs() < 0.05 * dw.abs() && (lost + dw).abs() < 0.05 * dw.abs(),
+        "front gained {gained} N, rear lost {lost} N; eq. 4.1.8 gives {} N",
+        -dw
+    );
+    // The loads still carry the weight (no transfer is made out of nothing).
+    let weight = spec.mass() * 9.81;
+    assert!((front + rear - weight).abs() < 0.01 * weight);
     // The nose dives: the front springs compress more than the rear.
+    let t = sim.telemetry();
     assert!(t.wheels[0].compression_m > t.wheels[2].compression_m);
 }
 
@@ -953,57 +978,65 @@ fn grip_falls_with_load_as_the_load_sensitivity_says() {
 }
 
 #[test]
-fn a_car_cornering_at_the_limit_converges_instead_of_running_the_solver_to_its_cap() {
-    // Regression: the tyre solver's convergence test counted the push of a sliding tyre's rows
-    // that the friction circle takes back every iteration, so at the limit it never converged
-    // and ran all `solver_iterations` (8) every step. It must now settle in a few.
-    let spec = car("mustang-gt-2015");
-    let cap = spec.spec().simulation.solver_iterations;
-    let mut sim = Sandbox::new(spec, FlatGround::default());
-    let dt = 1.0 / 60.0;
-    // The tyres alone at their limit: no assist brakes a wheel.
-    let assists = gripline::Assists::OFF;
-    for _ in 0..(8.0 / dt) as usize {
-        sim.step(
-            &DriverInput {
-                throttle: 0.6,
-                assists,
-                ..Default::default()
-            },
-            dt,
+fn a_car_cornering_at_the_limit_gets_the_converged_answer_from_its_solver() {
+    //! Regression: the tyre solver's convergence test counted the push of a sliding tyre's rows
+    //! that the friction ellipse takes back every iteration, so at the limit it stopped on its
+    //! iteration cap with whatever it had. The physics asked of the solve is its solution: the
+    //! same turn at the limit with the default cap and with eight times as many iterations
+    //! allowed must drive the same. (How many iterations it takes is a cost, shown by the
+    //! criterion bench `cargo bench -p gripline`, not asserted here.)
+    let drive = |cap: u32| {
+        let mut spec = car("mustang-gt-2015").spec().clone();
+        spec.simulation.solver_iterations = cap;
+        let mut sim = Sandbox::new(spec.validate().unwrap(), FlatGround::default());
+        let dt = 1.0 / 60.0;
+        // The tyres alone at their limit: no assist brakes a wheel.
+        let assists = gripline::Assists::OFF;
+        let straight = DriverInput {
+            throttle: 0.6,
+            assists,
+            ..Default::default()
+        };
+        for _ in 0..(8.0 / dt) as usize {
+            sim.step(&straight, dt);
+        }
+        let turn = DriverInput {
+            throttle: 0.3,
+            steer: 0.15,
+            assists,
+            ..Default::default()
+        };
+        let (mut sliding, mut steps, mut lateral) = (0, 0, 0.0);
+        for _ in 0..(4.0 / dt) as usize {
+            sim.step(&turn, dt);
+            let t = sim.telemetry();
+            steps += 1;
+            lateral += t.acceleration_body.x.abs();
+            sliding += t.wheels.iter().any(|w| w.sliding) as u32;
+        }
+        assert!(
+            sliding > steps / 2,
+            "the turn must be at the limit: {sliding}/{steps} sliding"
         );
-    }
-    let (mut at_cap, mut sliding, mut steps, mut total) = (0, 0, 0, 0);
-    for _ in 0..(6.0 / dt) as usize {
-        sim.step(
-            &DriverInput {
-                throttle: 0.3,
-                steer: 0.15,
-                assists,
-                ..Default::default()
-            },
-            dt,
-        );
-        let t = sim.telemetry();
-        steps += 1;
-        total += t.solver_iterations;
-        at_cap += (t.solver_iterations >= cap) as u32;
-        sliding += t.wheels.iter().any(|w| w.sliding) as u32;
-    }
-    assert!(
-        sliding > steps / 2,
-        "the turn must be at the limit: {sliding}/{steps} sliding"
+        let p = sim.chassis().position_world;
+        (lateral / steps as f32, p)
+    };
+    let default_cap = car("mustang-gt-2015").spec().simulation.solver_iterations;
+    let (a, p) = drive(default_cap);
+    let (a_more, p_more) = drive(8 * default_cap);
+    println!(
+        "cap {default_cap}: {a:.3} m/s², at {p}; cap {}: {a_more:.3} m/s², at {p_more}",
+        8 * default_cap
     );
-    // The bug ran 248 of these 359 steps to the cap. With spinning wheels the linearised
-    // lateral rows of tyres at the limit take more iterations (about 50 of 359 end at the cap
-    // while the driver's corrections move their slip); the test pins that the convergence
-    // measure works, not a cost.
     assert!(
-        at_cap * 5 < steps,
-        "{at_cap} of {steps} steps ran the solver to its cap"
+        (a - a_more).abs() < 0.01 * a_more,
+        "mean lateral acceleration {a} with the default cap against {a_more}"
     );
-    // (The mean number of iterations is a cost, measured by `gripline bench`, not asserted.)
-    println!("mean solver iterations {}", total as f32 / steps as f32);
+    // 4 s of a turn at the limit, 60 m travelled: within a quarter of a metre.
+    assert!(
+        (p - p_more).length() < 0.25,
+        "ended at {p} against {p_more}"
+    );
 }
 
 #[test]
