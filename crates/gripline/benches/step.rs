@@ -6,7 +6,7 @@
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use gripline::sandbox::{FlatGround, Sandbox};
+use gripline::sandbox::{Plane, Sandbox};
 use gripline::{load_car_file, Corner, DriverInput, ValidCarSpec};
 use std::hint::black_box;
 
@@ -20,7 +20,7 @@ fn car() -> ValidCarSpec {
 
 /// A car driven for `seconds` with `input` on flat ground, and what it senses then.
 fn driven(input: DriverInput, seconds: f32) -> (gripline::Car, gripline::Sensed) {
-    let mut sim = Sandbox::new(car(), FlatGround::default());
+    let mut sim = Sandbox::new(car(), Plane::default());
     for _ in 0..(seconds * 60.0) as usize {
         sim.step(&input, 1.0 / 60.0);
     }

@@ -386,6 +386,7 @@ impl DrivetrainState {
             // The clutch torque that turned the engine this way: T_e − I_e·dω/dt.
             let clutch = plan.engine_torque - e.inertia * (after - before) / h;
             self.engine_speed = after;
+            // Past its capacity by more than float rounding (0.1 %): it slipped.
             if clutch.abs() > plan.clutch_capacity * 1.001 {
                 self.clutch_slipping = true;
             }
@@ -395,6 +396,8 @@ impl DrivetrainState {
                 Some(t) => Self::at_engine(spec, t, spins),
                 None => from_wheels,
             };
+            // With a time constant of 0.3 × the shift time, the engine is within 4 % (e^−3.3)
+            // of the new gear's speed when the clutch closes again.
             let rate = 1.0 - exp(-h / (0.3 * spec.gearbox.shift_time).max(1e-3));
             self.engine_speed += (target.max(e.idle) - self.engine_speed) * rate;
         } else if let Some((w, held)) = clutch {

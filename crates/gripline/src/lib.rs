@@ -9,10 +9,10 @@
 //! depends on none (`gripline-rapier` connects it to Rapier).
 //!
 //! ```
-//! use gripline::{CarSpec, DriverInput, sandbox::{FlatGround, Sandbox}};
+//! use gripline::{CarSpec, DriverInput, sandbox::{Plane, Sandbox}};
 //!
 //! let spec = CarSpec::default().validate()?;
-//! let mut sim = Sandbox::new(spec, FlatGround::default());
+//! let mut sim = Sandbox::new(spec, Plane::default());
 //! let input = DriverInput { throttle: 1.0, ..Default::default() };
 //! for _ in 0..(5 * 60) {
 //!     sim.step(&input, 1.0 / 60.0);

@@ -157,6 +157,12 @@ pub(crate) struct TyreModel {
     pub nominal_load: f32,
 }
 
+/// Most a light load raises a tyre's μ over its nominal value. (W/W₀)^s with s < 0 grows
+/// without bound as the load W goes to zero (a wheel lifting off); the force μ·W still goes to
+/// zero, but the peak slips (μ/k) would not. 3× binds below 0.4 % of W₀ at s = −0.2 and below
+/// 16 % at the steepest s the car files allow, −0.6.
+const MAX_LOAD_GAIN: f32 = 3.0;
+
 impl TyreModel {
     /// Peak μ at a load W (N): μ·(W/W₀)^s, before the surface factor.
     #[inline]
@@ -166,7 +172,7 @@ impl TyreModel {
         }
         self.mu
             * crate::fastmath::powf(load.max(1.0) / self.nominal_load, self.load_sensitivity)
-                .min(3.0)
+                .min(MAX_LOAD_GAIN)
     }
 }
 
@@ -208,9 +214,13 @@ pub(crate) struct GearboxModel {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct SimModel {
     pub max_substep: f32,
+    /// `simulation.static_friction_speed_m_s`: below it a tyre holds like static friction.
     pub static_speed: f32,
-    pub slip_speed: f32,
-    /// 1 / (slip_speed − static_speed): the static-to-sliding blend's scale.
+    /// `simulation.slip_speed_m_s` in its one role in the step: the least speed a slip (ratio
+    /// or angle) is divided by (m/s). Its other role, the top of the static-to-sliding blend,
+    /// is folded into `inv_blend_band`.
+    pub slip_floor: f32,
+    /// 1 / (slip_speed_m_s − static_speed): the static-to-sliding blend's scale.
     pub inv_blend_band: f32,
     pub iterations: u32,
     /// cos of the steepest contact slope a wheel stands on, and its tangent.

@@ -67,69 +67,35 @@ impl Ground for Plane {
     }
 }
 
-/// Flat ground at height 0 with friction 1.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FlatGround(pub Plane);
-
-impl Default for FlatGround {
+impl Default for Plane {
+    /// Flat ground at height 0 with friction 1.
     fn default() -> Self {
-        Self(Plane {
+        Self {
             point: Vec3::ZERO,
             normal: Vec3::Y,
             friction: 1.0,
-        })
+        }
     }
 }
 
-impl FlatGround {
-    /// Flat ground with a surface friction factor.
-    pub fn with_friction(friction: f32) -> Self {
-        let mut g = Self::default();
-        g.0.friction = friction;
-        g
+impl Plane {
+    /// Flat ground at height 0 with a surface friction factor.
+    pub fn flat_with_friction(friction: f32) -> Self {
+        Self {
+            friction,
+            ..Self::default()
+        }
     }
-}
-
-impl Ground for FlatGround {
-    fn cast(&self, o: Vec3, d: Vec3, max: f32) -> Option<(Vec3, Vec3, f32, f32)> {
-        self.0.cast(o, d, max)
-    }
-    fn normal_at(&self, p: Vec3) -> Vec3 {
-        self.0.normal_at(p)
-    }
-    fn height_at(&self, p: Vec3) -> f32 {
-        self.0.height_at(p)
-    }
-}
-
-/// A plane through the origin that rises `grade` (rise over run, 0.3 = 30 %) toward the
-/// horizontal direction `uphill`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct InclinedPlane(pub Plane);
-
-impl InclinedPlane {
-    /// A slope of `grade` rising toward `uphill` (projected to horizontal and normalised).
-    pub fn new(grade: f32, uphill: Vec3) -> Self {
+    /// A plane through the origin that rises `grade` (rise over run, 0.3 = 30 %) toward the
+    /// horizontal direction `uphill` (projected to horizontal and normalised), friction 1.
+    pub fn incline(grade: f32, uphill: Vec3) -> Self {
         let u = Vec3::new(uphill.x, 0.0, uphill.z).normalize_or(Vec3::NEG_Z);
         let theta = libm::atanf(grade);
         let normal = (Vec3::Y * libm::cosf(theta) - u * libm::sinf(theta)).normalize();
-        Self(Plane {
-            point: Vec3::ZERO,
+        Self {
             normal,
-            friction: 1.0,
-        })
-    }
-}
-
-impl Ground for InclinedPlane {
-    fn cast(&self, o: Vec3, d: Vec3, max: f32) -> Option<(Vec3, Vec3, f32, f32)> {
-        self.0.cast(o, d, max)
-    }
-    fn normal_at(&self, p: Vec3) -> Vec3 {
-        self.0.normal_at(p)
-    }
-    fn height_at(&self, p: Vec3) -> f32 {
-        self.0.height_at(p)
+            ..Self::default()
+        }
     }
 }
 
@@ -299,7 +265,7 @@ impl<G: Ground> Sandbox<G> {
 /// The script's own sine is plain arithmetic ([`crate::fastmath`]), so the input does not depend
 /// on the platform's maths library.
 pub fn reference_drive(spec: ValidCarSpec) -> u64 {
-    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let mut sim = Sandbox::new(spec, Plane::default());
     let dt = 1.0 / 60.0;
     for i in 0..(20 * 60) {
         let t = i as f32 * dt;

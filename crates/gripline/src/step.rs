@@ -373,7 +373,9 @@ const LATERAL_SLOPE_FLOOR: f32 = 0.2;
 /// The solver also stops only once no wheel's rim speed changed by more than this in an
 /// iteration (m/s): 1 mm/s, a slip-ratio change of 10⁻⁴ at 10 m/s.
 const RIM_TOLERANCE: f32 = 1.0e-3;
-/// Fastest a bump stop pushes an overlap back out (m/s).
+/// Fastest a bump stop or rim pushes an overlap back out (m/s): a 1 cm overlap is gone in
+/// 1/50 s, while a car placed 10 cm into its stops rises at walking pace instead of being fired
+/// up (the push is energy the car did not have: 0.125 J/kg at 0.5 m/s).
 const BUMP_STOP_SPEED: f32 = 0.5;
 /// The ground under a wheel is taken as a plane within a step when its normal turned less than
 /// 1° since the last step (cosine). Measured over the symmetric bump course: extrapolating every
@@ -388,7 +390,9 @@ const TYRE_BOTTOMING: f32 = 2.0;
 const ANCHOR_TIME: f32 = 0.1;
 /// A tyre slower than this (m/s) on still ground takes an anchor.
 const ANCHOR_SPEED: f32 = 1.0e-3;
-/// A tyre that has slid this far from its anchor lets go of it (m).
+/// A tyre that has slid this far from its anchor lets go of it (m): 5 cm is a thousand times
+/// what a held car drifts (docs/reliability.md row 1: under 0.06 mm), so only a real push (a
+/// collision, a tow) reaches it, and a car let go there does not visibly jump back.
 const ANCHOR_RELEASE: f32 = 0.05;
 /// A parked car whose sensed velocity changed between steps by more than this acceleration
 /// (m/s²) beyond what its own step handed off (0.05 g) was pushed from outside: it lets go of
@@ -410,6 +414,18 @@ const REST_WAKE_SPEED: f32 = 0.01;
 const REST_WAKE_NORMAL_DOT: f32 = 1.0 - 4.0e-7;
 /// ABS and stability control act above this forward speed (m/s): walking pace.
 const ASSIST_MIN_SPEED: f32 = 2.0;
+/// A bounded impulse within this share of its bound counts as on it (a clutch slipping, a
+/// throttle cut): 0.1 % is far above the solve's float rounding and far below any real margin.
+const ON_THE_BOUND: f32 = 0.999;
+/// ABS counts as acting on a wheel while it holds the brake below 98 % of what the pedal asks:
+/// 2 % is above the solve's tolerance on the brake row and below any ABS release, which drops
+/// the brake by tens of percent.
+const ABS_ACTIVE_SHARE: f32 = 0.98;
+/// The inner wheel's Ackermann angle at most this many times the axle's maximum steer: the
+/// geometric angle atan(L/(R − t/2)) runs to 90° as the turn radius R nears half the track t
+/// (a near-zero-speed full lock on a short car); real steering arms stop the inner wheel about
+/// a third to a half beyond the outer one.
+const INNER_STEER_LIMIT: f32 = 1.5;
 /// Traction control's throttle cut per second while its brakes hold a spinning wheel, and the
 /// throttle's recovery per second after; the cut never goes below 20 % of the pedal.
 const TCS_CUT_RATE: f32 = 3.0;
@@ -488,8 +504,8 @@ impl StepOutput {
 /// A car: its validated spec and its runtime state.
 ///
 /// ```
-/// use gripline::{Car, CarSpec, DriverInput, sandbox::{FlatGround, Sandbox}};
-/// let mut sim = Sandbox::new(CarSpec::default().validate()?, FlatGround::default());
+/// use gripline::{Car, CarSpec, DriverInput, sandbox::{Plane, Sandbox}};
+/// let mut sim = Sandbox::new(CarSpec::default().validate()?, Plane::default());
 /// for _ in 0..120 {
 ///     sim.step(&DriverInput { throttle: 1.0, ..Default::default() }, 1.0 / 60.0);
 /// }
@@ -570,43 +586,46 @@ impl Car {
     }
 }
 
+/// One velocity row of the tyre solve on the chassis: the contact point's velocity along `dir`.
 #[derive(Clone, Copy, Default)]
 struct Row {
+    /// The row's unit direction (world).
     dir: Vec3A,
-    ang: Vec3A,
+    /// r × dir: the angular velocity's lever on the row.
+    lever: Vec3A,
     /// dir / mass: the linear velocity change per unit impulse.
-    lin: Vec3A,
+    dv: Vec3A,
     /// I⁻¹·(r × dir): the angular velocity change per unit impulse.
-    inv_ang: Vec3A,
+    dw: Vec3A,
     /// Inverse effective mass along the row (1/kg), a dynamic ground body's included.
-    k: f32,
-    /// The row's target velocity, ground motion included: the row drives dir·v + ang·ω to it.
-    bias: f32,
+    inv_mass_eff: f32,
+    /// The row's target velocity, ground motion included: the row drives dir·v + lever·ω to it.
+    target: f32,
 }
 
 impl Row {
     fn new(dir: Vec3A, r: Vec3A, inv_mass: f32, inv_i: &Mat3A, ground: Vec3A) -> Self {
-        let ang = r.cross(dir);
-        let inv_ang = *inv_i * ang;
-        let k = inv_mass + ang.dot(inv_ang);
+        let lever = r.cross(dir);
+        let dw = *inv_i * lever;
+        let inv_mass_eff = inv_mass + lever.dot(dw);
         Self {
             dir,
-            ang,
-            lin: dir * inv_mass,
-            inv_ang,
-            k,
-            bias: dir.dot(ground),
+            lever,
+            dv: dir * inv_mass,
+            dw,
+            inv_mass_eff,
+            target: dir.dot(ground),
         }
     }
     /// Velocity along the row relative to its target.
     #[inline]
     fn velocity(&self, v: Vec3A, w: Vec3A) -> f32 {
-        self.dir.dot(v) + self.ang.dot(w) - self.bias
+        self.dir.dot(v) + self.lever.dot(w) - self.target
     }
     #[inline]
     fn apply(&self, j: f32, v: &mut Vec3A, w: &mut Vec3A) {
-        *v += self.lin * j;
-        *w += self.inv_ang * j;
+        *v += self.dv * j;
+        *w += self.dw * j;
     }
 }
 
@@ -636,9 +655,9 @@ struct GroundDelta {
 struct GroundCoupling {
     slot: usize,
     /// dir / m_g, the lever r_g × dir and I_g⁻¹·(r_g × dir).
-    lin: Vec3A,
-    ang: Vec3A,
-    inv_ang: Vec3A,
+    dv: Vec3A,
+    lever: Vec3A,
+    dw: Vec3A,
 }
 
 impl GroundCoupling {
@@ -646,34 +665,34 @@ impl GroundCoupling {
     /// inverse effective mass.
     fn new(row: &mut Row, g: &DynGround) -> Self {
         let dir = row.dir;
-        let mut ang = g.r.cross(dir);
-        let mut inv_ang = g.inv_i * ang;
+        let mut lever = g.r.cross(dir);
+        let mut dw = g.inv_i * lever;
         // An inverse inertia that is not positive along this row (not a real body's) is left
         // out: the ground then only translates.
-        let along = ang.dot(inv_ang);
+        let along = lever.dot(dw);
         if along.is_nan() || along < 0.0 {
-            ang = Vec3A::ZERO;
-            inv_ang = Vec3A::ZERO;
+            lever = Vec3A::ZERO;
+            dw = Vec3A::ZERO;
         }
-        row.k += g.inv_m + ang.dot(inv_ang);
+        row.inv_mass_eff += g.inv_m + lever.dot(dw);
         Self {
             slot: g.slot,
-            lin: dir * g.inv_m,
-            ang,
-            inv_ang,
+            dv: dir * g.inv_m,
+            lever,
+            dw,
         }
     }
     /// The ground's velocity along the row so far this step.
     #[inline]
     fn velocity(&self, dir: Vec3A, g: &[GroundDelta; 4]) -> f32 {
         let d = &g[self.slot];
-        dir.dot(d.v) + self.ang.dot(d.w)
+        dir.dot(d.v) + self.lever.dot(d.w)
     }
     #[inline]
     fn apply(&self, j: f32, g: &mut [GroundDelta; 4]) {
         let d = &mut g[self.slot];
-        d.v -= self.lin * j;
-        d.w -= self.inv_ang * j;
+        d.v -= self.dv * j;
+        d.w -= self.dw * j;
     }
 }
 
@@ -707,6 +726,19 @@ struct WheelFrame {
     /// The moving ground's key and angular velocity.
     ground_key: Option<u64>,
     ground_w: Vec3A,
+}
+
+impl WheelFrame {
+    /// The velocity of the wheel's hard point on a body moving at `v`, turning at `w`.
+    #[inline]
+    fn hard_point_velocity(&self, v: Vec3A, w: Vec3A) -> Vec3A {
+        v + w.cross(self.r_hp)
+    }
+    /// The contact point's velocity over the ground's there: what the tyre slides or rolls at.
+    #[inline]
+    fn contact_velocity(&self, v: Vec3A, w: Vec3A) -> Vec3A {
+        v + w.cross(self.r_app) - self.ground_v
+    }
 }
 
 /// The chassis as the substeps see it: pose, axes and mass properties, constant over a step.
@@ -774,11 +806,18 @@ impl TyreRows {
     fn prepare(&mut self, wii: f32) {
         let r = self.radius;
         self.inv_wii = 1.0 / wii;
-        self.inv_held = 1.0 / (self.long.k + self.gamma_long);
-        self.inv_free = 1.0 / (self.long.k + wii * r * r + self.gamma_long);
-        self.inv_lat = 1.0 / (self.lat.k + self.gamma_lat);
+        self.inv_held = 1.0 / (self.long.inv_mass_eff + self.gamma_long);
+        self.inv_free = 1.0 / (self.long.inv_mass_eff + wii * r * r + self.gamma_long);
+        self.inv_lat = 1.0 / (self.lat.inv_mass_eff + self.gamma_lat);
         self.inv_lx = 1.0 / self.limit_long.max(1e-12);
         self.inv_ly = 1.0 / self.limit_lat.max(1e-12);
+    }
+    /// Where the impulses (`x` along, `y` across) sit in the friction ellipse:
+    /// (x/Lx)² + (y/Ly)², 1 on its edge (after `prepare`).
+    #[inline]
+    fn ellipse_ratio(&self, x: f32, y: f32) -> f32 {
+        let (qx, qy) = (x * self.inv_lx, y * self.inv_ly);
+        qx * qx + qy * qy
     }
 }
 
@@ -835,9 +874,9 @@ fn smoothstep(x: f32) -> f32 {
     t * t * (3.0 - 2.0 * t)
 }
 
-/// One row of the vertical solve. Its velocity is `ca·u[a] + cb·u[b] + lin·v + ang·ω − bias`
+/// One row of the vertical solve. Its velocity is `ca·u[a] + cb·u[b] + dir·v + lever·ω − bias`
 /// (u: the wheels' vertical speeds along the body's up axis); an impulse P raises it by
-/// `(a_eff)·P`, acting on the wheels as `ca·P`, `cb·P` and on the body as `lin·P` at its point.
+/// `(a_eff)·P`, acting on the wheels as `ca·P`, `cb·P` and on the body as `dir·P` at its point.
 /// Soft rows solve `c' + γ·P = target` (a spring and damper integrated implicitly); rigid rows
 /// have γ = 0. P stays within `lo..hi`.
 #[derive(Clone, Copy, Default)]
@@ -846,8 +885,8 @@ struct VRow {
     b: usize,
     ca: f32,
     cb: f32,
-    lin: Vec3A,
-    ang: Vec3A,
+    dir: Vec3A,
+    lever: Vec3A,
     /// Body velocity changes per unit impulse (the body's mobility, scaled for rows that see
     /// the sprung mass).
     dv: Vec3A,
@@ -863,7 +902,7 @@ struct VRow {
     lo: f32,
     hi: f32,
     /// Effective inverse mass along the row (1/kg), and 1 / (it + γ).
-    k_eff: f32,
+    inv_mass_eff: f32,
     inv_den: f32,
     /// Accumulated impulse (N·s).
     p: f32,
@@ -874,15 +913,15 @@ impl VRow {
     fn new(
         (a, ca): (usize, f32),
         (b, cb): (usize, f32),
-        lin: Vec3A,
+        dir: Vec3A,
         r: Vec3A,
         body: &Body,
         body_scale: f32,
         inv_mu: &[f32; 4],
     ) -> Self {
-        let ang = r.cross(lin);
-        let dv = lin * (body.inv_m * body_scale);
-        let dw = body.inv_i * ang * body_scale;
+        let lever = r.cross(dir);
+        let dv = dir * (body.inv_m * body_scale);
+        let dw = body.inv_i * lever * body_scale;
         let du_a = ca * inv_mu[a];
         let du_b = cb * inv_mu[b];
         Self {
@@ -890,11 +929,11 @@ impl VRow {
             b,
             ca,
             cb,
-            lin,
-            ang,
+            dir,
+            lever,
             dv,
             dw,
-            push: lin * body_scale,
+            push: dir * body_scale,
             du_a,
             du_b,
             lo: f32::NEG_INFINITY,
@@ -904,7 +943,7 @@ impl VRow {
     }
     /// Effective inverse mass along the row (1/kg).
     fn a_eff(&self) -> f32 {
-        self.ca * self.du_a + self.cb * self.du_b + self.lin.dot(self.dv) + self.ang.dot(self.dw)
+        self.ca * self.du_a + self.cb * self.du_b + self.dir.dot(self.dv) + self.lever.dot(self.dw)
     }
     /// A soft row: force = `force` − `rate`·(position change along the row) − `damping`·c.
     fn soft(mut self, force: f32, rate: f32, damping: f32, h: f32) -> Self {
@@ -928,14 +967,14 @@ impl VRow {
         self.finish()
     }
     fn finish(mut self) -> Self {
-        self.k_eff = self.a_eff();
-        let den = self.k_eff + self.gamma;
+        self.inv_mass_eff = self.a_eff();
+        let den = self.inv_mass_eff + self.gamma;
         self.inv_den = if den > 0.0 { 1.0 / den } else { 0.0 };
         self
     }
     #[inline]
     fn velocity(&self, u: &[f32; 4], v: Vec3A, w: Vec3A) -> f32 {
-        self.ca * u[self.a] + self.cb * u[self.b] + self.lin.dot(v) + self.ang.dot(w) - self.bias
+        self.ca * u[self.a] + self.cb * u[self.b] + self.dir.dot(v) + self.lever.dot(w) - self.bias
     }
     #[inline]
     fn apply(&self, d: f32, u: &mut [f32; 4], v: &mut Vec3A, w: &mut Vec3A) {
@@ -1016,7 +1055,7 @@ fn vertical_stage(
         let x = ws.compression;
         let r = fr.r_hp;
         // The wheel moves with the hard point plus its own travel; gravity is already in vp.
-        u[i] = up.dot(*vp + wp.cross(r)) + ws.compression_rate;
+        u[i] = up.dot(fr.hard_point_velocity(*vp, *wp)) + ws.compression_rate;
         // Spring (with the rubber bump stop) and damper, compression positive: c = −ẋ.
         let (f_rub, k_rub) = rubber(a, x);
         let damping = if ws.compression_rate > 0.0 {
@@ -1112,8 +1151,8 @@ fn vertical_stage(
             a.sprung_scale,
             &inv_mu,
         );
-        row.ang = frames[i].r_hp.cross(up) - frames[j].r_hp.cross(up);
-        row.dw = body.inv_i * row.ang * a.sprung_scale;
+        row.lever = frames[i].r_hp.cross(up) - frames[j].r_hp.cross(up);
+        row.dw = body.inv_i * row.lever * a.sprung_scale;
         let c = wheels[i].compression - wheels[j].compression;
         let mut row = row.soft(a.anti_roll * c, a.anti_roll, 0.0, h);
         row.p = wheels[i].bar_force * h;
@@ -1141,7 +1180,7 @@ fn vertical_stage(
             if d != 0.0 {
                 row.apply(d, &mut u, vp, wp);
                 row.p = new;
-                change = change.max((d * row.k_eff).abs());
+                change = change.max((d * row.inv_mass_eff).abs());
             }
         }
         if change < VERTICAL_TOLERANCE {
@@ -1192,7 +1231,7 @@ fn vertical_stage(
     // The wheels' travel rates the implicit rows were solved for; the travel moves by them
     // (forces on the body later in the substep reach the wheels in the next one).
     for i in 0..4 {
-        s.rate[i] = u[i] - up.dot(*vp + wp.cross(frames[i].r_hp));
+        s.rate[i] = u[i] - up.dot(frames[i].hard_point_velocity(*vp, *wp));
     }
     s
 }
@@ -1240,11 +1279,11 @@ fn tyre_setup(
 ) -> (TyreRows, f32) {
     let a = &spec.axles[corner.axle().index()];
     let tyre = &a.tyre;
-    let vc = v + w.cross(fr.r_app) - fr.ground_v;
+    let vc = fr.contact_velocity(v, w);
     let v_long = fr.fwd.dot(vc);
     let v_lat = fr.left.dot(vc);
     let rim = spin * a.radius;
-    let floor = spec.sim.slip_speed;
+    let floor = spec.sim.slip_floor;
     let (kappa, tan_a) = slips(v_long, v_lat, rim, floor);
     let mu_lat = tyre.mu_at(load) * fr.friction;
     let mu_long = mu_lat * tyre.long_ratio;
@@ -1374,7 +1413,7 @@ fn anchor_stage(
         }
         any = true;
         let fr = &frames[i];
-        let vc = v + w.cross(fr.r_app) - fr.ground_v;
+        let vc = fr.contact_velocity(v, w);
         let speed = (fr.fwd.dot(vc).powi(2) + fr.left.dot(vc).powi(2)).sqrt();
         all_still &= speed < ANCHOR_SPEED;
         any_fast |= speed > spec.sim.static_speed;
@@ -1430,8 +1469,8 @@ fn anchor_stage(
         );
     }
     for i in 0..4 {
-        rows[i].long.bias += targets[i].0;
-        rows[i].lat.bias += targets[i].1;
+        rows[i].long.target += targets[i].0;
+        rows[i].lat.target += targets[i].1;
     }
     // Then carried with the ground to the substep's end, where the next substep compares.
     carry_anchor(&mut a, body, reference, h);
@@ -1564,7 +1603,7 @@ fn solve_long_and_brake(t: &TyreRows, spin: f32, wii: f32, v_row: f32) -> (f32, 
         let y = ((a - t.brake_target) * t.inv_wii).clamp(t.brake_lo, t.brake_hi);
         return (0.0, y);
     }
-    let vc0 = v_row - t.long.k * t.long_imp - t.target_long;
+    let vc0 = v_row - t.long.inv_mass_eff * t.long_imp - t.target_long;
     // The brake holds the wheel at its target...
     let x = (r * t.brake_target - vc0) * t.inv_held;
     let y = (a - t.brake_target) * t.inv_wii - r * x;
@@ -1619,7 +1658,7 @@ fn solve_stage<const GROUND: bool>(
             apply_spin(spins, wm, coupled[i], i, -r.radius * dx - dy);
             r.long_imp = x;
             r.brake_imp = y;
-            change = change.max((dx * r.long.k).abs());
+            change = change.max((dx * r.long.inv_mass_eff).abs());
             // The rim's speed change, measured against its own (looser) tolerance.
             rim = rim.max((wii * r.radius * (r.radius * dx + dy)).abs());
             if !r.active {
@@ -1638,10 +1677,9 @@ fn solve_stage<const GROUND: bool>(
                 couplings[i][1].apply(d, g);
             }
             r.lat_imp = new;
-            change = change.max((d * r.lat.k).abs());
+            change = change.max((d * r.lat.inv_mass_eff).abs());
             // Friction ellipse: (λx/Lx)² + (λy/Ly)² ≤ 1.
-            let (qx, qy) = (r.long_imp * r.inv_lx, r.lat_imp * r.inv_ly);
-            let q = qx * qx + qy * qy;
+            let q = r.ellipse_ratio(r.long_imp, r.lat_imp);
             if q > 1.0 {
                 let s = 1.0 / q.sqrt();
                 let (nx, ny) = (r.long_imp * s, r.lat_imp * s);
@@ -1654,8 +1692,8 @@ fn solve_stage<const GROUND: bool>(
                 }
                 apply_spin(spins, wm, coupled[i], i, -r.radius * ddx);
                 change = change
-                    .max((ddx * r.long.k).abs())
-                    .max((ddy * r.lat.k).abs());
+                    .max((ddx * r.long.inv_mass_eff).abs())
+                    .max((ddy * r.lat.inv_mass_eff).abs());
                 rim = rim.max((wii * r.radius * r.radius * ddx).abs());
                 r.long_imp = nx;
                 r.lat_imp = ny;
@@ -1829,7 +1867,7 @@ fn axle_steer(spec: &ValidCarSpec, axle: Axle, steer_input: f32) -> [f32; 2] {
     let (s, c) = sin_cos(d.abs());
     let radius = l * c / s;
     let half = a.track * 0.5;
-    let inner = atan(l / (radius - half).max(1e-3)).min(a.max_steer * 1.5);
+    let inner = atan(l / (radius - half).max(1e-3)).min(a.max_steer * INNER_STEER_LIMIT);
     let outer = atan(l / (radius + half));
     let (inner, outer) = (
         d.abs() + a.ackermann * (inner - d.abs()),
@@ -1959,8 +1997,10 @@ pub fn step(
         let fr = &frames[i];
         readings[i].compression_rate = state.wheels[i].compression_rate;
         if fr.grounded {
-            let v_hp = Vec3A::from(ch.linear_velocity_world)
-                + Vec3A::from(ch.angular_velocity_world).cross(fr.r_hp);
+            let v_hp = fr.hard_point_velocity(
+                Vec3A::from(ch.linear_velocity_world),
+                Vec3A::from(ch.angular_velocity_world),
+            );
             readings[i].approach_speed = -(v_hp - fr.ground_v).dot(fr.normal);
         }
     }
@@ -2067,7 +2107,7 @@ pub fn step(
             let i = corner.index();
             let fr = &frames[i];
             let vc = if rows[i].active {
-                fr.fwd.dot(v + w.cross(fr.r_app) - fr.ground_v)
+                fr.fwd.dot(fr.contact_velocity(v, w))
             } else {
                 spins[i] * rows[i].radius
             };
@@ -2140,7 +2180,8 @@ pub fn step(
         for (i, r) in rows.iter_mut().enumerate() {
             r.prepare(wm[i][i]);
         }
-        // Warm start: the last substep's tyre forces, inside this substep's ellipse.
+        // Warm start: the last substep's tyre forces, each clamped to this substep's half-axis
+        // (a box around the ellipse: the solve's first pass projects onto the ellipse itself).
         for i in 0..4 {
             let r = &mut rows[i];
             if !r.active {
@@ -2253,11 +2294,9 @@ pub fn step(
             tyre_force += j * inv_h;
             t.longitudinal_force_n = r.long_imp * inv_h;
             t.lateral_force_n = r.lat_imp * inv_h;
-            let q = (r.long_imp / r.limit_long.max(1e-12)).powi(2)
-                + (r.lat_imp / r.limit_lat.max(1e-12)).powi(2);
-            t.grip_used = q.sqrt().min(1.0);
+            t.grip_used = r.ellipse_ratio(r.long_imp, r.lat_imp).sqrt().min(1.0);
             t.sliding = r.combined_slip > 1.0;
-            let vc = vp + wp.cross(fr.r_app) - fr.ground_v;
+            let vc = fr.contact_velocity(vp, wp);
             let v_long = fr.fwd.dot(vc);
             t.locked = ws.spin.abs() < 0.05 && v_long.abs() > 0.5;
             let (slip_long, slip_lat) = (v_long - ws.spin * r.radius, fr.left.dot(vc));
@@ -2271,20 +2310,20 @@ pub fn step(
                 v_long,
                 fr.left.dot(vc),
                 ws.spin * r.radius,
-                spec.sim.slip_speed,
+                spec.sim.slip_floor,
             );
             t.slip_ratio = kappa;
             t.slip_angle_rad = atan(tan_a);
-            abs_hits[i] |=
-                r.abs && r.brake_imp.abs() < r.brake_hi.abs().max(r.brake_lo.abs()) * 0.98;
+            abs_hits[i] |= r.abs
+                && r.brake_imp.abs() < r.brake_hi.abs().max(r.brake_lo.abs()) * ABS_ACTIVE_SHARE;
             if r.tcs && r.brake_imp.abs() > 1e-6 {
                 tcs_braking = true;
             }
             esc_hits[i] |= esc[i] > 0.0;
         }
         state.drivetrain.tcs_braking = tcs_braking;
-        tcs_hit |= tcs_braking || state.drivetrain.tcs_factor < 0.999;
-        let clutch = clutch.map(|c| (c.engine, c.imp.abs() < c.cap * 0.999));
+        tcs_hit |= tcs_braking || state.drivetrain.tcs_factor < ON_THE_BOUND;
+        let clutch = clutch.map(|c| (c.engine, c.imp.abs() < c.cap * ON_THE_BOUND));
         state.drivetrain.finish(spec, &plan, clutch, &spins, h);
 
         // 7. Weight transfer.
@@ -2310,7 +2349,7 @@ pub fn step(
             let fr = &frames[i];
             let a = &spec.axles[i / 2];
             let ws = &mut state.wheels[i];
-            let v_hp = vp + wp.cross(fr.r_hp);
+            let v_hp = fr.hard_point_velocity(vp, wp);
             if fr.grounded {
                 ground_offset[i] += (body.up.dot(v_hp) + fr.planar * fr.slope.dot(v_hp)
                     - fr.normal.dot(fr.ground_v) / fr.up_dot_n)
@@ -2728,7 +2767,7 @@ fn brakes(
         let mut rr = 0.0;
         if r.active {
             let fr = &frames[i];
-            let vc = v + w.cross(fr.r_app) - fr.ground_v;
+            let vc = fr.contact_velocity(v, w);
             v_long = fr.fwd.dot(vc);
             rr = rolling_resistance_coefficient(a.tyre.pressure_pa, v_long.abs())
                 * susp.load[i]
@@ -2780,7 +2819,7 @@ fn brakes(
             // in the direction the gear drives; past it the brake holds it there.
             let target = spec.assists.target_slip.unwrap_or(peaks[i]);
             let dir = plan.ratio.signum();
-            let big_v = v_long.abs().max(spec.sim.slip_speed);
+            let big_v = v_long.abs().max(spec.sim.slip_floor);
             r.brake_target = (v_long + dir * target * big_v) * a.inv_radius;
             let cap = (spec.engine.clutch_torque * plan.ratio.abs() * spec.drive_share[i] + rr) * h;
             r.tcs = true;

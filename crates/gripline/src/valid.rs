@@ -812,7 +812,7 @@ fn sim_model(s: &CarSpec) -> Result<SimModel, SpecError> {
         tan_max_slope: libm::tanf(slope),
         max_substep,
         static_speed,
-        slip_speed,
+        slip_floor: slip_speed,
         inv_blend_band: 1.0 / (slip_speed - static_speed),
         iterations: m.solver_iterations,
     })

@@ -8,7 +8,7 @@ use std::collections::HashMap;
 
 use glam::Vec3;
 use gripline::events::{AssistKind, CarEvent, AIR_MIN_S, LIMITER_REARM_S, MAX_EVENTS};
-use gripline::sandbox::{FlatGround, Sandbox};
+use gripline::sandbox::{Plane, Sandbox};
 use gripline::{load_car_file, Assists, Corner, DriverInput, Gear, ValidCarSpec};
 
 const STEPS: [f32; 3] = [1.0 / 30.0, 1.0 / 60.0, 1.0 / 240.0];
@@ -26,7 +26,7 @@ fn car(name: &str) -> ValidCarSpec {
 struct Log(Vec<(f64, CarEvent)>, Vec<(f64, f32)>);
 
 impl Log {
-    fn step(&mut self, sim: &mut Sandbox<FlatGround>, input: &DriverInput, dt: f32) {
+    fn step(&mut self, sim: &mut Sandbox<Plane>, input: &DriverInput, dt: f32) {
         let out = sim.step(input, dt);
         assert_eq!(
             out.events.dropped(),
@@ -97,7 +97,7 @@ impl Log {
 #[test]
 fn a_full_throttle_run_shifts_once_per_gear_in_order() {
     for dt in STEPS {
-        let mut sim = Sandbox::new(car("mustang-gt-2015"), FlatGround::default());
+        let mut sim = Sandbox::new(car("mustang-gt-2015"), Plane::default());
         let mut log = Log::default();
         let input = DriverInput {
             throttle: 1.0,
@@ -135,7 +135,7 @@ fn a_full_throttle_run_shifts_once_per_gear_in_order() {
 fn a_drop_lands_each_wheel_once_at_the_free_fall_speed() {
     for dt in STEPS {
         let spec = car("boxster-s-2004");
-        let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+        let mut sim = Sandbox::new(spec.clone(), Plane::default());
         let input = DriverInput {
             selector: gripline::Selector::Neutral,
             ..Default::default()
@@ -187,7 +187,7 @@ fn a_drop_lands_each_wheel_once_at_the_free_fall_speed() {
 #[test]
 fn a_handbrake_turn_locks_and_slides_both_rear_wheels() {
     for dt in STEPS {
-        let mut sim = Sandbox::new(car("mustang-gt-2015"), FlatGround::default());
+        let mut sim = Sandbox::new(car("mustang-gt-2015"), Plane::default());
         let mut log = Log::default();
         for _ in 0..(1.0 / dt) as usize {
             log.step(&mut sim, &DriverInput::default(), dt);
@@ -224,13 +224,13 @@ fn a_handbrake_turn_locks_and_slides_both_rear_wheels() {
 #[test]
 fn steady_cruising_says_nothing_for_10_s() {
     for dt in STEPS {
-        let mut sim = Sandbox::new(car("mustang-gt-2015"), FlatGround::default());
+        let mut sim = Sandbox::new(car("mustang-gt-2015"), Plane::default());
         let mut log = Log::default();
         sim.step(&DriverInput::default(), dt);
         sim.set_forward_speed(100.0 / 3.6);
         let mut input = DriverInput::default();
         // Hold 100 km/h with the throttle; settle first.
-        let mut run = |sim: &mut Sandbox<FlatGround>, log: &mut Log, seconds: f32| {
+        let mut run = |sim: &mut Sandbox<Plane>, log: &mut Log, seconds: f32| {
             for _ in 0..(seconds / dt) as usize {
                 let e = 100.0 / 3.6 - sim.forward_speed();
                 input.throttle = (0.3 + e * 0.5).clamp(0.0, 1.0);
@@ -252,7 +252,7 @@ fn steady_cruising_says_nothing_for_10_s() {
 #[test]
 fn abs_braking_reports_the_assist_on_then_off() {
     for dt in STEPS {
-        let mut sim = Sandbox::new(car("mustang-gt-2015"), FlatGround::default());
+        let mut sim = Sandbox::new(car("mustang-gt-2015"), Plane::default());
         let mut log = Log::default();
         sim.step(&DriverInput::default(), dt);
         sim.set_forward_speed(100.0 / 3.6);

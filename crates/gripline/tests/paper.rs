@@ -224,7 +224,7 @@ fn mustang() -> gripline::ValidCarSpec {
 /// The step's drag is eq. 2.1.8 at the car's velocity, with the car file's C_d, A and ρ.
 #[test]
 fn the_steps_drag_is_eq_2_1_8() {
-    use gripline::sandbox::{FlatGround, Sandbox};
+    use gripline::sandbox::{Plane, Sandbox};
     let spec = mustang();
     let a = &spec.spec().aero;
     let (cd, area, rho) = (
@@ -232,7 +232,7 @@ fn the_steps_drag_is_eq_2_1_8() {
         a.frontal_area_m2.unwrap(),
         a.air_density_kg_m3.unwrap(),
     );
-    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let mut sim = Sandbox::new(spec, Plane::default());
     let v = Vec3::new(1.5, 0.0, -40.0);
     sim.chassis_mut().linear_velocity_world = v;
     let out = *sim.step(&gripline::DriverInput::default(), 1.0 / 240.0);

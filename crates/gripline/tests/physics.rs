@@ -6,7 +6,7 @@ mod oracle;
 use glam::Vec3;
 use gripline::engine::{engine_speed_from_road, rpm};
 use gripline::forces::rolling_resistance_coefficient;
-use gripline::sandbox::{FlatGround, InclinedPlane, Sandbox};
+use gripline::sandbox::{Plane, Sandbox};
 use gripline::spec::Layout;
 use gripline::{load_car_file, CarSpec, Corner, DriverInput, Gear, Selector, ValidCarSpec};
 
@@ -36,7 +36,7 @@ fn settle<G: gripline::sandbox::Ground>(sim: &mut Sandbox<G>, seconds: f32, dt: 
 fn at_rest_the_springs_carry_the_weight_and_the_car_stays_put() {
     for name in ["boxster-s-2004", "mustang-gt-2015"] {
         let spec = car(name);
-        let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+        let mut sim = Sandbox::new(spec.clone(), Plane::default());
         let start = sim.chassis().position_world;
         settle(&mut sim, 10.0, 1.0 / 60.0);
         let up: f32 = sim
@@ -76,7 +76,7 @@ fn net_force(spec: &ValidCarSpec, gear: usize, v: f32) -> f32 {
 #[test]
 fn full_throttle_boxster_shifts_up_one_by_one_and_reaches_the_drag_limit() {
     let spec = car("boxster-s-2004");
-    let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+    let mut sim = Sandbox::new(spec.clone(), Plane::default());
     settle(&mut sim, 2.0, 1.0 / 120.0);
     let dt = 1.0 / 120.0;
     let mut gear = 0;
@@ -167,7 +167,7 @@ fn full_throttle_boxster_shifts_up_one_by_one_and_reaches_the_drag_limit() {
 #[test]
 fn engine_speed_in_gear_follows_eq_4_1_1() {
     let spec = car("boxster-s-2004");
-    let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+    let mut sim = Sandbox::new(spec.clone(), Plane::default());
     for _ in 0..(3.0 * 120.0) as usize {
         sim.step(&full_throttle(), 1.0 / 120.0);
     }
@@ -213,7 +213,7 @@ fn engine_speed_in_gear_follows_eq_4_1_1() {
 #[test]
 fn at_standstill_the_engine_idles_or_holds_launch_speed() {
     let spec = car("boxster-s-2004");
-    let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+    let mut sim = Sandbox::new(spec.clone(), Plane::default());
     let hold = DriverInput {
         brake: 1.0,
         ..Default::default()
@@ -261,7 +261,7 @@ fn at_standstill_the_engine_idles_or_holds_launch_speed() {
 
 /// Braking distance, and how far the car travelled backwards after its furthest point (m).
 fn braking_distance(spec: &ValidCarSpec, dt: f32) -> (f32, f32) {
-    let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+    let mut sim = Sandbox::new(spec.clone(), Plane::default());
     settle(&mut sim, 1.0, dt);
     let v0 = 100.0 / 3.6;
     let fwd = sim.chassis().rotation * Vec3::NEG_Z;
@@ -353,7 +353,7 @@ fn without_abs_the_wheels_lock_and_the_car_stops_later_on_the_sliding_grip() {
 #[test]
 fn a_left_steer_yaws_left() {
     let spec = car("mustang-gt-2015");
-    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let mut sim = Sandbox::new(spec, Plane::default());
     sim.set_forward_speed(15.0);
     let left = DriverInput {
         steer: 0.3,
@@ -385,7 +385,7 @@ fn steady_cornering_never_exceeds_mu_g() {
     let mu_g = mu * gripline::STANDARD_GRAVITY;
     let mut best = 0.0f32;
     for steer in [0.1, 0.3, 1.0] {
-        let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+        let mut sim = Sandbox::new(spec.clone(), Plane::default());
         sim.set_forward_speed(20.0);
         let input = DriverInput {
             steer,
@@ -424,7 +424,7 @@ fn steady_cornering_never_exceeds_mu_g() {
 #[test]
 fn a_hard_right_then_left_at_50_does_not_spin_the_car() {
     let spec = CarSpec::default().validate().unwrap();
-    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let mut sim = Sandbox::new(spec, Plane::default());
     sim.set_forward_speed(50.0 / 3.6);
     let dt = 1.0 / 60.0;
     let mut max_slip = 0.0f32;
@@ -457,7 +457,7 @@ fn a_hard_right_then_left_at_50_does_not_spin_the_car() {
 #[test]
 fn everything_at_once_at_standstill_stays_finite() {
     let spec = car("boxster-s-2004");
-    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let mut sim = Sandbox::new(spec, Plane::default());
     let all = DriverInput {
         throttle: 1.0,
         brake: 1.0,
@@ -489,7 +489,7 @@ fn everything_at_once_at_standstill_stays_finite() {
 #[test]
 fn turning_on_the_spot_keeps_slip_angles_finite() {
     let spec = car("boxster-s-2004");
-    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let mut sim = Sandbox::new(spec, Plane::default());
     sim.chassis_mut().angular_velocity_world = Vec3::new(0.0, 2.0, 0.0);
     let input = DriverInput {
         steer: 1.0,
@@ -551,7 +551,7 @@ fn parked_on_a_30_percent_grade_it_does_not_creep_by_handbrake_foot_brake_park_o
                 1.0 / 1000.0,
             ] {
                 for (yaw, facing) in [(0.0, "uphill"), (std::f32::consts::PI, "downhill")] {
-                    let ground = InclinedPlane::new(0.3, Vec3::NEG_Z);
+                    let ground = Plane::incline(0.3, Vec3::NEG_Z);
                     let mut sim = Sandbox::new(car(name), ground);
                     sim.place(Vec3::ZERO, yaw);
                     for _ in 0..(1.0 / dt) as usize {
@@ -577,8 +577,8 @@ fn parked_on_a_30_percent_grade_it_does_not_creep_by_handbrake_foot_brake_park_o
 fn a_braked_car_on_an_icy_slope_slides_its_locked_wheels_hold_no_more_than_mu_w() {
     // μ 0.1 on a 30 % grade (16.7°): tan θ = 0.3 > μ, so no brake can hold it. It slides
     // downhill with its wheels locked, at g·(sin θ − μ_eff·cos θ) or less.
-    let mut ground = InclinedPlane::new(0.3, Vec3::NEG_Z);
-    ground.0.friction = 0.1;
+    let mut ground = Plane::incline(0.3, Vec3::NEG_Z);
+    ground.friction = 0.1;
     let mut sim = Sandbox::new(car("mustang-gt-2015"), ground);
     let park = DriverInput {
         brake: 1.0,
@@ -614,7 +614,7 @@ fn braking_moves_load_to_the_front_as_eq_4_1_8_says() {
     //! eq. 4.1.8 between them. (The step's own `longitudinal_transfer_n` is h/L·M·a of its own
     //! acceleration, so checking it against its own telemetry would check nothing.)
     let spec = car("mustang-gt-2015");
-    let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+    let mut sim = Sandbox::new(spec.clone(), Plane::default());
     let dt = 1.0 / 120.0;
     settle(&mut sim, 1.0, dt);
     sim.set_forward_speed(30.0);
@@ -622,7 +622,7 @@ fn braking_moves_load_to_the_front_as_eq_4_1_8_says() {
         brake: 0.5,
         ..Default::default()
     };
-    let forward = |sim: &Sandbox<FlatGround>| -sim.chassis().linear_velocity_world.z;
+    let forward = |sim: &Sandbox<Plane>| -sim.chassis().linear_velocity_world.z;
     let (mut front, mut rear, mut samples) = (0.0, 0.0, 0.0);
     let mut v0 = 0.0;
     for k in 0..150 {
@@ -771,7 +771,7 @@ fn every_layout_drives_its_own_wheels() {
         let mut spec = CarSpec::default();
         spec.drivetrain.layout = layout;
         let spec = spec.validate().unwrap();
-        let mut sim = Sandbox::new(spec, FlatGround::default());
+        let mut sim = Sandbox::new(spec, Plane::default());
         for _ in 0..60 {
             sim.step(&full_throttle(), 1.0 / 60.0);
         }
@@ -790,7 +790,7 @@ fn every_layout_drives_its_own_wheels() {
 #[test]
 fn reverse_drives_backwards() {
     let spec = car("mustang-gt-2015");
-    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let mut sim = Sandbox::new(spec, Plane::default());
     let input = DriverInput {
         throttle: 0.5,
         selector: Selector::Reverse,
@@ -812,7 +812,7 @@ fn part_throttle_moves_every_car_off_from_rest() {
         for throttle in [0.2, 0.5] {
             for tcs in [true, false] {
                 let spec = car(name);
-                let mut sim = Sandbox::new(spec, FlatGround::default());
+                let mut sim = Sandbox::new(spec, Plane::default());
                 let input = DriverInput {
                     throttle,
                     assists: gripline::Assists {
@@ -847,7 +847,7 @@ fn a_gear_against_the_motion_waits_in_neutral_until_the_car_is_slow() {
     ];
     for (v0, selector, engaged) in cases {
         let spec = car("mustang-gt-2015");
-        let mut sim = Sandbox::new(spec, FlatGround::default());
+        let mut sim = Sandbox::new(spec, Plane::default());
         // First driven the other way in its own gear at half throttle, up to |v0|.
         let before = if v0 < 0.0 {
             Selector::Reverse
@@ -922,7 +922,7 @@ fn a_gear_against_the_motion_waits_in_neutral_until_the_car_is_slow() {
 fn the_rev_limiter_cuts_torque_but_does_not_clamp_speed() {
     let spec = car("boxster-s-2004");
     // Downhill in first: gravity pushes the engine past the redline; the limiter cuts torque.
-    let ground = InclinedPlane::new(0.3, Vec3::Z);
+    let ground = Plane::incline(0.3, Vec3::Z);
     let mut sim = Sandbox::new(spec.clone(), ground);
     let input = DriverInput {
         throttle: 1.0,
@@ -947,7 +947,7 @@ fn airborne_the_lowered_centre_of_mass_rights_the_car() {
     let mut spec = CarSpec::default();
     spec.chassis.airborne_cg_drop_m = 0.5;
     let spec = spec.validate().unwrap();
-    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let mut sim = Sandbox::new(spec, Plane::default());
     sim.chassis_mut().position_world.y = 50.0;
     sim.chassis_mut().rotation = glam::Quat::from_rotation_z(0.5);
     for _ in 0..30 {
@@ -988,7 +988,7 @@ fn a_car_cornering_at_the_limit_gets_the_converged_answer_from_its_solver() {
     let drive = |cap: u32| {
         let mut spec = car("mustang-gt-2015").spec().clone();
         spec.simulation.solver_iterations = cap;
-        let mut sim = Sandbox::new(spec.validate().unwrap(), FlatGround::default());
+        let mut sim = Sandbox::new(spec.validate().unwrap(), Plane::default());
         let dt = 1.0 / 60.0;
         // The tyres alone at their limit: no assist brakes a wheel.
         let assists = gripline::Assists::OFF;
@@ -1047,7 +1047,7 @@ fn a_hard_landing_stops_at_the_bump_stop_without_firing_the_car_back_up() {
     for dt in [1.0 / 30.0, 1.0 / 60.0, 1.0 / 240.0] {
         let spec = car("boxster-s-2004");
         let ride = spec.cg_height();
-        let mut sim = Sandbox::new(spec, FlatGround::default());
+        let mut sim = Sandbox::new(spec, Plane::default());
         sim.chassis_mut().position_world.y = ride + 2.0;
         let (mut touched, mut rebound, mut lowest) = (false, 0.0f32, f32::MAX);
         // The rebound: how high it rises once the landing has stopped its fall (the tyres at
@@ -1197,7 +1197,7 @@ fn in_neutral_the_engine_free_revs_at_its_torque_over_its_inertia() {
         let mut s = CarSpec::default();
         s.engine.inertia_kg_m2 = inertia;
         let spec = s.validate().unwrap();
-        let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+        let mut sim = Sandbox::new(spec.clone(), Plane::default());
         let neutral = DriverInput {
             selector: Selector::Neutral,
             ..Default::default()
@@ -1284,7 +1284,7 @@ fn downforce_loads_the_wheels_by_half_rho_cl_a_v_squared() {
     s.aero.frontal_area_m2 = Some(2.0);
     s.aero.lift_front_share = 0.4;
     let spec = s.validate().unwrap();
-    let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+    let mut sim = Sandbox::new(spec.clone(), Plane::default());
     settle(&mut sim, 1.0, 1.0 / 120.0);
     sim.set_forward_speed(50.0);
     for _ in 0..120 {
@@ -1323,7 +1323,7 @@ fn an_anti_roll_bar_moves_load_transfer_to_its_axle_and_does_nothing_level() {
         let mut s = CarSpec::default();
         s.suspension.front.anti_roll_bar_n_per_m = bar;
         let spec = s.validate().unwrap();
-        let mut sim = Sandbox::new(spec, FlatGround::default());
+        let mut sim = Sandbox::new(spec, Plane::default());
         settle(&mut sim, 1.0, 1.0 / 120.0);
         let rest = sim.telemetry().wheels.map(|w| w.load_n);
         sim.set_forward_speed(20.0);
@@ -1363,7 +1363,7 @@ fn an_anti_roll_bar_moves_load_transfer_to_its_axle_and_does_nothing_level() {
 /// new input or a push.
 #[test]
 fn a_parked_car_rests_and_wakes_on_input_or_a_push() {
-    use gripline::sandbox::{FlatGround, Sandbox};
+    use gripline::sandbox::{Plane, Sandbox};
     let spec = gripline::load_car_file(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../cars/mustang-gt-2015.toml"
@@ -1374,7 +1374,7 @@ fn a_parked_car_rests_and_wakes_on_input_or_a_push() {
         handbrake: 1.0,
         ..Default::default()
     };
-    let mut sim = Sandbox::new(spec, FlatGround::default());
+    let mut sim = Sandbox::new(spec, Plane::default());
     let mut entered = None;
     for i in 0..300 {
         sim.step(&parked, dt);

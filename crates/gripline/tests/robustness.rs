@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use glam::{Mat3, Quat, Vec3};
-use gripline::sandbox::{FlatGround, Sandbox};
+use gripline::sandbox::{Plane, Sandbox};
 use gripline::{
     step, CarSpec, CarState, ChassisState, DriverInput, GroundBody, Selector, Sensed, WheelContact,
 };
@@ -220,7 +220,7 @@ proptest! {
         inputs in proptest::collection::vec(input(), 20..40),
         dt in 1e-3f32..0.05,
     ) {
-        let mut sim = Sandbox::new(spec, FlatGround::default());
+        let mut sim = Sandbox::new(spec, Plane::default());
         for input in &inputs {
             for _ in 0..10 {
                 sim.step(input, dt);

@@ -8,7 +8,7 @@ use std::cell::Cell;
 use std::rc::Rc;
 
 use glam::{Quat, Vec3};
-use gripline::sandbox::{FlatGround, Ground, Sandbox};
+use gripline::sandbox::{Ground, Plane, Sandbox};
 use gripline::{
     load_car_file, step, CarSpec, CarState, ChassisState, Corner, DriverInput, Sensed,
     ValidCarSpec, WheelContact, STANDARD_GRAVITY,
@@ -234,7 +234,7 @@ fn every_spring_and_damper_validation_accepts_is_stable_at_1_30_s() {
         let what = format!("{hz:?} Hz, ζ {zeta:?}, rates {rates:?}, bar {bar}, k_t {kt:?}");
         let spec = s.validate().unwrap_or_else(|e| panic!("{what}: {e}"));
         let ride = spec.cg_height();
-        let mut sim = Sandbox::new(spec, FlatGround::default());
+        let mut sim = Sandbox::new(spec, Plane::default());
         // Dropped from 0.1 m and rolled sideways by 3°, then left alone for 6 s.
         sim.chassis_mut().position_world.y = ride + 0.1;
         sim.chassis_mut().rotation = Quat::from_rotation_z(3f32.to_radians());
@@ -271,7 +271,7 @@ fn a_drop_onto_the_bump_stop_meets_the_rubber_before_the_rigid_limit() {
     let spec = s.validate().unwrap();
     let ride = spec.cg_height();
     let bump = spec.rest_length(Corner::FrontLeft) - spec.min_length(Corner::FrontLeft);
-    let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+    let mut sim = Sandbox::new(spec.clone(), Plane::default());
     sim.chassis_mut().position_world.y = ride + 0.3;
     let dt = 1.0 / 1000.0;
     let mut seen_rubber = false;
@@ -301,7 +301,7 @@ fn the_ground_takes_the_tyre_loads_and_frictions_and_none_of_the_weight_transfer
     // is a pure torque on the body: none of it is in what a ground body would be pushed by.
     let spec = car("mustang-gt-2015");
     let (m, h) = (spec.mass(), spec.cg_height());
-    let mut sim = Sandbox::new(spec.clone(), FlatGround::default());
+    let mut sim = Sandbox::new(spec.clone(), Plane::default());
     sim.set_forward_speed(25.0);
     let brake = DriverInput {
         brake: 1.0,
