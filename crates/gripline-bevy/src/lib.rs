@@ -58,10 +58,7 @@ use bevy_rapier3d::prelude::{
     Velocity,
 };
 use gripline::{Car, Corner, DriverInput, Sensed, StepOutput, Telemetry, ValidCarSpec};
-use gripline_rapier::{
-    apply_output, chassis_boxes, hold_jointed_grounds, sense_wheels, CarOptions, GroundForces,
-    QueryCache, WheelHits,
-};
+use gripline_rapier::{chassis_boxes, hold_jointed_grounds, CarOptions, CarRuntime, WheelHits};
 
 pub use gripline;
 pub use gripline_rapier;
@@ -248,37 +245,35 @@ impl GriplineCar {
 /// what its last step sensed and produced.
 #[derive(Component, Debug, Clone)]
 pub struct GriplineCarState {
-    core: Car,
-    hits: WheelHits,
+    /// The core car and what it sensed and produced: the same runtime as
+    /// [`gripline_rapier::RapierCar`]'s.
+    rt: CarRuntime,
+    /// What the sense stage found, for this update's step.
     sensed: Option<Sensed>,
-    last: StepOutput,
-    cache: QueryCache,
-    ground_forces: GroundForces,
     collider: Entity,
 }
 
 impl GriplineCarState {
     /// The core car.
     pub fn core(&self) -> &Car {
-        &self.core
+        self.rt.car()
     }
     /// Replaces the spec of the running car (e.g. from a tuning panel), keeping its state. (Its
     /// mass and collider stay as built; a reloaded car file updates those too.)
     pub fn set_spec(&mut self, spec: ValidCarSpec) {
-        self.core.set_spec(spec);
+        self.rt.car_mut().set_spec(spec);
     }
     /// Resets the core state (neutral, idle, wheels still); move the body yourself.
     pub fn reset_state(&mut self) {
-        self.core.reset();
-        self.cache.clear();
+        self.rt.reset();
     }
     /// The last step's output (forces at points, velocities, telemetry).
     pub fn output(&self) -> &StepOutput {
-        &self.last
+        self.rt.output()
     }
     /// What the wheels hit at the last sense.
     pub fn hits(&self) -> &WheelHits {
-        &self.hits
+        self.rt.hits()
     }
     /// The chassis collider's entity (a child of the car).
     pub fn collider(&self) -> Entity {
@@ -408,12 +403,8 @@ fn build_cars(
                 enabled: car.options.ccd,
             },
             GriplineCarState {
-                core: Car::new(spec),
-                hits: WheelHits::default(),
+                rt: CarRuntime::new(spec),
                 sensed: None,
-                last: StepOutput::default(),
-                cache: QueryCache::default(),
-                ground_forces: GroundForces::default(),
                 collider,
             },
         ));
@@ -447,25 +438,17 @@ fn sense(
     );
     for (config, mut car, handle) in &mut cars {
         let car = &mut *car;
-        let (mut sensed, hits) = sense_wheels(
-            car.core.spec(),
-            handle.0,
-            &config.options,
-            bodies,
-            colliders,
-            &q,
-            gravity,
-            Some(&mut car.cache),
-        );
+        let mut sensed = car
+            .rt
+            .sense(handle.0, &config.options, bodies, colliders, &q, gravity);
         hold_jointed_grounds(
             &mut sensed,
-            &hits,
+            car.rt.hits(),
             colliders,
             &ctx.joints.impulse_joints,
             &ctx.joints.multibody_joints,
         );
         car.sensed = Some(sensed);
-        car.hits = hits;
     }
 }
 
@@ -481,12 +464,10 @@ fn step(
         let Some(sensed) = car.sensed.take() else {
             continue;
         };
-        car.cache.set_step(dt);
-        car.last = car.core.step(&input.0, &sensed, dt);
-        telemetry.0 = car.last.telemetry;
+        let out = car.rt.step(&input.0, &sensed, dt);
+        telemetry.0 = out.telemetry;
         events.write_batch(
-            car.last
-                .events
+            out.events
                 .iter()
                 .map(|&event| CarEventMessage { entity, event }),
         );
@@ -513,15 +494,7 @@ fn apply(
     let bodies = &mut ctx.rigidbody_set.bodies;
     for (mut car, handle, user) in &mut cars {
         let car = &mut *car;
-        apply_output(
-            &car.last,
-            handle.0,
-            &car.hits,
-            bodies,
-            colliders,
-            dt,
-            &mut car.ground_forces,
-        );
+        car.rt.apply(handle.0, bodies, colliders, dt);
         if let (Some(f), Some(rb)) = (user, bodies.get_mut(handle.0)) {
             if f.force != Vec3::ZERO {
                 rb.add_force(f.force, true);
@@ -543,7 +516,7 @@ fn release_ground_forces(
     let (Ok(mut car), Ok(mut ctx)) = (cars.get_mut(removed.entity), ctx.single_mut()) else {
         return;
     };
-    car.ground_forces.release(&mut ctx.rigidbody_set.bodies);
+    car.rt.release_ground_forces(&mut ctx.rigidbody_set.bodies);
 }
 
 /// Re-applies an edited car file to the cars built from it: spec, mass and collider.
@@ -583,7 +556,7 @@ fn update_wheel_visuals(
     mut wheels: Query<(&WheelVisual, &mut Transform)>,
 ) {
     for (car, telemetry, children) in &cars {
-        let spec = car.core.spec();
+        let spec = car.core().spec();
         for child in children.iter() {
             let Ok((wheel, mut t)) = wheels.get_mut(child) else {
                 continue;
@@ -606,11 +579,11 @@ fn update_wheel_visuals(
 fn debug_draw(cars: Query<(&GriplineCarState, &GlobalTransform)>, mut gizmos: Gizmos) {
     use bevy::color::palettes::css::{LIME, ORANGE, RED, YELLOW};
     for (car, gt) in &cars {
-        let spec = car.core.spec();
+        let spec = car.core().spec();
         for corner in Corner::ALL {
             let i = corner.index();
             let origin = gt.transform_point(spec.hardpoint(corner));
-            match car.hits[i] {
+            match car.hits()[i] {
                 Some(hit) => {
                     gizmos.line(origin, hit.contact.point_world, LIME);
                     gizmos.sphere(
@@ -624,7 +597,7 @@ fn debug_draw(cars: Query<(&GriplineCarState, &GlobalTransform)>, mut gizmos: Gi
                     gizmos.line(origin, end, RED);
                 }
             }
-            let f = car.last.forces.tyres[i];
+            let f = car.output().forces.tyres[i];
             gizmos.arrow(
                 f.point_world,
                 f.point_world + f.force_world * 2.0e-4,

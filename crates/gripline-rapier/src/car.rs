@@ -201,18 +201,120 @@ impl std::ops::IndexMut<usize> for WheelHits {
     }
 }
 
-/// A gripline car whose chassis is a Rapier rigid body.
+/// What a car keeps from one update to the next, whoever hosts it ([`RapierCar`] here, the
+/// Bevy plugin's car component): the core car, what its wheels hit at the last sense, its query
+/// cache, its last step's output and the forces that output left on dynamic ground. Its three
+/// methods are the step contract: [`sense`](Self::sense), [`step`](Self::step),
+/// [`apply`](Self::apply).
 #[derive(Debug, Clone)]
-pub struct RapierCar {
+pub struct CarRuntime {
     car: Car,
-    body: RigidBodyHandle,
-    collider: ColliderHandle,
-    options: CarOptions,
     hits: WheelHits,
-    input: DriverInput,
     last: StepOutput,
     cache: QueryCache,
     ground_forces: GroundForces,
+}
+
+impl CarRuntime {
+    /// A car that has not sensed or stepped yet.
+    pub fn new(spec: ValidCarSpec) -> Self {
+        Self {
+            car: Car::new(spec),
+            hits: WheelHits::default(),
+            last: StepOutput::default(),
+            cache: QueryCache::default(),
+            ground_forces: GroundForces::default(),
+        }
+    }
+    /// The core car (spec and state).
+    pub fn car(&self) -> &Car {
+        &self.car
+    }
+    /// The core car, mutably (e.g. to change the spec live).
+    pub fn car_mut(&mut self) -> &mut Car {
+        &mut self.car
+    }
+    /// What each wheel hit at the last sense.
+    pub fn hits(&self) -> &WheelHits {
+        &self.hits
+    }
+    /// The last step's output.
+    pub fn output(&self) -> &StepOutput {
+        &self.last
+    }
+    /// Forgets the colliders the wheels' queries keep between steps (after a cast option, a
+    /// teleport or a change of the world's colliders).
+    pub fn clear_cache(&mut self) {
+        self.cache.clear();
+    }
+    /// Resets the core state (neutral, idle, wheels still) and the query cache.
+    pub fn reset(&mut self) {
+        self.car.reset();
+        self.cache.clear();
+    }
+    /// Step 1, sense: casts the wheels of the chassis `body` ([`sense_wheels`], through the
+    /// cache) and keeps what they hit.
+    #[allow(clippy::too_many_arguments)]
+    pub fn sense(
+        &mut self,
+        body: RigidBodyHandle,
+        options: &CarOptions,
+        bodies: &RigidBodySet,
+        colliders: &ColliderSet,
+        query: &QueryPipeline,
+        gravity: Vec3,
+    ) -> Sensed {
+        let (sensed, hits) = sense_wheels(
+            self.car.spec(),
+            body,
+            options,
+            bodies,
+            colliders,
+            query,
+            gravity,
+            Some(&mut self.cache),
+        );
+        self.hits = hits;
+        sensed
+    }
+    /// Step 2: the core step.
+    pub fn step(&mut self, input: &DriverInput, sensed: &Sensed, dt: f32) -> &StepOutput {
+        self.cache.set_step(dt);
+        self.last = self.car.step(input, sensed, dt);
+        &self.last
+    }
+    /// Step 3, apply: the last output onto the chassis `body` and the ground ([`apply_output`]).
+    pub fn apply(
+        &mut self,
+        body: RigidBodyHandle,
+        bodies: &mut RigidBodySet,
+        colliders: &ColliderSet,
+        dt: f32,
+    ) {
+        apply_output(
+            &self.last,
+            body,
+            &self.hits,
+            bodies,
+            colliders,
+            dt,
+            &mut self.ground_forces,
+        );
+    }
+    /// Takes back the forces the last step left on dynamic ground (a car going away).
+    pub fn release_ground_forces(&mut self, bodies: &mut RigidBodySet) {
+        self.ground_forces.release(bodies);
+    }
+}
+
+/// A gripline car whose chassis is a Rapier rigid body.
+#[derive(Debug, Clone)]
+pub struct RapierCar {
+    rt: CarRuntime,
+    body: RigidBodyHandle,
+    collider: ColliderHandle,
+    options: CarOptions,
+    input: DriverInput,
     /// The last update found the car dormant and skipped it (see [`RapierCar::is_dormant`]).
     dormant: bool,
     /// The world's colliders changed since the car last sensed: a resting car senses once
@@ -326,15 +428,11 @@ impl RapierCar {
             .build();
         let collider = colliders.insert_with_parent(collider, body, bodies);
         Self {
-            car: Car::new(spec),
+            rt: CarRuntime::new(spec),
             body,
             collider,
             options,
-            hits: WheelHits::default(),
             input: DriverInput::default(),
-            last: StepOutput::default(),
-            cache: QueryCache::default(),
-            ground_forces: GroundForces::default(),
             dormant: false,
             recheck: false,
             rested_before: false,
@@ -351,11 +449,11 @@ impl RapierCar {
     }
     /// The core car (spec and state).
     pub fn car(&self) -> &Car {
-        &self.car
+        self.rt.car()
     }
     /// The core car, mutably (e.g. to change the spec live).
     pub fn car_mut(&mut self) -> &mut Car {
-        &mut self.car
+        self.rt.car_mut()
     }
     /// The build options.
     pub fn options(&self) -> &CarOptions {
@@ -364,12 +462,12 @@ impl RapierCar {
     /// Changes the wheel cast shape.
     pub fn set_wheel_cast(&mut self, cast: WheelCast) {
         self.options.wheel_cast = cast;
-        self.cache.clear();
+        self.rt.clear_cache();
     }
     /// Changes [`CarOptions::query_reuse_steps`].
     pub fn set_query_reuse_steps(&mut self, steps: u32) {
         self.options.query_reuse_steps = steps;
-        self.cache.clear();
+        self.rt.clear_cache();
     }
     /// Sets the driver input used by [`update`](Self::update).
     pub fn set_input(&mut self, input: DriverInput) {
@@ -381,11 +479,11 @@ impl RapierCar {
     }
     /// The last step's output.
     pub fn output(&self) -> &StepOutput {
-        &self.last
+        self.rt.output()
     }
     /// The last step's telemetry.
     pub fn telemetry(&self) -> &gripline::Telemetry {
-        &self.last.telemetry
+        &self.rt.output().telemetry
     }
 
     /// The chassis pose and velocities as the core sees them.
@@ -394,7 +492,7 @@ impl RapierCar {
     }
     /// What each wheel hit at the last sense.
     pub fn hits(&self) -> &WheelHits {
-        &self.hits
+        self.rt.hits()
     }
 
     /// Whether the car can skip this update altogether: the core is at rest and stays so with
@@ -405,13 +503,13 @@ impl RapierCar {
     /// wakes. Changing gravity or moving a fixed collider under a dormant car needs the car's
     /// body woken (`RigidBody::wake_up`).
     pub fn is_dormant(&self, bodies: &RigidBodySet, colliders: &ColliderSet) -> bool {
-        if !self.options.rest || self.recheck || !self.car.stays_at_rest(&self.input) {
+        if !self.options.rest || self.recheck || !self.rt.car.stays_at_rest(&self.input) {
             return false;
         }
         if !bodies.get(self.body).is_some_and(|rb| rb.is_sleeping()) {
             return false;
         }
-        self.hits.wheels.iter().all(|h| {
+        self.rt.hits.wheels.iter().all(|h| {
             h.as_ref().is_some_and(|h| {
                 colliders.get(h.collider).is_some_and(|co| {
                     co.parent().is_none_or(|p| {
@@ -436,34 +534,34 @@ impl RapierCar {
         self.dormant = self.is_dormant(bodies, colliders);
         if !self.dormant
             && self.options.rest
-            && self.car.is_at_rest()
+            && self.rt.car.is_at_rest()
             && bodies.get(self.body).is_some_and(|rb| !rb.is_sleeping())
         {
-            self.car.wake();
+            self.rt.car.wake();
         }
-        self.rested_before = self.car.is_at_rest();
+        self.rested_before = self.rt.car.is_at_rest();
         self.dormant
     }
 
     /// Marks a resting car to sense once more at its next update, with its kept colliders
     /// dropped: the world's colliders changed (see [`World::refresh_queries`](crate::World::refresh_queries)).
     pub fn recheck(&mut self) {
-        if self.options.rest && self.car.is_at_rest() {
+        if self.options.rest && self.rt.car.is_at_rest() {
             self.recheck = true;
-            self.cache.clear();
+            self.rt.clear_cache();
         }
     }
 
     /// After an update's step: whether its forces need applying. A car that was at rest and
     /// stayed so returns the same output, whose forces are already on its body.
     pub fn needs_apply(&self) -> bool {
-        !(self.options.rest && self.rested_before && self.car.is_at_rest())
+        !(self.options.rest && self.rested_before && self.rt.car.is_at_rest())
     }
 
     /// After an update that left the core at rest: puts the body to sleep, so Rapier stops
     /// integrating it and the next updates can skip the car until something wakes it.
     pub fn sleep_if_at_rest(&self, bodies: &mut RigidBodySet) {
-        if self.options.rest && self.car.is_at_rest() {
+        if self.options.rest && self.rt.car.is_at_rest() {
             if let Some(rb) = bodies.get_mut(self.body) {
                 if !rb.is_sleeping() {
                     rb.sleep();
@@ -480,40 +578,20 @@ impl RapierCar {
         query: &QueryPipeline,
         gravity: Vec3,
     ) -> Sensed {
-        let (sensed, hits) = sense_wheels(
-            self.car.spec(),
-            self.body,
-            &self.options,
-            bodies,
-            colliders,
-            query,
-            gravity,
-            Some(&mut self.cache),
-        );
-        self.hits = hits;
         self.recheck = false;
-        sensed
+        self.rt
+            .sense(self.body, &self.options, bodies, colliders, query, gravity)
     }
 
     /// Step 2: the core step with the stored driver input.
     pub fn step(&mut self, sensed: &Sensed, dt: f32) -> &StepOutput {
         let input = self.input;
-        self.cache.set_step(dt);
-        self.last = self.car.step(&input, sensed, dt);
-        &self.last
+        self.rt.step(&input, sensed, dt)
     }
 
     /// Step 3, apply: see [`apply_output`].
     pub fn apply(&mut self, bodies: &mut RigidBodySet, colliders: &ColliderSet, dt: f32) {
-        apply_output(
-            &self.last,
-            self.body,
-            &self.hits,
-            bodies,
-            colliders,
-            dt,
-            &mut self.ground_forces,
-        );
+        self.rt.apply(self.body, bodies, colliders, dt);
     }
 
     /// Sense, step and apply in one call, before the world's own step.
@@ -526,10 +604,10 @@ impl RapierCar {
         dt: f32,
     ) -> &StepOutput {
         if !(dt > 0.0 && dt.is_finite()) {
-            return &self.last;
+            return self.rt.output();
         }
         if self.begin_update(bodies, colliders) {
-            return &self.last;
+            return self.rt.output();
         }
         let sensed = self.sense(bodies, colliders, query, gravity);
         self.step(&sensed, dt);
@@ -537,19 +615,18 @@ impl RapierCar {
             self.apply(bodies, colliders, dt);
             self.sleep_if_at_rest(bodies);
         }
-        &self.last
+        self.rt.output()
     }
 
     /// Puts the car back on its wheels at rest at a ground point, heading `yaw`.
     pub fn reset(&mut self, bodies: &mut RigidBodySet, ground_point: Vec3, yaw: f32) {
         if let Some(rb) = bodies.get_mut(self.body) {
-            let pos = ground_point + Vec3::Y * self.car.spec().cg_height();
+            let pos = ground_point + Vec3::Y * self.rt.car.spec().cg_height();
             rb.set_position(Pose::from_parts(pos, Quat::from_rotation_y(yaw)), true);
             rb.set_linvel(Vec3::ZERO, true);
             rb.set_angvel(Vec3::ZERO, true);
         }
-        self.car.reset();
-        self.cache.clear();
+        self.rt.reset();
     }
 }
 
