@@ -1082,8 +1082,9 @@ fn handbrake_turn(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -
             ..Default::default()
         });
         let h = heading(&r);
-        yaw +=
-            gripline::fastmath::wrap_angle(h - prev + std::f32::consts::PI) - std::f32::consts::PI;
+        // The heading change wrapped into [−π, π).
+        yaw += (h - prev + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU)
+            - std::f32::consts::PI;
         prev = h;
         let v = r.body().linvel();
         let planar = Vec3::new(v.x, 0.0, v.z);

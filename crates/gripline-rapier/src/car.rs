@@ -1,4 +1,8 @@
 //! One car in a Rapier world.
+//!
+//! Owns one car's Rapier side: the chassis body and collider, the wheel casts (`sense_wheels`,
+//! `QueryCache`), the forces applied (`apply_output`, `GroundForces`) and the runtime both hosts
+//! keep (`CarRuntime`). Must not compute a vehicle force: every force comes from the core's step.
 
 use std::collections::HashMap;
 

@@ -1,4 +1,7 @@
 //! A self-contained Rapier world with cars: for tests, the CLI and headless tools.
+//!
+//! Owns a Rapier world with its cars, updated in order (or in parallel) before the world's step.
+//! Must not change a car's physics: each car's update is `RapierCar`'s.
 
 use glam::Vec3;
 use gripline::{DriverInput, ValidCarSpec};

@@ -74,15 +74,6 @@ fn per_wheel(c: &mut Criterion) {
     c.bench_function("tyre/grip_at_load (load sensitivity)", |b| {
         b.iter(|| spec.grip_at_load(Corner::FrontLeft, black_box(4650.0)))
     });
-    c.bench_function("fastmath/atan", |b| {
-        b.iter(|| gripline::fastmath::atan(black_box(0.37)))
-    });
-    c.bench_function("libm/atan (for comparison)", |b| {
-        b.iter(|| black_box(0.37f32).atan())
-    });
-    c.bench_function("fastmath/sin_cos", |b| {
-        b.iter(|| gripline::fastmath::sin_cos(black_box(0.21)))
-    });
 }
 
 criterion_group!(benches, step, per_wheel);

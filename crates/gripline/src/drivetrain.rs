@@ -8,6 +8,10 @@
 //! against the slip and the engine speeds up or slows down on its own. The wheels' side of this
 //! is in the step; this module decides the gear, the clutch's state and capacity and the
 //! engine's torque, and advances the engine's speed.
+//!
+//! Owns `DrivetrainState` (engine speed, gear, shift, clutch, limiter, traction control's cut,
+//! differential locks) and what the drivetrain asks of the wheels each substep (`DrivePlan`). Must
+//! not touch the wheels' spins or the body: the step's solve applies the plan.
 
 use crate::engine::torque_at;
 use crate::fastmath::exp;

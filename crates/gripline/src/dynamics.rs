@@ -1,5 +1,8 @@
-//! Rigid-body relations of the paper: box inertia, net force and yaw torque, Newton's second law
-//! and the velocity update (§2.5, §3.3).
+//! The paper's box inertia (eq. 3.1.7, §3.3). Its net force, yaw torque and velocity update
+//! (§2.5, §3.3) are the step's solve; their by-hand forms are test oracles (`tests/oracle`).
+//!
+//! Owns the one rigid-body formula the car file's derivation uses (box inertia). Must not hold step
+//! code: the step's motion is `step.rs`'s solve.
 
 use glam::Vec3;
 

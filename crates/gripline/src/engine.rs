@@ -1,5 +1,8 @@
 //! Engine speed, torque curve and wheel torque (paper §4.1–4.2). Engine speeds are rad/s;
 //! [`rpm`] and [`from_rpm`] convert at the edges.
+//!
+//! Owns the torque curve's lookup and the speed–gear relations. Must not keep state (the engine's
+//! speed is `DrivetrainState`'s).
 
 use crate::model::RAD_S_PER_RPM;
 

@@ -1,4 +1,6 @@
 //! Errors of the car file: each names the field path, the value and the reason.
+//!
+//! Owns `SpecError` and `LoadError`. Must not validate: `valid.rs` decides what is wrong.
 
 use std::fmt;
 

@@ -18,6 +18,9 @@
 //! | [`CarEvent::Assist`] | ABS, traction or stability control acts | it has not acted for [`ASSIST_OFF_S`] (`active: false`) |
 //!
 //! [`StepOutput`]: crate::StepOutput
+//!
+//! Owns the event list and the hysteresis between steps (`EventState`). Must not change the
+//! physics: it reads what the step measured.
 
 use crate::drivetrain::Gear;
 use crate::frame::Corner;

@@ -6,16 +6,14 @@
 //! give the same bits wherever IEEE-754 `f32` arithmetic does, with no fused multiply–add),
 //! inline, and are accurate far beyond what a tyre model can tell apart: `atan` to 1.2·10⁻⁵
 //! rad, `sin_cos` to 10⁻⁶ on the steering range.
+//!
+//! Owns the step's polynomial functions (crate-private). Must not be used where a car file is
+//! derived (that is `libm`'s, once per car).
 
 /// Arc tangent (rad), absolute error below 1.2·10⁻⁵ (Abramowitz & Stegun 4.4.47 on [−1, 1],
 /// and atan x = ±π/2 − atan(1/x) outside). NaN in, NaN out.
-///
-/// ```
-/// let x = 0.37f32;
-/// assert!((gripline::fastmath::atan(x) - x.atan()).abs() < 1.2e-5);
-/// ```
 #[inline]
-pub fn atan(x: f32) -> f32 {
+pub(crate) fn atan(x: f32) -> f32 {
     let ax = x.abs();
     let (t, outer) = if ax > 1.0 {
         (1.0 / ax, true)
@@ -42,13 +40,8 @@ pub fn atan(x: f32) -> f32 {
 
 /// (sin x, cos x) for |x| ≤ π/2 (absolute error below 10⁻⁶; Taylor series to x¹¹ and x¹²); the
 /// argument is clamped to ±π/2 (road-wheel angles never come near it). NaN in, NaN out.
-///
-/// ```
-/// let (s, c) = gripline::fastmath::sin_cos(0.61);
-/// assert!((s - 0.61f32.sin()).abs() < 1e-6 && (c - 0.61f32.cos()).abs() < 1e-6);
-/// ```
 #[inline]
-pub fn sin_cos(x: f32) -> (f32, f32) {
+pub(crate) fn sin_cos(x: f32) -> (f32, f32) {
     let x = x.clamp(-std::f32::consts::FRAC_PI_2, std::f32::consts::FRAC_PI_2);
     let x2 = x * x;
     // Horner form of the Taylor series: 1/3!, 1/5!, … and 1/2!, 1/4!, … with alternating signs.
@@ -83,12 +76,8 @@ fn exp_bounded(y: f32) -> f32 {
 }
 
 /// e^y (relative error below 2·10⁻⁷ for |y| ≤ 80; clamped outside).
-///
-/// ```
-/// assert!((gripline::fastmath::exp(-0.3) / (-0.3f32).exp() - 1.0).abs() < 3e-7);
-/// ```
 #[inline]
-pub fn exp(y: f32) -> f32 {
+pub(crate) fn exp(y: f32) -> f32 {
     if y.is_nan() {
         return f32::NAN;
     }
@@ -98,12 +87,8 @@ pub fn exp(y: f32) -> f32 {
 /// ln x for a positive finite x (absolute error below 10⁻⁶): the exponent from the float's
 /// bits and ln of the mantissa in [√½, √2) by the atanh series 2·(t + t³/3 + t⁵/5 + t⁷/7),
 /// t = (m − 1)/(m + 1). NaN for x ≤ 0 or a non-finite x.
-///
-/// ```
-/// assert!((gripline::fastmath::ln(1.7) - 1.7f32.ln()).abs() < 1e-6);
-/// ```
 #[inline]
-pub fn ln(x: f32) -> f32 {
+pub(crate) fn ln(x: f32) -> f32 {
     if !(x > 0.0 && x.is_finite()) {
         return f32::NAN;
     }
@@ -127,12 +112,8 @@ pub fn ln(x: f32) -> f32 {
 }
 
 /// x^y for a positive x, as e^(y·ln x) (relative error below 10⁻⁵ for |y·ln x| ≤ 10).
-///
-/// ```
-/// assert!((gripline::fastmath::powf(1.7, -0.2) / 1.7f32.powf(-0.2) - 1.0).abs() < 1e-5);
-/// ```
 #[inline]
-pub fn powf(x: f32, y: f32) -> f32 {
+pub(crate) fn powf(x: f32, y: f32) -> f32 {
     exp(y * ln(x))
 }
 
@@ -150,7 +131,7 @@ pub(crate) fn sin_to_pi(x: f32) -> f32 {
 
 /// `x` wrapped into [0, 2π) (for a wheel's visual rotation angle); 0 for a non-finite `x`.
 #[inline]
-pub fn wrap_angle(x: f32) -> f32 {
+pub(crate) fn wrap_angle(x: f32) -> f32 {
     const TAU: f32 = std::f32::consts::TAU;
     if !x.is_finite() {
         return 0.0;
@@ -172,6 +153,33 @@ pub fn wrap_angle(x: f32) -> f32 {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn atan_is_within_1_2e_5_of_libm() {
+        let x = 0.37f32;
+        assert!((super::atan(x) - x.atan()).abs() < 1.2e-5);
+    }
+
+    #[test]
+    fn sin_cos_is_within_1e_6_of_libm() {
+        let (s, c) = super::sin_cos(0.61);
+        assert!((s - 0.61f32.sin()).abs() < 1e-6 && (c - 0.61f32.cos()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn exp_is_within_3e_7_of_libm() {
+        assert!((super::exp(-0.3) / (-0.3f32).exp() - 1.0).abs() < 3e-7);
+    }
+
+    #[test]
+    fn ln_matches_libm() {
+        assert!((super::ln(1.7) - 1.7f32.ln()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn powf_matches_libm() {
+        assert!((super::powf(1.7, -0.2) / 1.7f32.powf(-0.2) - 1.0).abs() < 1e-5);
+    }
+
     use super::*;
 
     #[test]

@@ -14,6 +14,8 @@
 //! the centre of gravity. Every angle is positive counter-clockwise about its axis seen from the
 //! axis' tip, so a positive steer angle (and a positive steer input) turns left, and a positive
 //! yaw rate turns left.
+//!
+//! Owns the axes, corners and axles. Must not depend on any other module.
 
 use glam::Vec3;
 

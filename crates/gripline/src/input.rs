@@ -1,4 +1,6 @@
 //! Driver input: pedals and steering, independent of the time step.
+//!
+//! Owns `DriverInput` and its sanitising. Must not read the car: the step interprets the input.
 
 /// Gear selector position.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]

@@ -27,10 +27,74 @@
 //!
 //! 1. **Sense** (the host): chassis pose and velocities in world space and one optional
 //!    [`WheelContact`] per wheel, in a [`Sensed`].
-//! 2. **Step** ([`step()`], pure, no allocation): spec + state + [`DriverInput`] + contacts + dt →
-//!    [`StepOutput`]: forces at points, the new linear and angular velocity, [`Telemetry`].
-//! 3. **Apply** (the host): the forces (or impulses) onto the rigid body, reactions onto
+//! 2. **Step** ([`Car::step`], or the free [`step()`] over a [`CarState`]; pure, no
+//!    allocation): spec + state + [`DriverInput`] + contacts + dt → [`StepOutput`]: forces at
+//!    points, the new linear and angular velocity, [`Telemetry`], events.
+//! 3. **Apply** (the host): the forces (or the velocities) onto the rigid body, reactions onto
 //!    dynamic ground.
+//!
+//! The three stages by hand, with a plain integrator for the host's rigid body and flat
+//! ground at y = 0 (`gripline-rapier` does the same with Rapier's bodies and ray casts, the
+//! [`sandbox`] with any analytic ground):
+//!
+//! ```
+//! use glam::{Quat, Vec3};
+//! use gripline::{Car, CarSpec, ChassisState, Corner, DriverInput, Sensed, WheelContact};
+//!
+//! let mut car = Car::new(CarSpec::default().validate()?);
+//! let spec = car.spec().clone();
+//! let mut chassis = ChassisState {
+//!     position_world: Vec3::new(0.0, spec.cg_height(), 0.0),
+//!     ..Default::default()
+//! };
+//! let input = DriverInput { throttle: 0.5, ..Default::default() };
+//! let dt = 1.0 / 60.0;
+//! for _ in 0..(4 * 60) {
+//!     // 1. Sense: a ray from each wheel's hard point along the body's down axis, onto y = 0.
+//!     let down = chassis.rotation * Vec3::NEG_Y;
+//!     let mut contacts = [None; 4];
+//!     for c in Corner::ALL {
+//!         let origin = chassis.position_world + chassis.rotation * spec.hardpoint(c);
+//!         let distance = origin.y / -down.y;
+//!         if (0.0..=spec.ray_length(c)).contains(&distance) {
+//!             let point = origin + down * distance;
+//!             contacts[c.index()] = Some(WheelContact::new(point, Vec3::Y, distance));
+//!         }
+//!     }
+//!     let sensed = Sensed { chassis, contacts, gravity_world: Vec3::new(0.0, -9.81, 0.0) };
+//!     // 2. Step.
+//!     let out = car.step(&input, &sensed, dt);
+//!     // 3. Apply: this host moves the body by the velocities the step hands off (a physics
+//!     //    engine applies `out.forces` instead and lets its own solver integrate).
+//!     chassis.linear_velocity_world = out.linear_velocity_world;
+//!     chassis.angular_velocity_world = out.angular_velocity_world;
+//!     chassis.position_world += chassis.linear_velocity_world * dt;
+//!     let turn = Quat::from_scaled_axis(chassis.angular_velocity_world * dt);
+//!     chassis.rotation = (turn * chassis.rotation).normalize();
+//! }
+//! // Four seconds at half throttle: moving off forward (−Z), in gear, on its wheels.
+//! let t = car.state();
+//! assert!(-chassis.linear_velocity_world.z > 8.0);
+//! assert!(t.drivetrain().gear.number() >= 1);
+//! assert!((chassis.position_world.y - spec.cg_height()).abs() < 0.1);
+//! # Ok::<(), gripline::SpecError>(())
+//! ```
+//!
+//! State is read through getters ([`Car::state`], [`CarState::wheel`],
+//! [`CarState::drivetrain`], [`StepOutput::telemetry`]) and changed by the step and a few
+//! documented operations: [`Car::reset`], [`Car::roll_wheels`], [`Car::set_spec`],
+//! [`Car::wake`], [`CarState::set_wheel_spin`]; the gear is the driver's
+//! ([`DriverInput::selector`]).
+//!
+//! ## The crate's parts
+//!
+//! - Car files and specs: [`CarSpec`] (with [`Layout`], [`TyreCurve`], [`DifferentialKind`]),
+//!   [`load_car_file`], [`CarSpec::validate`] → [`ValidCarSpec`], or a [`SpecError`] naming
+//!   the field.
+//! - The step: [`Car`], [`step()`], [`Sensed`], [`StepOutput`], [`Telemetry`], [`CarEvent`].
+//! - The paper's formulas the step runs, by section: [`forces`], [`dynamics`], [`weight`],
+//!   [`suspension`], [`engine`], [`drivetrain`] (see `docs/paper.md`).
+//! - Without a physics engine: [`sandbox`]. Sound from the telemetry: [`sound`].
 //!
 //! ## Frame
 //!
@@ -68,7 +132,7 @@ pub mod dynamics;
 pub mod engine;
 mod error;
 pub mod events;
-pub mod fastmath;
+mod fastmath;
 pub mod forces;
 pub mod frame;
 mod input;
@@ -79,19 +143,20 @@ pub mod sound;
 pub mod spec;
 pub mod step;
 pub mod suspension;
-pub mod tyre;
+mod tyre;
 mod valid;
 pub mod weight;
 
 pub use drivetrain::{DrivetrainState, Gear};
 pub use error::{LoadError, SpecError};
+pub use events::CarEvent;
 pub use frame::{Axle, Corner};
 pub use input::{Assists, DriverInput, Selector};
 pub use load::{load_car_file, load_car_str};
 pub use model::{ValidCarSpec, CAST_MARGIN_M, MAX_CAR_FILE_BYTES, RAD_S_PER_RPM, STANDARD_GRAVITY};
-pub use spec::CarSpec;
+pub use spec::{CarSpec, DifferentialKind, Layout, TyreCurve};
 pub use step::{
-    step, Anchor, Car, CarState, ChassisState, Faults, ForceAtPoint, Forces, GroundBody, Rest,
-    Sensed, StepOutput, Telemetry, WheelContact, WheelState, WheelTelemetry, PUSH_ACCELERATION,
+    step, Car, CarState, ChassisState, Faults, ForceAtPoint, Forces, GroundBody, Sensed,
+    StepOutput, Telemetry, WheelContact, WheelState, WheelTelemetry, PUSH_ACCELERATION,
     REST_AFTER_S,
 };

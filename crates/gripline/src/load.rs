@@ -1,4 +1,7 @@
 //! Reading car files.
+//!
+//! Owns reading TOML into a `CarSpec` with the field path of a parse error. Must not check values:
+//! `valid.rs` does.
 
 use std::path::Path;
 

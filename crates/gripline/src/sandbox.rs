@@ -1,6 +1,9 @@
 //! Run a car without any physics engine: analytic ground (flat or inclined plane) and a
 //! rigid-body integration of the step's hand-off velocities. Used by gripline's own tests, and
 //! handy for tuning scripts. It models no chassis collisions: only the wheels touch the ground.
+//!
+//! Owns analytic grounds (`Plane`) and the plain integrator. Must not be needed by the step: a host
+//! such as `gripline-rapier` replaces it.
 
 use glam::{Quat, Vec3};
 
@@ -262,7 +265,7 @@ impl<G: Ground> Sandbox<G> {
 /// throughout), then [`Sandbox::state_hash`] of the end state. The same number on two platforms
 /// or builds means the same physics, bit for bit: gripline's tests pin it for the Mustang on
 /// x86_64 Linux, and the web demo's browser test checks that a browser gives the native number.
-/// The script's own sine is plain arithmetic ([`crate::fastmath`]), so the input does not depend
+/// The script's own sine is plain arithmetic (the crate's own polynomial `fastmath`), so the input does not depend
 /// on the platform's maths library.
 pub fn reference_drive(spec: ValidCarSpec) -> u64 {
     let mut sim = Sandbox::new(spec, Plane::default());

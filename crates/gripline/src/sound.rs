@@ -12,6 +12,8 @@
 //!
 //! Every sound ramps its level and pitch over a few milliseconds, so a new state each physics
 //! step (60 Hz) makes no clicks.
+//!
+//! Owns the synthesisers. Must not feed back into the physics.
 
 use std::f32::consts::TAU;
 

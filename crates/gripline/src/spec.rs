@@ -7,6 +7,9 @@
 //! road car: the generic 1400 kg sedan of `docs/reference/parameters.md`.
 //!
 //! The format is documented field by field in `docs/car-file.md`.
+//!
+//! Owns the car file's shape and defaults. Must not derive values or check ranges: `valid.rs` does,
+//! once.
 
 use serde::{Deserialize, Serialize};
 

@@ -41,6 +41,9 @@
 //! Gravity is the host's. The result is both the forces at points (for a host that applies
 //! forces or impulses) and the final linear and angular velocity (the paper's hand-off, §1.2
 //! and §3.3).
+//!
+//! Owns the step and the car's runtime state (`CarState`, `Car`). Must not read a car file or
+//! allocate; everything derived from the spec comes from `ValidCarSpec`.
 
 // Per-wheel loops index several parallel `[_; 4]` arrays (rows, spins, frames, mobility) by the
 // wheel's index; iterators over one of them would hide the others.
@@ -155,7 +158,8 @@ pub struct ForceAtPoint {
     pub point_world: Vec3,
 }
 
-/// Runtime state of one wheel.
+/// Runtime state of one wheel: read it through [`CarState::wheel`]; the step alone changes it
+/// (and [`CarState::set_wheel_spin`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WheelState {
     /// Spin rate ω (rad/s, positive rolling forward): integrated, not derived from the ground.
@@ -164,9 +168,9 @@ pub struct WheelState {
     pub rotation: f32,
     /// The tyre solver's last longitudinal force (N, along the wheel's heading): where the
     /// next substep's solve starts (warm start).
-    pub solver_long_n: f32,
+    pub(crate) solver_long_n: f32,
     /// The tyre solver's last lateral force (N): where the next substep's solve starts.
-    pub solver_lat_n: f32,
+    pub(crate) solver_lat_n: f32,
     /// Suspension compression from the static ride position (m, positive in bump): where the
     /// wheel is, integrated (the wheel has its own mass and moves between tyre and spring).
     pub compression: f32,
@@ -174,21 +178,21 @@ pub struct WheelState {
     pub compression_rate: f32,
     /// Last substep's spring-and-damper force (N): where the next substep's vertical solve
     /// starts.
-    pub spring_force: f32,
+    pub(crate) spring_force: f32,
     /// Last substep's tyre force along the suspension (N), the same for the tyre.
-    pub tyre_force: f32,
+    pub(crate) tyre_force: f32,
     /// Last substep's anti-roll bar force (N), kept on its axle's left wheel.
-    pub bar_force: f32,
+    pub(crate) bar_force: f32,
     /// Ground normal under the wheel at the last step (world; zero in the air): a ground
     /// whose normal holds from step to step is extrapolated along its plane within a step.
-    pub ground_normal: Vec3,
+    pub(crate) ground_normal: Vec3,
 }
 
 /// Where a standing car holds on to the ground: its pose when every grounded tyre came to rest.
 /// The tyres pull the car back toward it, so a parked car cannot creep whatever the host's
 /// integrator does. One rigid anchor (not one per tyre) so the tyres never fight each other.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Anchor {
+pub(crate) struct Anchor {
     /// Where the centre of gravity is held (m): where it stood when anchored, carried since
     /// with the ground's motion.
     pub position_world: Vec3,
@@ -198,33 +202,71 @@ pub struct Anchor {
     pub ground: Option<u64>,
 }
 
-/// The car's runtime state. Holds no spec values.
+/// The car's runtime state. Holds no spec values. Start from `CarState::default()` (a car at
+/// idle in neutral, wheels still) or a [`Car`]'s; read it through the getters; the step
+/// changes it, and so do the few operations below (and [`Car::reset`], [`Car::roll_wheels`],
+/// [`Car::wake`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CarState {
     /// Engine and gearbox.
-    pub drivetrain: DrivetrainState,
+    pub(crate) drivetrain: DrivetrainState,
     /// Wheels in [`Corner`] order.
-    pub wheels: [WheelState; 4],
+    pub(crate) wheels: [WheelState; 4],
     /// The static-friction anchor, while the car stands still.
-    pub anchor: Option<Anchor>,
+    pub(crate) anchor: Option<Anchor>,
     /// The chassis velocities (linear, angular) the last step handed off. When the host's
     /// next sensed velocities differ from them by more than [`PUSH_ACCELERATION`]·dt,
     /// something outside the car pushed it (a collision, the host's own force): the car lets
     /// go of its anchor and re-parks where the push leaves it.
-    pub handed_off: Option<(Vec3, Vec3)>,
+    pub(crate) handed_off: Option<(Vec3, Vec3)>,
     /// What the event stream remembers between steps (its hysteresis).
-    pub events: EventState,
-    /// How long (s) the car has stood still with nothing changing: see [`Rest`].
-    pub quiet_s: f32,
+    pub(crate) events: EventState,
+    /// How long (s) the car has stood still with nothing changing: see `Rest`.
+    pub(crate) quiet_s: f32,
     /// The rest state, once the car has stood still for [`REST_AFTER_S`]: the step then only
     /// checks that nothing changed and returns the stored output. See [`Car::is_at_rest`].
-    pub rest: Option<Rest>,
+    pub(crate) rest: Option<Rest>,
+}
+
+impl CarState {
+    /// Engine and gearbox.
+    pub fn drivetrain(&self) -> &DrivetrainState {
+        &self.drivetrain
+    }
+    /// The four wheels in [`Corner`] order.
+    pub fn wheels(&self) -> &[WheelState; 4] {
+        &self.wheels
+    }
+    /// One wheel.
+    pub fn wheel(&self, corner: Corner) -> &WheelState {
+        &self.wheels[corner.index()]
+    }
+    /// Whether a standing car holds on to the ground (its static-friction anchor is set).
+    pub fn is_anchored(&self) -> bool {
+        self.anchor.is_some()
+    }
+    /// Whether the car is at rest (see [`Car::is_at_rest`]).
+    pub fn is_at_rest(&self) -> bool {
+        self.rest.is_some()
+    }
+    /// Sets one wheel's spin (rad/s, positive rolling forward), e.g. for a car placed already
+    /// rolling ([`Car::roll_wheels`] sets all four from a forward speed). A non-finite spin is
+    /// taken as 0; a car at rest wakes.
+    pub fn set_wheel_spin(&mut self, corner: Corner, spin_rad_s: f32) {
+        self.wheels[corner.index()].spin = if spin_rad_s.is_finite() {
+            spin_rad_s
+        } else {
+            0.0
+        };
+        self.rest = None;
+        self.quiet_s = 0.0;
+    }
 }
 
 /// What a car at rest keeps: the output it returns while nothing changes, and what "nothing"
 /// is (the driver's input, the ground under each wheel, where the body stands, gravity).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Rest {
+pub(crate) struct Rest {
     /// The output of the step that entered the rest, with zero velocities handed off.
     pub output: StepOutput,
     /// The (sanitised) input it rests with.

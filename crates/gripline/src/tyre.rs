@@ -1,6 +1,9 @@
 //! Slip angles, slip ratios and the tyre's force curves (paper §3.1–3.2, and the combined-slip
 //! tyre the paper leaves out: longitudinal force from slip ratio, combined with the lateral
 //! force from slip angle inside one friction ellipse).
+//!
+//! Owns the force curves and the combined-slip force (crate-private). Must not keep state or know
+//! the solver: `step::tyre_setup` linearises these curves.
 
 use crate::fastmath::atan;
 

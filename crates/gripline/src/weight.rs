@@ -1,4 +1,7 @@
 //! Static wheel loads and weight transfer (paper §4.4).
+//!
+//! Owns the static loads and the transfer formulas (eqs. 4.1.7–4.1.9). Must not apply them:
+//! `step::transfer_stage` does.
 
 /// Static load of one front and one rear wheel (N), paper eq. 4.1.7:
 /// W_f = c/(b+c)·W/2, W_r = b/(b+c)·W/2.

@@ -706,7 +706,7 @@ fn the_yaw_torque_of_the_tyre_forces_is_eq_3_1_5() {
         let v = chassis.linear_velocity_world + chassis.angular_velocity_world.cross(r);
         let d = first.telemetry.wheels[c.index()].steer_rad;
         let heading = Vec3::new(-d.sin(), 0.0, -d.cos());
-        state.wheels[c.index()].spin = v.dot(heading) / spec.wheel_radius(c);
+        state.set_wheel_spin(c, v.dot(heading) / spec.wheel_radius(c));
     }
     let out = gripline::step(&spec, &mut state, &input, &sensed, 1.0 / 120.0);
     let cog = chassis.position_world;

@@ -164,17 +164,16 @@ fn spec() -> impl Strategy<Value = gripline::ValidCarSpec> {
 }
 
 fn finite_state(s: &CarState) -> bool {
-    s.drivetrain.engine_speed.is_finite()
-        && s.drivetrain.shift_remaining.is_finite()
-        && s.drivetrain.tcs_factor.is_finite()
-        && s.wheels.iter().all(|w| {
+    let d = s.drivetrain();
+    d.engine_speed.is_finite()
+        && d.shift_remaining.is_finite()
+        && d.tcs_factor.is_finite()
+        && s.wheels().iter().all(|w| {
             w.spin.is_finite()
                 && w.rotation.is_finite()
-                && w.solver_long_n.is_finite()
-                && w.solver_lat_n.is_finite()
+                && w.compression.is_finite()
+                && w.compression_rate.is_finite()
         })
-        && s.anchor
-            .is_none_or(|a| a.position_world.is_finite() && a.rotation.is_finite())
 }
 
 proptest! {

@@ -6,7 +6,11 @@
 #![allow(dead_code, clippy::too_many_arguments)]
 
 use glam::{Quat, Vec3};
-use gripline::fastmath::atan;
+/// The oracles use the pure-Rust libm, independent of the step's polynomial `atan`.
+fn atan(x: f32) -> f32 {
+    libm::atanf(x)
+}
+
 use gripline::forces::{drag_constant, rolling_resistance_coefficient};
 use gripline::weight::{lateral_transfer, longitudinal_transfer, static_wheel_loads};
 
