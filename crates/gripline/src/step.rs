@@ -59,7 +59,7 @@ use crate::frame::{Axle, Corner, FORWARD, RIGHT, UP};
 use crate::input::DriverInput;
 use crate::model::ValidCarSpec;
 use crate::spec::DifferentialKind;
-use crate::tyre::combined_force;
+use crate::tyre::{combined_force, combined_lateral_force};
 use crate::weight::{lateral_transfer, longitudinal_transfer};
 
 /// What one wheel's ray or shape cast found. World space.
@@ -1366,8 +1366,8 @@ fn tyre_setup(
     // γ = V/(h·K): the force the solve ends on is the curve's at the slip it ends on, to first
     // order, whatever the time step (no C_κ·κ applied explicitly). Below walking pace both rows
     // stiffen into static friction (u → 0, up to the ellipse), so a standing car holds.
-    let force_at = |k: f32, t: f32| {
-        combined_force(
+    let lateral_at = |k: f32, t: f32| {
+        combined_lateral_force(
             &tyre.longitudinal,
             &tyre.lateral,
             k,
@@ -1392,7 +1392,7 @@ fn tyre_setup(
         // Below its clamp the linear curve's slope is its stiffness, whatever κ.
         mu_lat / ap
     } else {
-        ((force_at(kappa, tan_a + da).1 - fy) / da)
+        ((lateral_at(kappa, tan_a + da) - fy) / da)
             .max(LATERAL_SLOPE_FLOOR * mu_lat * tyre.lateral.secant(0.0) / ap)
     } * load;
     let big_v = v_long.abs().max(floor);

@@ -141,3 +141,40 @@ pub(crate) fn combined_force(
     }
     (mag * bx / bm, mag * by / bm)
 }
+
+/// The lateral part of [`combined_force`] alone (the same bits), for the solve's slope: below
+/// the peak it skips the longitudinal curve.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn combined_lateral_force(
+    long: &CurveShape,
+    lat: &CurveShape,
+    kappa: f32,
+    tan_alpha: f32,
+    kappa_peak: f32,
+    tan_alpha_peak: f32,
+    mu_long: f32,
+    mu_lat: f32,
+) -> f32 {
+    let sx = kappa / kappa_peak;
+    let sy = tan_alpha / tan_alpha_peak;
+    let rho = (sx * sx + sy * sy).sqrt();
+    if rho < 1e-9 {
+        return 0.0;
+    }
+    if rho <= 1.0 {
+        let inv_rho = 1.0 / rho;
+        return mu_lat * lat.at(rho) * sy * inv_rho;
+    }
+    combined_force(
+        long,
+        lat,
+        kappa,
+        tan_alpha,
+        kappa_peak,
+        tan_alpha_peak,
+        mu_long,
+        mu_lat,
+    )
+    .1
+}
