@@ -467,8 +467,11 @@ fn a_wheel_off_a_ledge_spins_as_its_differential_lets_it() {
         open.drivetrain.rear_differential.kind = gripline::spec::DifferentialKind::Open;
         let (undriven, grounded, hanging, ground_driven, travel_open) =
             off_a_ledge(open.validate().unwrap(), dt);
+        // It starts still and nothing drives it; its bearing and the air only slow it. (The
+        // grounded wheels roll at most `grounded`: the car hardly moves.)
+        println!("{what}: hanging undriven {undriven:.3} rad/s, grounded at most {grounded:.2}");
         assert!(
-            undriven <= grounded + 1.0,
+            undriven < 0.5,
             "{what}: a hanging undriven wheel spins at {undriven} rad/s"
         );
         assert!(

@@ -59,7 +59,7 @@ use crate::frame::{Axle, Corner, FORWARD, RIGHT, UP};
 use crate::input::DriverInput;
 use crate::model::ValidCarSpec;
 use crate::spec::DifferentialKind;
-use crate::tyre::{combined_force, combined_lateral_force};
+use crate::tyre::{combined_force, combined_lateral_force, normalised_slip};
 use crate::weight::{lateral_transfer, longitudinal_transfer};
 
 /// What one wheel's ray or shape cast found. World space.
@@ -1355,9 +1355,7 @@ fn tyre_setup(
         mu_long,
         mu_lat,
     );
-    let sx = kappa / kp;
-    let sy = tan_a / ap;
-    let rho = (sx * sx + sy * sy).sqrt();
+    let (_, sy, rho) = normalised_slip(kappa, tan_a, kp, ap);
     rows.combined_slip = rho;
     rows.lat_share = sy.abs();
     // Across, linearised about this slip (Newton): F ≈ F0 + K·(s − s0), K the curve's slope

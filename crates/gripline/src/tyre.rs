@@ -94,6 +94,19 @@ impl CurveShape {
     }
 }
 
+/// The slips in peak slips, (κ/κ*, tan α/tan α*), and their combined slip ρ (their length).
+#[inline]
+pub(crate) fn normalised_slip(
+    kappa: f32,
+    tan_alpha: f32,
+    kappa_peak: f32,
+    tan_alpha_peak: f32,
+) -> (f32, f32, f32) {
+    let sx = kappa / kappa_peak;
+    let sy = tan_alpha / tan_alpha_peak;
+    (sx, sy, (sx * sx + sy * sy).sqrt())
+}
+
 /// The tyre force of a combined slip, per unit load (N/N), along and across the wheel.
 ///
 /// `kappa` is the slip ratio (positive driving), `tan_alpha` the tangent of the slip angle
@@ -116,9 +129,7 @@ pub(crate) fn combined_force(
     mu_long: f32,
     mu_lat: f32,
 ) -> (f32, f32) {
-    let sx = kappa / kappa_peak;
-    let sy = tan_alpha / tan_alpha_peak;
-    let rho = (sx * sx + sy * sy).sqrt();
+    let (sx, sy, rho) = normalised_slip(kappa, tan_alpha, kappa_peak, tan_alpha_peak);
     if rho < 1e-9 {
         return (0.0, 0.0);
     }
@@ -156,9 +167,7 @@ pub(crate) fn combined_lateral_force(
     mu_long: f32,
     mu_lat: f32,
 ) -> f32 {
-    let sx = kappa / kappa_peak;
-    let sy = tan_alpha / tan_alpha_peak;
-    let rho = (sx * sx + sy * sy).sqrt();
+    let (_, sy, rho) = normalised_slip(kappa, tan_alpha, kappa_peak, tan_alpha_peak);
     if rho < 1e-9 {
         return 0.0;
     }
