@@ -21,6 +21,14 @@
 //! per-wheel slide speed, slip power and load for sound and effects are in [`CarTelemetry`]
 //! (`examples/events.rs` wires them to sound).
 //!
+//! A parked car costs nothing: once the core is at rest its body is put to sleep, and while
+//! Rapier keeps it asleep (nothing touched it), its input stays and its ground is fixed or
+//! asleep, the car is skipped ([`GriplineCarState::was_dormant`]). A new input, a touch, the
+//! user setting its `Velocity` or `Transform`, or a collider added, removed or moved without a
+//! dynamic body wakes it or makes it sense once more. (A changed `ExternalForce` on a dormant
+//! car reaches Rapier before the car wakes: for that one step the body has the user's force
+//! without gripline's.)
+//!
 //! ```no_run
 //! use bevy::prelude::*;
 //! use bevy_rapier3d::prelude::*;
@@ -121,7 +129,9 @@ impl Plugin for GriplinePlugin {
             .add_systems(
                 self.schedule,
                 (
-                    (build_cars, sense).chain().in_set(GriplineSet::Sense),
+                    (build_cars, recheck_resting_cars, sense)
+                        .chain()
+                        .in_set(GriplineSet::Sense),
                     step.in_set(GriplineSet::Step),
                     apply.in_set(GriplineSet::Apply),
                 ),
@@ -279,6 +289,12 @@ impl GriplineCarState {
     pub fn collider(&self) -> Entity {
         self.collider
     }
+    /// Whether the last update skipped the car as dormant: at rest, its body asleep, on ground
+    /// that is fixed or asleep (see [`CarRuntime::is_dormant`]). Its body keeps the forces of
+    /// its last applied step, and [`CarTelemetry`] the telemetry of its last step.
+    pub fn was_dormant(&self) -> bool {
+        self.rt.was_dormant()
+    }
 }
 
 /// One of a car's events (a gear change, a lock-up, a slide, a landing...; see
@@ -416,7 +432,12 @@ fn build_cars(
 
 /// [`GriplineSet::Sense`]: wheel casts against the Rapier world.
 fn sense(
-    mut cars: Query<(&GriplineCar, &mut GriplineCarState, &RapierRigidBodyHandle)>,
+    mut cars: Query<(
+        &GriplineCar,
+        &mut GriplineCarState,
+        &RapierRigidBodyHandle,
+        &CarInput,
+    )>,
     ctx: WriteRapierContext,
     config: Query<&RapierConfiguration>,
 ) {
@@ -436,8 +457,16 @@ fn sense(
         colliders,
         bevy_rapier3d::rapier::prelude::QueryFilter::default(),
     );
-    for (config, mut car, handle) in &mut cars {
+    for (config, mut car, handle, input) in &mut cars {
         let car = &mut *car;
+        // A parked car nothing has disturbed costs nothing: no casts, no step, no apply.
+        if car
+            .rt
+            .begin_update(handle.0, &config.options, &input.0, bodies, colliders)
+        {
+            car.sensed = None;
+            continue;
+        }
         let mut sensed = car
             .rt
             .sense(handle.0, &config.options, bodies, colliders, &q, gravity);
@@ -479,6 +508,7 @@ fn step(
 /// otherwise erase), reactions onto dynamic ground.
 fn apply(
     mut cars: Query<(
+        &GriplineCar,
         &mut GriplineCarState,
         &RapierRigidBodyHandle,
         Option<&ExternalForce>,
@@ -492,8 +522,13 @@ fn apply(
     let dt = time.delta_secs();
     let colliders = &ctx.colliders.colliders;
     let bodies = &mut ctx.rigidbody_set.bodies;
-    for (mut car, handle, user) in &mut cars {
+    for (config, mut car, handle, user) in &mut cars {
         let car = &mut *car;
+        // A dormant car, or one that was at rest and stayed so, has its forces (the user's
+        // included) on its body already.
+        if car.rt.was_dormant() || !car.rt.needs_apply(&config.options) {
+            continue;
+        }
         car.rt.apply(handle.0, bodies, colliders, dt);
         if let (Some(f), Some(rb)) = (user, bodies.get_mut(handle.0)) {
             if f.force != Vec3::ZERO {
@@ -503,6 +538,33 @@ fn apply(
                 rb.add_torque(f.torque, true);
             }
         }
+        // At rest: Rapier stops integrating the body, and the next updates skip the car until
+        // something wakes it (a touch, a joint, a new input, the user's velocity or transform).
+        car.rt.sleep_if_at_rest(handle.0, &config.options, bodies);
+    }
+}
+
+/// Colliders added, removed or reshaped, or a collider without a dynamic body moved: every
+/// resting car senses once more (a new or moved collider under a wheel wakes it).
+#[allow(clippy::type_complexity)]
+fn recheck_resting_cars(
+    changed: Query<
+        (),
+        Or<(
+            Added<Collider>,
+            Changed<Collider>,
+            (Changed<Transform>, With<Collider>, Without<RigidBody>),
+        )>,
+    >,
+    mut removed: RemovedComponents<Collider>,
+    mut cars: Query<(&GriplineCar, &mut GriplineCarState)>,
+) {
+    let removed_any = removed.read().count() > 0;
+    if changed.is_empty() && !removed_any {
+        return;
+    }
+    for (config, mut car) in &mut cars {
+        car.rt.recheck(&config.options);
     }
 }
 

@@ -475,3 +475,96 @@ fn a_cars_events_arrive_as_messages_with_its_entity() {
         .iter()
         .all(|w| w.load_n > 0.0 && w.slide_speed_m_s.is_finite()));
 }
+
+/// Whether Rapier has the car's chassis body asleep (bevy_rapier writes it back into
+/// [`Sleeping`]).
+fn asleep(app: &App, car: Entity) -> bool {
+    app.world().get::<Sleeping>(car).is_some_and(|s| s.sleeping)
+}
+
+#[test]
+fn a_parked_car_sleeps_costs_no_update_and_wakes_when_driven_or_hit() {
+    //! Issue 16 in the plugin: a car at rest has its body put to sleep and its sense, step and
+    //! apply skipped while nothing disturbs it; a new input wakes it within the frame, and so
+    //! does a ball dropped on its roof (Rapier wakes the body, the next update runs in full).
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut app = app(&workspace());
+    let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
+    until_built(&mut app, car);
+    app.world_mut().get_mut::<CarInput>(car).unwrap().0 = DriverInput {
+        handbrake: 1.0,
+        ..Default::default()
+    };
+    run(&mut app, 180);
+    let dormant = |app: &App| {
+        app.world()
+            .get::<GriplineCarState>(car)
+            .unwrap()
+            .was_dormant()
+    };
+    assert!(
+        app.world()
+            .get::<GriplineCarState>(car)
+            .unwrap()
+            .core()
+            .is_at_rest(),
+        "not at rest after 3 s"
+    );
+    assert!(asleep(&app, car), "the body is not asleep");
+    let (before, telemetry) = car_state(&mut app, car);
+    for _ in 0..300 {
+        app.update();
+        assert!(dormant(&app), "a parked car was updated");
+    }
+    let (after, telemetry_after) = car_state(&mut app, car);
+    assert_eq!(after.translation, before.translation, "a dormant car moved");
+    assert_eq!(telemetry_after.0, telemetry.0);
+    assert_eq!(telemetry.0.grounded_wheels, 4);
+
+    // A ball of 300 kg dropped 1 m onto the roof: Rapier wakes the body when it arrives, the car
+    // senses and steps again, and settles back to rest on its wheels.
+    let top = before.translation.y + 1.5;
+    app.world_mut().spawn((
+        RigidBody::Dynamic,
+        Collider::ball(0.3),
+        ColliderMassProperties::Mass(300.0),
+        Transform::from_xyz(before.translation.x, top + 1.0, before.translation.z),
+    ));
+    // The new collider makes the resting car sense once more (it could be under a wheel);
+    // nothing changed under it, so it is dormant again at once.
+    run(&mut app, 3);
+    assert!(dormant(&app), "a collider far above woke the car");
+    let mut woke = None;
+    for frame in 3..120 {
+        app.update();
+        if !dormant(&app) {
+            woke = Some(frame);
+            break;
+        }
+    }
+    let woke = woke.expect("the ball did not wake the car");
+    // It falls 1 m in 0.45 s: 27 frames, less the ball's and the roof's size.
+    println!("woken by the ball at frame {woke}");
+    assert!((15..40).contains(&woke), "woken at frame {woke}");
+    run(&mut app, 240);
+    let (t, tel) = car_state(&mut app, car);
+    assert_eq!(tel.0.grounded_wheels, 4, "on its wheels after the hit");
+    assert!((t.rotation * Vec3::Y).y > 0.99, "upright after the hit");
+
+    // Driven: the first frame with throttle runs the update and the car moves off.
+    let z0 = t.translation.z;
+    app.world_mut().get_mut::<CarInput>(car).unwrap().0 = DriverInput {
+        throttle: 0.5,
+        ..Default::default()
+    };
+    app.update();
+    assert!(!dormant(&app), "a new input did not wake the car");
+    run(&mut app, 60);
+    let (t, _) = car_state(&mut app, car);
+    assert!(!asleep(&app, car));
+    assert!(
+        z0 - t.translation.z > 1.0,
+        "did not drive off: {} m",
+        z0 - t.translation.z
+    );
+}

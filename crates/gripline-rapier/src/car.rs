@@ -217,6 +217,13 @@ pub struct CarRuntime {
     last: StepOutput,
     cache: QueryCache,
     ground_forces: GroundForces,
+    /// The last update found the car dormant and skipped it (see [`CarRuntime::is_dormant`]).
+    dormant: bool,
+    /// The world's colliders changed since the car last sensed: a resting car senses once
+    /// more (and wakes if a contact changed).
+    recheck: bool,
+    /// The core was at rest before this update's step (its output then stays the same).
+    rested_before: bool,
 }
 
 impl CarRuntime {
@@ -228,6 +235,9 @@ impl CarRuntime {
             last: StepOutput::default(),
             cache: QueryCache::default(),
             ground_forces: GroundForces::default(),
+            dormant: false,
+            recheck: false,
+            rested_before: false,
         }
     }
     /// The core car (spec and state).
@@ -256,6 +266,101 @@ impl CarRuntime {
         self.car.reset();
         self.cache.clear();
     }
+    /// Whether the car of chassis `body` can skip this update altogether: the core is at rest
+    /// and stays so with `input`, Rapier has the body asleep (nothing has touched it), and
+    /// every wheel stands on a fixed body, a collider without one, or a body that is asleep
+    /// too. The body's forces from the last update stay on it, so a touch that wakes it in
+    /// the world step finds it held as before; the next update then senses and steps it, and
+    /// the core wakes. Changing gravity or moving a fixed collider under a dormant car needs
+    /// the car's body woken (`RigidBody::wake_up`) or [`recheck`](Self::recheck).
+    pub fn is_dormant(
+        &self,
+        body: RigidBodyHandle,
+        options: &CarOptions,
+        input: &DriverInput,
+        bodies: &RigidBodySet,
+        colliders: &ColliderSet,
+    ) -> bool {
+        if !options.rest || self.recheck || !self.car.stays_at_rest(input) {
+            return false;
+        }
+        if !bodies.get(body).is_some_and(|rb| rb.is_sleeping()) {
+            return false;
+        }
+        self.hits.wheels.iter().all(|h| {
+            h.as_ref().is_some_and(|h| {
+                colliders.get(h.collider).is_some_and(|co| {
+                    co.parent().is_none_or(|p| {
+                        bodies
+                            .get(p)
+                            .is_some_and(|g| g.is_fixed() || g.is_sleeping())
+                    })
+                })
+            })
+        })
+    }
+
+    /// Whether the last update skipped the car as dormant ([`is_dormant`](Self::is_dormant)).
+    pub fn was_dormant(&self) -> bool {
+        self.dormant
+    }
+
+    /// The start of an update: whether it skips the car ([`is_dormant`](Self::is_dormant)),
+    /// remembered for [`was_dormant`](Self::was_dormant). A resting car whose body Rapier has
+    /// woken (a touch, a joint, the user) leaves its rest state, so the update runs in full.
+    pub fn begin_update(
+        &mut self,
+        body: RigidBodyHandle,
+        options: &CarOptions,
+        input: &DriverInput,
+        bodies: &RigidBodySet,
+        colliders: &ColliderSet,
+    ) -> bool {
+        self.dormant = self.is_dormant(body, options, input, bodies, colliders);
+        if !self.dormant
+            && options.rest
+            && self.car.is_at_rest()
+            && bodies.get(body).is_some_and(|rb| !rb.is_sleeping())
+        {
+            self.car.wake();
+        }
+        self.rested_before = self.car.is_at_rest();
+        self.dormant
+    }
+
+    /// Marks a resting car to sense once more at its next update, with its kept colliders
+    /// dropped: the world's colliders changed.
+    pub fn recheck(&mut self, options: &CarOptions) {
+        if options.rest && self.car.is_at_rest() {
+            self.recheck = true;
+            self.cache.clear();
+        }
+    }
+
+    /// After an update's step: whether its forces need applying. A car that was at rest and
+    /// stayed so returns the same output, whose forces are already on its body.
+    pub fn needs_apply(&self, options: &CarOptions) -> bool {
+        !(options.rest && self.rested_before && self.car.is_at_rest())
+    }
+
+    /// After an update that left the core at rest: puts the chassis `body` to sleep, so
+    /// Rapier stops integrating it and the next updates can skip the car until something
+    /// wakes it.
+    pub fn sleep_if_at_rest(
+        &self,
+        body: RigidBodyHandle,
+        options: &CarOptions,
+        bodies: &mut RigidBodySet,
+    ) {
+        if options.rest && self.car.is_at_rest() {
+            if let Some(rb) = bodies.get_mut(body) {
+                if !rb.is_sleeping() {
+                    rb.sleep();
+                }
+            }
+        }
+    }
+
     /// Step 1, sense: casts the wheels of the chassis `body` ([`sense_wheels`], through the
     /// cache) and keeps what they hit.
     #[allow(clippy::too_many_arguments)]
@@ -279,6 +384,7 @@ impl CarRuntime {
             Some(&mut self.cache),
         );
         self.hits = hits;
+        self.recheck = false;
         sensed
     }
     /// Step 2: the core step.
@@ -319,13 +425,6 @@ pub struct RapierCar {
     collider: ColliderHandle,
     options: CarOptions,
     input: DriverInput,
-    /// The last update found the car dormant and skipped it (see [`RapierCar::is_dormant`]).
-    dormant: bool,
-    /// The world's colliders changed since the car last sensed: a resting car senses once
-    /// more (and wakes if a contact changed).
-    recheck: bool,
-    /// The core was at rest before this update's step (its output then stays the same).
-    rested_before: bool,
 }
 
 /// Half extents and centre (body frame) of the box that bounds the chassis collider: the body
@@ -437,9 +536,6 @@ impl RapierCar {
             collider,
             options,
             input: DriverInput::default(),
-            dormant: false,
-            recheck: false,
-            rested_before: false,
         }
     }
 
@@ -499,79 +595,38 @@ impl RapierCar {
         self.rt.hits()
     }
 
-    /// Whether the car can skip this update altogether: the core is at rest and stays so with
-    /// the current input, Rapier has the body asleep (nothing has touched it), and every wheel
-    /// stands on a fixed body, a collider without one, or a body that is asleep too. The
-    /// body's forces from the last update stay on it, so a touch that wakes it in the world
-    /// step finds it held as before; the next update then senses and steps it, and the core
-    /// wakes. Changing gravity or moving a fixed collider under a dormant car needs the car's
-    /// body woken (`RigidBody::wake_up`).
+    /// Whether the car can skip this update altogether: see [`CarRuntime::is_dormant`].
     pub fn is_dormant(&self, bodies: &RigidBodySet, colliders: &ColliderSet) -> bool {
-        if !self.options.rest || self.recheck || !self.rt.car.stays_at_rest(&self.input) {
-            return false;
-        }
-        if !bodies.get(self.body).is_some_and(|rb| rb.is_sleeping()) {
-            return false;
-        }
-        self.rt.hits.wheels.iter().all(|h| {
-            h.as_ref().is_some_and(|h| {
-                colliders.get(h.collider).is_some_and(|co| {
-                    co.parent().is_none_or(|p| {
-                        bodies
-                            .get(p)
-                            .is_some_and(|g| g.is_fixed() || g.is_sleeping())
-                    })
-                })
-            })
-        })
+        self.rt
+            .is_dormant(self.body, &self.options, &self.input, bodies, colliders)
     }
 
     /// Whether the last update skipped the car as dormant ([`is_dormant`](Self::is_dormant)).
     pub fn was_dormant(&self) -> bool {
-        self.dormant
+        self.rt.was_dormant()
     }
 
-    /// The start of an update: whether it skips the car ([`is_dormant`](Self::is_dormant)),
-    /// remembered for [`was_dormant`](Self::was_dormant). A resting car whose body Rapier has
-    /// woken (a touch, a joint, the user) leaves its rest state, so the update runs in full.
+    /// The start of an update: see [`CarRuntime::begin_update`].
     pub fn begin_update(&mut self, bodies: &RigidBodySet, colliders: &ColliderSet) -> bool {
-        self.dormant = self.is_dormant(bodies, colliders);
-        if !self.dormant
-            && self.options.rest
-            && self.rt.car.is_at_rest()
-            && bodies.get(self.body).is_some_and(|rb| !rb.is_sleeping())
-        {
-            self.rt.car.wake();
-        }
-        self.rested_before = self.rt.car.is_at_rest();
-        self.dormant
+        self.rt
+            .begin_update(self.body, &self.options, &self.input, bodies, colliders)
     }
 
     /// Marks a resting car to sense once more at its next update, with its kept colliders
     /// dropped: the world's colliders changed (see [`World::refresh_queries`](crate::World::refresh_queries)).
     pub fn recheck(&mut self) {
-        if self.options.rest && self.rt.car.is_at_rest() {
-            self.recheck = true;
-            self.rt.clear_cache();
-        }
+        self.rt.recheck(&self.options);
     }
 
-    /// After an update's step: whether its forces need applying. A car that was at rest and
-    /// stayed so returns the same output, whose forces are already on its body.
+    /// After an update's step: whether its forces need applying ([`CarRuntime::needs_apply`]).
     pub fn needs_apply(&self) -> bool {
-        !(self.options.rest && self.rested_before && self.rt.car.is_at_rest())
+        self.rt.needs_apply(&self.options)
     }
 
-    /// After an update that left the core at rest: puts the body to sleep, so Rapier stops
-    /// integrating it and the next updates can skip the car until something wakes it.
+    /// After an update that left the core at rest: puts the body to sleep
+    /// ([`CarRuntime::sleep_if_at_rest`]).
     pub fn sleep_if_at_rest(&self, bodies: &mut RigidBodySet) {
-        if self.options.rest && self.rt.car.is_at_rest() {
-            if let Some(rb) = bodies.get_mut(self.body) {
-                if !rb.is_sleeping() {
-                    rb.sleep();
-                }
-            }
-        }
+        self.rt.sleep_if_at_rest(self.body, &self.options, bodies);
     }
 
     /// Step 1, sense: casts the wheels and returns what the core needs.
@@ -582,7 +637,6 @@ impl RapierCar {
         query: &QueryPipeline,
         gravity: Vec3,
     ) -> Sensed {
-        self.recheck = false;
         self.rt
             .sense(self.body, &self.options, bodies, colliders, query, gravity)
     }
