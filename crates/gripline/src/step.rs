@@ -1305,8 +1305,10 @@ fn slips(v_long: f32, v_lat: f32, rim: f32, floor: f32) -> (f32, f32) {
     )
 }
 
-/// Stage 2: a grounded wheel's tyre rows: slips from its spin and its contact velocity, the
-/// combined-slip force they ask for, and the secant compliances that make the solve end on it.
+/// Stage 2: a grounded wheel's tyre rows, written into `rows` (which must be
+/// `TyreRows::default()`; returning them was a copy of 5 % of the step): slips from its spin and its contact velocity, the combined-slip force
+/// they ask for, and the secant compliances that make the solve end on it. Returns the
+/// longitudinal peak slip.
 #[allow(clippy::too_many_arguments)]
 fn tyre_setup(
     spec: &ValidCarSpec,
@@ -1318,7 +1320,8 @@ fn tyre_setup(
     v: Vec3A,
     w: Vec3A,
     h: f32,
-) -> (TyreRows, f32) {
+    rows: &mut TyreRows,
+) -> f32 {
     let a = &spec.axles[corner.axle().index()];
     let tyre = &a.tyre;
     let vc = fr.contact_velocity(v, w);
@@ -1329,19 +1332,18 @@ fn tyre_setup(
     let (kappa, tan_a) = slips(v_long, v_lat, rim, floor);
     let mu_lat = tyre.mu_at(load) * fr.friction;
     let mu_long = mu_lat * tyre.long_ratio;
-    let mut rows = TyreRows {
-        active: true,
-        radius: a.radius,
-        long: Row::new(fr.fwd, fr.r_app, body.inv_m, &body.inv_i, fr.ground_v),
-        lat: Row::new(fr.left, fr.r_app, body.inv_m, &body.inv_i, fr.ground_v),
-        limit_long: mu_long * load * h,
-        limit_lat: mu_lat * load * h,
-        ..Default::default()
-    };
+    // `rows` arrives as `TyreRows::default()`: set what differs, field by field (a struct
+    // literal built the rows on the stack and copied them).
+    rows.active = true;
+    rows.radius = a.radius;
+    rows.long = Row::new(fr.fwd, fr.r_app, body.inv_m, &body.inv_i, fr.ground_v);
+    rows.lat = Row::new(fr.left, fr.r_app, body.inv_m, &body.inv_i, fr.ground_v);
+    rows.limit_long = mu_long * load * h;
+    rows.limit_lat = mu_lat * load * h;
     // No grip to speak of (μ·W below a newton on ice at its thinnest): no tyre force.
     let grip = mu_lat * load;
     if grip.is_nan() || grip <= 1.0e-3 {
-        return (rows, 0.0);
+        return 0.0;
     }
     let kp = tyre.longitudinal.peak_slip(mu_long, tyre.long_stiffness);
     let ap = tyre.lateral.peak_slip(mu_lat, tyre.cornering_stiffness);
@@ -1405,7 +1407,7 @@ fn tyre_setup(
     // (The secant's line passes through zero force at zero slip: no offset along.)
     rows.target_long = 0.0;
     rows.target_lat = blend * (v_lat + g_lat * fy * load * h);
-    (rows, kp)
+    kp
 }
 
 /// Where a point `p` moving at `v_p` in a ground turning at `omega` is after `h`: the exact
@@ -2113,7 +2115,7 @@ pub fn step(
             let a = &spec.axles[corner.axle().index()];
             rows[i].radius = a.radius;
             if susp.grounded[i] {
-                let (r, kp) = tyre_setup(
+                peaks[i] = tyre_setup(
                     spec,
                     &body,
                     &frames[i],
@@ -2123,9 +2125,8 @@ pub fn step(
                     v,
                     w,
                     h,
+                    &mut rows[i],
                 );
-                rows[i] = r;
-                peaks[i] = kp;
                 if let Some(g) = &dyn_grounds[i] {
                     couplings[i] = [
                         GroundCoupling::new(&mut rows[i].long, g),
