@@ -239,7 +239,7 @@ pub fn row(
                 ids.iter().map(|&id| w.car(id).car().clone()).collect();
             let t0 = Instant::now();
             for (i, (car, s)) in copies.iter_mut().zip(&sensed).enumerate() {
-                std::hint::black_box(car.step(&input_of(i), s, dt));
+                std::hint::black_box(car.update(&input_of(i), s, dt));
             }
             tc += t0.elapsed().as_secs_f64();
             let t1 = Instant::now();

@@ -206,15 +206,14 @@ impl std::ops::IndexMut<usize> for WheelHits {
 }
 
 /// What a car keeps from one update to the next, whoever hosts it ([`RapierCar`] here, the
-/// Bevy plugin's car component): the core car, what its wheels hit at the last sense, its query
-/// cache, its last step's output and the forces that output left on dynamic ground. Its three
+/// Bevy plugin's car component): the core car (with its last step's output), what its wheels
+/// hit at the last sense, its query cache and the forces that output left on dynamic ground. Its three
 /// methods are the step contract: [`sense`](Self::sense), [`step`](Self::step),
 /// [`apply`](Self::apply).
 #[derive(Debug, Clone)]
 pub struct CarRuntime {
     car: Car,
     hits: WheelHits,
-    last: StepOutput,
     cache: QueryCache,
     ground_forces: GroundForces,
     /// The last update found the car dormant and skipped it (see [`CarRuntime::is_dormant`]).
@@ -232,7 +231,6 @@ impl CarRuntime {
         Self {
             car: Car::new(spec),
             hits: WheelHits::default(),
-            last: StepOutput::default(),
             cache: QueryCache::default(),
             ground_forces: GroundForces::default(),
             dormant: false,
@@ -254,7 +252,7 @@ impl CarRuntime {
     }
     /// The last step's output.
     pub fn output(&self) -> &StepOutput {
-        &self.last
+        self.car.output()
     }
     /// Forgets the colliders the wheels' queries keep between steps (after a cast option, a
     /// teleport or a change of the world's colliders).
@@ -390,8 +388,7 @@ impl CarRuntime {
     /// Step 2: the core step.
     pub fn step(&mut self, input: &DriverInput, sensed: &Sensed, dt: f32) -> &StepOutput {
         self.cache.set_step(dt);
-        self.last = self.car.step(input, sensed, dt);
-        &self.last
+        self.car.update(input, sensed, dt)
     }
     /// Step 3, apply: the last output onto the chassis `body` and the ground ([`apply_output`]).
     pub fn apply(
@@ -402,7 +399,7 @@ impl CarRuntime {
         dt: f32,
     ) {
         apply_output(
-            &self.last,
+            self.car.output(),
             body,
             &self.hits,
             bodies,

@@ -64,7 +64,11 @@ fn step(c: &mut Criterion) {
         );
         c.bench_function(name, |b| {
             let mut car = car.clone();
-            b.iter(|| black_box(car.step(&input, black_box(&sensed), 1.0 / 60.0)));
+            b.iter(|| {
+                black_box(car.update(&input, black_box(&sensed), 1.0 / 60.0))
+                    .telemetry
+                    .speed_m_s
+            });
         });
     }
 }

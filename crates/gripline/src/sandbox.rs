@@ -109,7 +109,6 @@ pub struct Sandbox<G: Ground> {
     ground: G,
     chassis: ChassisState,
     gravity: Vec3,
-    last: StepOutput,
     time: f64,
 }
 
@@ -121,7 +120,6 @@ impl<G: Ground> Sandbox<G> {
             ground,
             chassis: ChassisState::default(),
             gravity: Vec3::new(0.0, -STANDARD_GRAVITY, 0.0),
-            last: StepOutput::default(),
             time: 0.0,
         };
         s.place(Vec3::ZERO, 0.0);
@@ -168,17 +166,17 @@ impl<G: Ground> Sandbox<G> {
     /// Sense, step, and integrate the pose with the returned velocities (paper eq. 2.2.4).
     pub fn step(&mut self, input: &DriverInput, dt: f32) -> &StepOutput {
         let sensed = self.sense();
-        self.last = self.car.step(input, &sensed, dt);
+        let out = self.car.update(input, &sensed, dt);
         if dt > 0.0 && dt.is_finite() {
             let c = &mut self.chassis;
-            c.linear_velocity_world = self.last.linear_velocity_world;
-            c.angular_velocity_world = self.last.angular_velocity_world;
+            c.linear_velocity_world = out.linear_velocity_world;
+            c.angular_velocity_world = out.angular_velocity_world;
             c.position_world += c.linear_velocity_world * dt;
             let dq = Quat::from_scaled_axis(c.angular_velocity_world * dt);
             c.rotation = (dq * c.rotation).normalize();
             self.time += dt as f64;
         }
-        &self.last
+        self.car.output()
     }
 
     /// The chassis pose and velocities.
@@ -199,11 +197,11 @@ impl<G: Ground> Sandbox<G> {
     }
     /// The last step's output.
     pub fn output(&self) -> &StepOutput {
-        &self.last
+        self.car.output()
     }
     /// The last step's telemetry.
     pub fn telemetry(&self) -> &Telemetry {
-        &self.last.telemetry
+        &self.car.output().telemetry
     }
     /// Simulated time (s).
     pub fn time(&self) -> f64 {

@@ -558,6 +558,10 @@ impl StepOutput {
 pub struct Car {
     spec: ValidCarSpec,
     state: CarState,
+    /// The last step's output, kept so a step writes it in place.
+    output: StepOutput,
+    /// `output` is the resting car's stored output (a step that stays at rest writes nothing).
+    output_is_rest: bool,
 }
 
 impl Car {
@@ -566,6 +570,8 @@ impl Car {
         Self {
             spec,
             state: CarState::default(),
+            output: StepOutput::default(),
+            output_is_rest: false,
         }
     }
     /// The car's spec.
@@ -622,9 +628,29 @@ impl Car {
             self.state.wheels[c.index()].spin = v / self.spec.wheel_radius(c);
         }
     }
-    /// One step; see [`step`].
+    /// One step ([`step`]), its output kept in the car and returned by reference: a parked
+    /// car at rest then costs only the check that nothing changed, and a driving one no copy of
+    /// its output.
+    pub fn update(&mut self, input: &DriverInput, sensed: &Sensed, dt: f32) -> &StepOutput {
+        let rest = self.output_is_rest && self.state.rest.is_some();
+        self.output_is_rest = step_into(
+            &self.spec,
+            &mut self.state,
+            input,
+            sensed,
+            dt,
+            &mut self.output,
+            rest,
+        );
+        &self.output
+    }
+    /// The last step's output ([`update`](Self::update) or [`step`](Self::step)).
+    pub fn output(&self) -> &StepOutput {
+        &self.output
+    }
+    /// One step, its output returned by value (a copy of [`update`](Self::update)'s).
     pub fn step(&mut self, input: &DriverInput, sensed: &Sensed, dt: f32) -> StepOutput {
-        step(&self.spec, &mut self.state, input, sensed, dt)
+        *self.update(input, sensed, dt)
     }
 }
 
@@ -1934,17 +1960,37 @@ pub fn step(
     sensed: &Sensed,
     dt: f32,
 ) -> StepOutput {
+    let mut out = StepOutput::default();
+    step_into(spec, state, input, sensed, dt, &mut out, false);
+    out
+}
+
+/// [`step`] writing its output into `out` (a host's kept output: no 1 kB copy per step). With
+/// `out_is_rest` (`out` holds this resting car's stored output already) a car that stays at
+/// rest writes nothing at all. Returns whether `out` then holds the rest output.
+fn step_into(
+    spec: &ValidCarSpec,
+    state: &mut CarState,
+    input: &DriverInput,
+    sensed: &Sensed,
+    dt: f32,
+    out: &mut StepOutput,
+    out_is_rest: bool,
+) -> bool {
     let (input, bad_input) = input.sanitized();
     // At rest, nothing to do while nothing changes (checked first: this is the whole cost of a
     // parked car's step).
     if let Some(rest) = &state.rest {
         if dt > 0.0 && dt.is_finite() && still_at_rest(rest, &input, sensed) {
-            return rest.output;
+            if !out_is_rest {
+                *out = rest.output;
+            }
+            return true;
         }
         state.rest = None;
         state.quiet_s = 0.0;
     }
-    let mut out = StepOutput::default();
+    *out = StepOutput::default();
     out.telemetry.input = input;
     out.telemetry.faults.input = bad_input;
     let ch = sensed.chassis;
@@ -1955,13 +2001,13 @@ pub fn step(
         && ch.rotation.length_squared() > 1e-6;
     if !chassis_ok {
         out.telemetry.faults.chassis = true;
-        return out;
+        return false;
     }
     out.linear_velocity_world = ch.linear_velocity_world;
     out.angular_velocity_world = ch.angular_velocity_world;
     if !(dt > 0.0 && dt.is_finite()) {
         out.telemetry.faults.dt = dt != 0.0;
-        return out;
+        return false;
     }
     let gravity = if finite3(sensed.gravity_world) {
         Vec3A::from(sensed.gravity_world)
@@ -2524,7 +2570,7 @@ pub fn step(
     t.wheels = wheel_tel;
     enter_rest(
         state,
-        &out,
+        out,
         &frames,
         &input,
         sensed,
@@ -2532,7 +2578,7 @@ pub fn step(
         [abs_hits, esc_hits].iter().flatten().any(|&a| a) || tcs_hit,
         dt,
     );
-    out
+    false
 }
 
 /// Whether a resting car stays at rest this step: the same input and gravity, the body where it
