@@ -561,6 +561,8 @@ pub struct Car {
     /// The last step's output, kept so a step writes it in place.
     output: StepOutput,
     /// `output` is the resting car's stored output (a step that stays at rest writes nothing).
+    /// While the state is at rest and this is false, `output` is the output of the step that
+    /// entered the rest (nothing else sets the rest).
     output_is_rest: bool,
 }
 
@@ -632,7 +634,14 @@ impl Car {
     /// car at rest then costs only the check that nothing changed, and a driving one no copy of
     /// its output.
     pub fn update(&mut self, input: &DriverInput, sensed: &Sensed, dt: f32) -> &StepOutput {
-        let rest = self.output_is_rest && self.state.rest.is_some();
+        let rest = self.state.rest.is_some();
+        if rest && !self.output_is_rest {
+            // The output of the step that entered the rest: the rest's own differs from it only
+            // in the velocities it hands off, zero (`enter_rest`). A step that wakes the car
+            // writes its whole output anyway.
+            self.output.linear_velocity_world = Vec3::ZERO;
+            self.output.angular_velocity_world = Vec3::ZERO;
+        }
         self.output_is_rest = step_into(
             &self.spec,
             &mut self.state,

@@ -1427,3 +1427,31 @@ fn a_parked_car_rests_and_wakes_on_input_or_a_push() {
     sim.step(&parked, dt);
     assert!(!sim.car().is_at_rest());
 }
+
+/// `Car::update` keeps the output in the car and, while the car stays at rest, writes nothing:
+/// over a drive that parks, rests, is woken and parks again, its outputs and state are the
+/// free `step()`'s, bit for bit, step by step.
+#[test]
+fn car_update_in_place_gives_the_free_steps_outputs_through_a_rest() {
+    use gripline::sandbox::{Plane, Sandbox};
+    let spec = car("mustang-gt-2015");
+    let dt = 1.0 / 60.0;
+    let mut host = Sandbox::new(spec.clone(), Plane::default());
+    let mut state = gripline::CarState::default();
+    let (mut rested, mut woke) = (0, false);
+    for i in 0..900 {
+        let input = DriverInput {
+            handbrake: if (300..330).contains(&i) { 0.0 } else { 1.0 },
+            throttle: if (300..330).contains(&i) { 0.4 } else { 0.0 },
+            ..Default::default()
+        };
+        let sensed = host.sense();
+        let free = gripline::step(&spec, &mut state, &input, &sensed, dt);
+        let kept = *host.step(&input, dt);
+        assert_eq!(kept, free, "step {i}");
+        assert_eq!(host.car().state(), &state, "step {i}");
+        rested += host.car().is_at_rest() as u32;
+        woke |= i > 300 && i < 330 && !host.car().is_at_rest();
+    }
+    assert!(rested > 600 && woke, "rested {rested} steps, woke {woke}");
+}
