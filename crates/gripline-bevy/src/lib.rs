@@ -23,11 +23,14 @@
 //!
 //! A parked car costs nothing: once the core is at rest its body is put to sleep, and while
 //! Rapier keeps it asleep (nothing touched it), its input stays and its ground is fixed or
-//! asleep, the car is skipped ([`GriplineCarState::was_dormant`]). A new input, a touch, the
-//! user setting its `Velocity` or `Transform`, or a collider added, removed or moved without a
-//! dynamic body wakes it or makes it sense once more. (A changed `ExternalForce` on a dormant
-//! car reaches Rapier before the car wakes: for that one step the body has the user's force
-//! without gripline's.)
+//! asleep, the car is skipped ([`GriplineCarState::was_dormant`]). A new input, a touch, or the
+//! user setting its `Velocity` or `Transform` wakes it; a collider added, reshaped or moved
+//! near it (not one of a dynamic body's: those wake it by touching it) makes it sense once
+//! more, and a changed contact wakes it; a wheel's ground removed wakes it. What reaches
+//! Rapier in bevy_rapier's `SyncBackend` (a new `Velocity`, `Transform` or `ExternalForce`)
+//! comes after the Sense set: the car wakes at the next update, so for one step its body has
+//! the forces of its last applied step (with a new `ExternalForce`, the user's force alone).
+//! A change of gravity needs the car woken (`GriplineCarState::wake`).
 //!
 //! ```no_run
 //! use bevy::prelude::*;
@@ -62,8 +65,8 @@ use bevy::prelude::*;
 use bevy_rapier3d::plugin::{PhysicsSet, RapierConfiguration, WriteRapierContext};
 use bevy_rapier3d::prelude::{
     AdditionalMassProperties, Ccd, Collider, ColliderMassProperties, CollisionGroups,
-    ExternalForce, Friction, Group, MassProperties, RapierRigidBodyHandle, RigidBody, Sleeping,
-    Velocity,
+    ExternalForce, Friction, Group, MassProperties, RapierColliderHandle, RapierRigidBodyHandle,
+    RigidBody, Sleeping, Velocity,
 };
 use gripline::{Car, Corner, DriverInput, Sensed, StepOutput, Telemetry, ValidCarSpec};
 use gripline_rapier::{chassis_boxes, hold_jointed_grounds, CarOptions, CarRuntime, WheelHits};
@@ -129,11 +132,11 @@ impl Plugin for GriplinePlugin {
             .add_systems(
                 self.schedule,
                 (
-                    (build_cars, recheck_resting_cars, sense)
-                        .chain()
-                        .in_set(GriplineSet::Sense),
+                    (build_cars, sense).chain().in_set(GriplineSet::Sense),
                     step.in_set(GriplineSet::Step),
-                    apply.in_set(GriplineSet::Apply),
+                    (apply, recheck_resting_cars)
+                        .chain()
+                        .in_set(GriplineSet::Apply),
                 ),
             )
             .add_systems(Update, reload_cars)
@@ -294,6 +297,11 @@ impl GriplineCarState {
     /// its last applied step, and [`CarTelemetry`] the telemetry of its last step.
     pub fn was_dormant(&self) -> bool {
         self.rt.was_dormant()
+    }
+    /// Leaves the rest state: the next update senses and steps the car in full (for what the
+    /// plugin cannot see, such as a change of gravity).
+    pub fn wake(&mut self) {
+        self.rt.car_mut().wake();
     }
 }
 
@@ -544,27 +552,76 @@ fn apply(
     }
 }
 
-/// Colliders added, removed or reshaped, or a collider without a dynamic body moved: every
-/// resting car senses once more (a new or moved collider under a wheel wakes it).
+/// After bevy_rapier's `SyncBackend` (so Rapier has the new and moved colliders, and the next
+/// frame's casts see them): a collider added, reshaped or moved near a resting car makes it
+/// sense once more at its next update, where a changed contact wakes it. Colliders of dynamic
+/// bodies are left out: one that touches the car wakes it through Rapier, and a wheel standing
+/// on an awake dynamic body keeps the car from being dormant. A removed collider needs nothing:
+/// a wheel that stood on it finds it gone and the car wakes.
 #[allow(clippy::type_complexity)]
 fn recheck_resting_cars(
     changed: Query<
-        (),
+        &RapierColliderHandle,
         Or<(
-            Added<Collider>,
+            Added<RapierColliderHandle>,
             Changed<Collider>,
-            (Changed<Transform>, With<Collider>, Without<RigidBody>),
+            Changed<GlobalTransform>,
         )>,
     >,
-    mut removed: RemovedComponents<Collider>,
-    mut cars: Query<(&GriplineCar, &mut GriplineCarState)>,
+    mut cars: Query<(&GriplineCar, &mut GriplineCarState, &RapierRigidBodyHandle)>,
+    ctx: WriteRapierContext,
 ) {
-    let removed_any = removed.read().count() > 0;
-    if changed.is_empty() && !removed_any {
+    let Ok(ctx) = ctx.single() else {
+        return;
+    };
+    let (bodies, colliders) = (&ctx.rigidbody_set.bodies, &ctx.colliders.colliders);
+    let mut boxes = Vec::new();
+    for handle in &changed {
+        let Some(co) = colliders.get(handle.0) else {
+            continue;
+        };
+        if co
+            .parent()
+            .and_then(|p| bodies.get(p))
+            .is_some_and(|b| b.is_dynamic())
+        {
+            continue;
+        }
+        boxes.push(co.compute_aabb());
+    }
+    if boxes.is_empty() {
         return;
     }
-    for (config, mut car) in &mut cars {
-        car.rt.recheck(&config.options);
+    for (config, mut car, body) in &mut cars {
+        if !car.rt.car().is_at_rest() {
+            continue;
+        }
+        let Some(rb) = bodies.get(body.0) else {
+            continue;
+        };
+        // Everything the car's casts can reach: its body's length and its longest cast
+        // around the centre of gravity, with half a metre to spare.
+        let spec = car.rt.car().spec();
+        let reach = 0.5
+            + 0.5
+                * spec
+                    .spec()
+                    .chassis
+                    .length_m
+                    .max(spec.spec().chassis.width_m)
+            + Corner::ALL
+                .iter()
+                .map(|&c| spec.ray_length(c) + spec.wheel_radius(c))
+                .fold(0.0, f32::max);
+        let centre = rb.translation();
+        let near = boxes.iter().any(|b| {
+            let closest = centre.clamp(b.mins, b.maxs);
+            (closest - centre).length() <= reach
+        });
+        if near {
+            let options = config.options.clone();
+            car.rt.recheck(&options);
+        }
     }
 }
 

@@ -521,15 +521,18 @@ fn a_parked_car_sleeps_costs_no_update_and_wakes_when_driven_or_hit() {
     assert_eq!(telemetry_after.0, telemetry.0);
     assert_eq!(telemetry.0.grounded_wheels, 4);
 
-    // A ball of 300 kg dropped 1 m onto the roof: Rapier wakes the body when it arrives, the car
-    // senses and steps again, and settles back to rest on its wheels.
+    // A ball of 300 kg dropped onto the roof from 1.35 m above it: Rapier wakes the body when it
+    // arrives, the car senses and steps again, and settles back to rest on its wheels.
     let top = before.translation.y + 1.5;
-    app.world_mut().spawn((
-        RigidBody::Dynamic,
-        Collider::ball(0.3),
-        ColliderMassProperties::Mass(300.0),
-        Transform::from_xyz(before.translation.x, top + 1.0, before.translation.z),
-    ));
+    let ball = app
+        .world_mut()
+        .spawn((
+            RigidBody::Dynamic,
+            Collider::ball(0.3),
+            ColliderMassProperties::Mass(300.0),
+            Transform::from_xyz(before.translation.x, top + 1.0, before.translation.z),
+        ))
+        .id();
     // The new collider makes the resting car sense once more (it could be under a wheel);
     // nothing changed under it, so it is dormant again at once.
     run(&mut app, 3);
@@ -543,13 +546,50 @@ fn a_parked_car_sleeps_costs_no_update_and_wakes_when_driven_or_hit() {
         }
     }
     let woke = woke.expect("the ball did not wake the car");
-    // It falls 1 m in 0.45 s: 27 frames, less the ball's and the roof's size.
+    // Its 1.35 m fall takes 0.52 s: 31 frames.
     println!("woken by the ball at frame {woke}");
     assert!((15..40).contains(&woke), "woken at frame {woke}");
     run(&mut app, 240);
     let (t, tel) = car_state(&mut app, car);
     assert_eq!(tel.0.grounded_wheels, 4, "on its wheels after the hit");
     assert!((t.rotation * Vec3::Y).y > 0.99, "upright after the hit");
+
+    // A fixed plate 3 cm thick slid under the front-left wheel of the dormant car (a collider
+    // without a body, as a level editor adds one): the car senses once more, finds the wheel's
+    // contact changed and wakes. (The ball is taken away first: resting on the roof, it kept
+    // the body awake.)
+    app.world_mut().despawn(ball);
+    let mut rested = false;
+    for _ in 0..300 {
+        app.update();
+        if dormant(&app) {
+            rested = true;
+            break;
+        }
+    }
+    assert!(rested, "not dormant again after the hit");
+    let (t, _) = car_state(&mut app, car);
+    let state = app.world().get::<GriplineCarState>(car).unwrap();
+    let hp = state.core().spec().hardpoint(gripline::Corner::FrontLeft);
+    let under = t.translation + t.rotation * hp;
+    app.world_mut().spawn((
+        Collider::cuboid(0.3, 0.015, 0.3),
+        Transform::from_xyz(under.x, 0.015, under.z),
+    ));
+    let mut woke = None;
+    for frame in 0..5 {
+        app.update();
+        if !dormant(&app) {
+            woke = Some(frame);
+            break;
+        }
+    }
+    println!("woken by the plate at frame {woke:?}");
+    assert!(woke.is_some(), "a plate under a wheel did not wake the car");
+    run(&mut app, 180);
+    let (t, tel) = car_state(&mut app, car);
+    assert_eq!(tel.0.grounded_wheels, 4);
+    assert!(tel.0.wheels[0].compression_m > tel.0.wheels[1].compression_m + 0.005);
 
     // Driven: the first frame with throttle runs the update and the car moves off.
     let z0 = t.translation.z;

@@ -158,8 +158,8 @@ pub struct ForceAtPoint {
     pub point_world: Vec3,
 }
 
-/// Runtime state of one wheel: read it through [`CarState::wheel`]; the step alone changes it
-/// (and [`CarState::set_wheel_spin`]).
+/// Runtime state of one wheel: read it through [`CarState::wheel`]; the step changes it, and
+/// so do [`CarState::set_wheel_spin`] and [`Car::roll_wheels`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WheelState {
     /// Spin rate ω (rad/s, positive rolling forward): integrated, not derived from the ground.
@@ -205,7 +205,7 @@ pub(crate) struct Anchor {
 /// The car's runtime state. Holds no spec values. Start from `CarState::default()` (a car at
 /// idle in neutral, wheels still) or a [`Car`]'s; read it through the getters; the step
 /// changes it, and so do the few operations below (and [`Car::reset`], [`Car::roll_wheels`],
-/// [`Car::wake`]).
+/// [`Car::set_spec`], [`Car::wake`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CarState {
     /// Engine and gearbox.
@@ -628,6 +628,10 @@ impl Car {
         };
         for c in Corner::ALL {
             self.state.wheels[c.index()].spin = v / self.spec.wheel_radius(c);
+        }
+        // Wheels set turning are no longer a car at rest.
+        if self.is_at_rest() {
+            self.wake();
         }
     }
     /// One step ([`step`]), its output kept in the car and returned by reference: a parked

@@ -1,6 +1,7 @@
 //! Validation: a [`CarSpec`] becomes a [`ValidCarSpec`] in SI units with every derived value
-//! computed once, or a [`SpecError`] naming the field. Every check goes through [`fail_if`], which
-//! names the field path; the model types it fills live in `model.rs`.
+//! computed once, or a [`SpecError`] naming the field. Every check of a value goes through
+//! [`fail_if`], which names the field path (the errors about which fields were given together
+//! are the arms of their matches); the model types it fills live in `model.rs`.
 
 use glam::Vec3;
 
