@@ -343,16 +343,15 @@ impl ValidCarSpec {
         let mu = t.mu_at(load_n) * t.long_ratio;
         let kp = t.longitudinal.peak_slip(mu, t.long_stiffness);
         let ap = t.lateral.peak_slip(t.mu_at(load_n), t.cornering_stiffness);
-        crate::tyre::combined_force(
-            &t.longitudinal,
-            &t.lateral,
-            slip_ratio,
-            0.0,
-            kp,
-            ap,
-            mu,
-            t.mu_at(load_n),
-        )
+        crate::tyre::TyreAtLoad {
+            long: &t.longitudinal,
+            lat: &t.lateral,
+            kappa_peak: kp,
+            tan_alpha_peak: ap,
+            mu_long: mu,
+            mu_lat: t.mu_at(load_n),
+        }
+        .force(slip_ratio, 0.0)
         .0 * load_n
     }
     /// Pure-slip lateral tyre force of a corner (N) at a load (N) and slip angle (rad), on a
@@ -364,16 +363,15 @@ impl ValidCarSpec {
             .longitudinal
             .peak_slip(mu * t.long_ratio, t.long_stiffness);
         let ap = t.lateral.peak_slip(mu, t.cornering_stiffness);
-        crate::tyre::combined_force(
-            &t.longitudinal,
-            &t.lateral,
-            0.0,
-            libm::tanf(slip_angle_rad),
-            kp,
-            ap,
-            mu * t.long_ratio,
-            mu,
-        )
+        crate::tyre::TyreAtLoad {
+            long: &t.longitudinal,
+            lat: &t.lateral,
+            kappa_peak: kp,
+            tan_alpha_peak: ap,
+            mu_long: mu * t.long_ratio,
+            mu_lat: mu,
+        }
+        .force(0.0, libm::tanf(slip_angle_rad))
         .1 * load_n
     }
     /// Peak longitudinal tyre friction μ at a corner under a load (N), with load sensitivity.

@@ -59,7 +59,7 @@ use crate::frame::{Axle, Corner, FORWARD, RIGHT, UP};
 use crate::input::DriverInput;
 use crate::model::ValidCarSpec;
 use crate::spec::DifferentialKind;
-use crate::tyre::{combined_force, combined_lateral_force, normalised_slip};
+use crate::tyre::{normalised_slip, TyreAtLoad};
 use crate::weight::{lateral_transfer, longitudinal_transfer};
 
 /// What one wheel's ray or shape cast found. World space.
@@ -1386,16 +1386,15 @@ fn tyre_setup(
     }
     let kp = tyre.longitudinal.peak_slip(mu_long, tyre.long_stiffness);
     let ap = tyre.lateral.peak_slip(mu_lat, tyre.cornering_stiffness);
-    let (fx, fy) = combined_force(
-        &tyre.longitudinal,
-        &tyre.lateral,
-        kappa,
-        tan_a,
-        kp,
-        ap,
+    let curves = TyreAtLoad {
+        long: &tyre.longitudinal,
+        lat: &tyre.lateral,
+        kappa_peak: kp,
+        tan_alpha_peak: ap,
         mu_long,
         mu_lat,
-    );
+    };
+    let (fx, fy) = curves.force(kappa, tan_a);
     let (_, sy, rho) = normalised_slip(kappa, tan_a, kp, ap);
     rows.combined_slip = rho;
     rows.lat_share = sy.abs();
@@ -1405,18 +1404,6 @@ fn tyre_setup(
     // γ = V/(h·K): the force the solve ends on is the curve's at the slip it ends on, to first
     // order, whatever the time step (no C_κ·κ applied explicitly). Below walking pace both rows
     // stiffen into static friction (u → 0, up to the ellipse), so a standing car holds.
-    let lateral_at = |k: f32, t: f32| {
-        combined_lateral_force(
-            &tyre.longitudinal,
-            &tyre.lateral,
-            k,
-            t,
-            kp,
-            ap,
-            mu_long,
-            mu_lat,
-        )
-    };
     let da = 0.05 * ap * if tan_a < 0.0 { -1.0 } else { 1.0 };
     // Along the tyre the secant (force over slip at this slip) is stiffer than the slope past
     // the peak and needs no floor: the row is dissipative wherever the curve goes.
@@ -1431,7 +1418,7 @@ fn tyre_setup(
         // Below its clamp the linear curve's slope is its stiffness, whatever κ.
         mu_lat / ap
     } else {
-        ((lateral_at(kappa, tan_a + da) - fy) / da)
+        ((curves.lateral_force(kappa, tan_a + da) - fy) / da)
             .max(LATERAL_SLOPE_FLOOR * mu_lat * tyre.lateral.secant(0.0) / ap)
     } * load;
     let big_v = v_long.abs().max(floor);

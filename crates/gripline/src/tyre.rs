@@ -107,83 +107,66 @@ pub(crate) fn normalised_slip(
     (sx, sy, (sx * sx + sy * sy).sqrt())
 }
 
-/// The tyre force of a combined slip, per unit load (N/N), along and across the wheel.
-///
-/// `kappa` is the slip ratio (positive driving), `tan_alpha` the tangent of the slip angle
-/// (positive: the force pushes left), `kappa_peak` and `tan_alpha_peak` the pure-slip peaks,
-/// `mu_long` and `mu_lat` the peak μ along and across. The slips are normalised by their
-/// peaks into one combined slip ρ = |(κ/κ*, tan α/tan α*)|; each direction's force follows its
-/// own pure curve at ρ, inside the friction ellipse. While the tyre grips (ρ ≤ 1) the force
-/// points along the normalised slip; as it slides (ρ → 3) its direction turns to the slip
-/// velocity's (κ, tan α), so a locked or spinning tyre pushes against its slide and keeps
-/// little side grip.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-pub(crate) fn combined_force(
-    long: &CurveShape,
-    lat: &CurveShape,
-    kappa: f32,
-    tan_alpha: f32,
-    kappa_peak: f32,
-    tan_alpha_peak: f32,
-    mu_long: f32,
-    mu_lat: f32,
-) -> (f32, f32) {
-    let (sx, sy, rho) = normalised_slip(kappa, tan_alpha, kappa_peak, tan_alpha_peak);
-    if rho < 1e-9 {
-        return (0.0, 0.0);
-    }
-    let inv_rho = 1.0 / rho;
-    let fx = mu_long * long.at(rho) * sx * inv_rho;
-    let fy = mu_lat * lat.at(rho) * sy * inv_rho;
-    if rho <= 1.0 {
-        return (fx, fy);
-    }
-    // Sliding: turn toward the slip velocity's direction, keeping the magnitude.
-    let w = ((rho - 1.0) * 0.5).min(1.0);
-    let mag = (fx * fx + fy * fy).sqrt();
-    let vm = (kappa * kappa + tan_alpha * tan_alpha).sqrt();
-    let (dx, dy) = (fx / mag, fy / mag);
-    let (vx, vy) = (kappa / vm, tan_alpha / vm);
-    let (bx, by) = (dx + (vx - dx) * w, dy + (vy - dy) * w);
-    let bm = (bx * bx + by * by).sqrt();
-    if bm < 1e-9 {
-        return (fx, fy);
-    }
-    (mag * bx / bm, mag * by / bm)
+/// A tyre's two curves at one load and surface: the pure-slip peaks and the peak μ along and
+/// across, which the combined-slip force needs besides the slips.
+#[derive(Clone, Copy)]
+pub(crate) struct TyreAtLoad<'a> {
+    pub long: &'a CurveShape,
+    pub lat: &'a CurveShape,
+    pub kappa_peak: f32,
+    pub tan_alpha_peak: f32,
+    pub mu_long: f32,
+    pub mu_lat: f32,
 }
 
-/// The lateral part of [`combined_force`] alone (the same bits), for the solve's slope: below
-/// the peak it skips the longitudinal curve.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-pub(crate) fn combined_lateral_force(
-    long: &CurveShape,
-    lat: &CurveShape,
-    kappa: f32,
-    tan_alpha: f32,
-    kappa_peak: f32,
-    tan_alpha_peak: f32,
-    mu_long: f32,
-    mu_lat: f32,
-) -> f32 {
-    let (_, sy, rho) = normalised_slip(kappa, tan_alpha, kappa_peak, tan_alpha_peak);
-    if rho < 1e-9 {
-        return 0.0;
-    }
-    if rho <= 1.0 {
+impl TyreAtLoad<'_> {
+    /// The tyre force of a combined slip, per unit load (N/N), along and across the wheel.
+    ///
+    /// `kappa` is the slip ratio (positive driving), `tan_alpha` the tangent of the slip angle
+    /// (positive: the force pushes left), `kappa_peak` and `tan_alpha_peak` the pure-slip peaks,
+    /// `mu_long` and `mu_lat` the peak μ along and across. The slips are normalised by their
+    /// peaks into one combined slip ρ = |(κ/κ*, tan α/tan α*)|; each direction's force follows its
+    /// own pure curve at ρ, inside the friction ellipse. While the tyre grips (ρ ≤ 1) the force
+    /// points along the normalised slip; as it slides (ρ → 3) its direction turns to the slip
+    /// velocity's (κ, tan α), so a locked or spinning tyre pushes against its slide and keeps
+    /// little side grip.
+    #[inline]
+    pub(crate) fn force(&self, kappa: f32, tan_alpha: f32) -> (f32, f32) {
+        let (sx, sy, rho) = normalised_slip(kappa, tan_alpha, self.kappa_peak, self.tan_alpha_peak);
+        if rho < 1e-9 {
+            return (0.0, 0.0);
+        }
         let inv_rho = 1.0 / rho;
-        return mu_lat * lat.at(rho) * sy * inv_rho;
+        let fx = self.mu_long * self.long.at(rho) * sx * inv_rho;
+        let fy = self.mu_lat * self.lat.at(rho) * sy * inv_rho;
+        if rho <= 1.0 {
+            return (fx, fy);
+        }
+        // Sliding: turn toward the slip velocity's direction, keeping the magnitude.
+        let w = ((rho - 1.0) * 0.5).min(1.0);
+        let mag = (fx * fx + fy * fy).sqrt();
+        let vm = (kappa * kappa + tan_alpha * tan_alpha).sqrt();
+        let (dx, dy) = (fx / mag, fy / mag);
+        let (vx, vy) = (kappa / vm, tan_alpha / vm);
+        let (bx, by) = (dx + (vx - dx) * w, dy + (vy - dy) * w);
+        let bm = (bx * bx + by * by).sqrt();
+        if bm < 1e-9 {
+            return (fx, fy);
+        }
+        (mag * bx / bm, mag * by / bm)
     }
-    combined_force(
-        long,
-        lat,
-        kappa,
-        tan_alpha,
-        kappa_peak,
-        tan_alpha_peak,
-        mu_long,
-        mu_lat,
-    )
-    .1
+    /// The lateral part of [`force`](Self::force) alone (the same bits), for the solve's
+    /// slope: below the peak it skips the longitudinal curve.
+    #[inline]
+    pub(crate) fn lateral_force(&self, kappa: f32, tan_alpha: f32) -> f32 {
+        let (_, sy, rho) = normalised_slip(kappa, tan_alpha, self.kappa_peak, self.tan_alpha_peak);
+        if rho < 1e-9 {
+            return 0.0;
+        }
+        if rho <= 1.0 {
+            let inv_rho = 1.0 / rho;
+            return self.mu_lat * self.lat.at(rho) * sy * inv_rho;
+        }
+        self.force(kappa, tan_alpha).1
+    }
 }
