@@ -686,10 +686,14 @@ fn update_wheel_visuals(
             } else {
                 spec.rest_length(wheel.0)
             };
-            t.translation = spec.hardpoint(wheel.0) - Vec3::Y * length;
-            // Rolling forward (−Z) turns the wheel about −X.
-            t.rotation =
-                Quat::from_rotation_y(w.steer_rad) * Quat::from_rotation_x(-w.rotation_rad);
+            // Rolling forward (−Z) turns the wheel about −X. Written only when it moved, so the
+            // wheels of a parked car do not count as changed every frame.
+            t.set_if_neq(Transform {
+                translation: spec.hardpoint(wheel.0) - Vec3::Y * length,
+                rotation: Quat::from_rotation_y(w.steer_rad)
+                    * Quat::from_rotation_x(-w.rotation_rad),
+                scale: t.scale,
+            });
         }
     }
 }
