@@ -183,21 +183,30 @@ fn projection_removes_the_normal_part() {
     );
 }
 
-#[test]
-fn accelerating_loads_the_rear() {
-    let w = wheel_loads(
+/// The four wheel loads of a 1000 kg car, b = c = 1.25 m, CoG 0.5 m high, under an
+/// acceleration (m/s², forward and right), with no clamps.
+fn loads_of_the_test_car(tracks: [f32; 2], a_forward: f32, a_right: f32) -> [f32; 4] {
+    wheel_loads(
         1000.0,
         9.81,
         1.25,
         1.25,
         0.5,
-        [1.5, 1.5],
-        5.0,
-        0.0,
+        tracks,
+        a_forward,
+        a_right,
         [f32::MAX; 3],
-    );
-    assert!(w[2] > w[0] && w[3] > w[1]);
-    assert!((w.iter().sum::<f32>() - 9810.0).abs() < 0.1);
+    )
+}
+
+#[test]
+fn accelerating_loads_the_rear() {
+    let w = loads_of_the_test_car([1.5, 1.5], 5.0, 0.0);
+    // By hand: static 9810/4 = 2452.5 N per wheel; eq. 4.1.8 moves h/L·M·a = 0.5/2.5·1000·5
+    // = 1000 N to the rear axle, 500 N per wheel.
+    for (i, expect) in [1952.5, 1952.5, 2952.5, 2952.5].into_iter().enumerate() {
+        assert!((w[i] - expect).abs() < 0.1, "wheel {i}: {} N", w[i]);
+    }
 }
 
 #[test]
@@ -251,17 +260,7 @@ fn the_steps_drag_is_eq_2_1_8() {
 /// Eq. 4.1.9 per axle, through the four-wheel loads (the rear, wider axle transfers less).
 #[test]
 fn four_wheel_loads_in_a_right_turn() {
-    let w = wheel_loads(
-        1000.0,
-        9.81,
-        1.25,
-        1.25,
-        0.5,
-        [1.5, 1.6],
-        0.0,
-        3.0,
-        [f32::MAX; 3],
-    );
+    let w = loads_of_the_test_car([1.5, 1.6], 0.0, 3.0);
     assert!(
         w[0] > w[1] && w[2] > w[3],
         "left (outer) wheels gain in a right turn"
