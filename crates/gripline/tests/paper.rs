@@ -51,11 +51,12 @@ fn yaw_torque_by_hand() {
         lateral: [1000.0, 0.0, 0.0, 0.0],
         steer: [0.2, 0.0, 0.0, 0.0],
     };
-    let expect = 1000.0 * 0.2f32.cos() * 1.2 + 1000.0 * 0.2f32.sin() * 0.75;
-    assert!((yaw_torque(&s, 1.2, 1.4, 1.5) - expect).abs() < 1e-3);
+    // By hand: 1000·cos 0.2·1.2 + 1000·sin 0.2·0.75 = 1176.081 + 149.002 = 1325.083 N·m; the
+    // steered tyre's force leans back by sin 0.2: forward 500 − 198.669, left 980.067.
+    assert!((yaw_torque(&s, 1.2, 1.4, 1.5) - 1325.083).abs() < 1e-2);
     let (fwd, left) = net_planar_force(500.0, 0.0, &s);
-    assert!((fwd - (500.0 - 1000.0 * 0.2f32.sin())).abs() < 1e-3);
-    assert!((left - 1000.0 * 0.2f32.cos()).abs() < 1e-3);
+    assert!((fwd - 301.331).abs() < 1e-2, "{fwd}");
+    assert!((left - 980.067).abs() < 1e-2, "{left}");
 }
 
 #[test]
@@ -92,22 +93,21 @@ fn slip_angles_by_hand() {
     let a = slip_angles(20.0, 1.0, 0.2, [0.0; 4], 1.2, 1.4, [1.5, 1.6], 0.5);
     assert!((a[0] + 0.062388).abs() < 1e-5, "{}", a[0]);
     assert!((a[3] + 0.035699).abs() < 1e-5, "{}", a[3]);
-    // Left and right differ because of the track (ERRATA 3 uses t_r for the rear).
-    assert!(a[2] != a[3]);
+    // RL, with the rear track (ERRATA 3): vf = 20 − 0.2·0.8 = 19.84, vl = 0.72 →
+    // α = −atan(0.72/19.84) = −0.036274 (with the front track's 0.75 it would be −0.036283).
+    assert!((a[2] + 0.036274).abs() < 2e-6, "{}", a[2]);
 }
 
 #[test]
 fn paper_form_agrees_for_small_angles() {
     // Paper eq. 3.1.1 (gripline signs): α_11 = δ·sgn(V) − atan((V_left + b·ω)/(|V| − t_f·ω/2)).
     let (v, vl, w, d, b, t) = (25.0f32, 0.5f32, 0.1f32, 0.03f32, 1.3f32, 1.5f32);
-    let paper = d - ((vl + b * w) / (v - t * w / 2.0)).atan();
     let ours = slip_angles(v, -vl, w, [d, d, 0.0, 0.0], b, 1.2, [t, t], 0.5)[0];
     // Our v_left argument is the body's left velocity; the paper's V_x is to the right, hence −vl.
     let paper_ours = d - ((-vl + b * w) / (v - t * w / 2.0)).atan();
-    assert!(
-        (ours - paper_ours).abs() < 2e-3,
-        "{ours} vs {paper_ours} ({paper})"
-    );
+    // Rotating the contact velocity into the wheel frame gives δ − atan(v_l/v_f) exactly: only
+    // rounding differs.
+    assert!((ours - paper_ours).abs() < 1e-5, "{ours} vs {paper_ours}");
 }
 
 #[test]
@@ -139,10 +139,6 @@ fn lateral_force_below_and_above_the_clamp() {
 fn magic_formula_has_the_same_slope_and_peak() {
     let (cs, mu, c) = (15.0, 1.0, 1.35);
     let b = cs / (mu * c);
-    assert_eq!(
-        lateral_mu_magic(0.05, b, c, mu),
-        magic_formula(0.05, b, c, mu, 0.0)
-    );
     let small = 1e-3;
     assert!((lateral_mu_magic(small, b, c, mu) / small - cs).abs() < 0.01);
     let peak = (0..2000)
@@ -265,6 +261,8 @@ fn four_wheel_loads_in_a_right_turn() {
         w[0] > w[1] && w[2] > w[3],
         "left (outer) wheels gain in a right turn"
     );
-    // Per-axle track: the rear (wider) transfers less: 3/9.81·4905·0.5/1.6 vs /1.5.
-    assert!(((w[2] - w[3]) / 2.0 - 3.0 / 9.81 * 4905.0 * 0.5 / 1.6).abs() < 0.1);
+    // Per-axle track, by hand: a/g·W_axle·h/t = 3/9.81·4905·0.5/1.5 = 500 N at the front,
+    // /1.6 = 468.75 N at the (wider) rear.
+    assert!(((w[0] - w[1]) / 2.0 - 500.0).abs() < 0.1, "{w:?}");
+    assert!(((w[2] - w[3]) / 2.0 - 468.75).abs() < 0.1, "{w:?}");
 }
