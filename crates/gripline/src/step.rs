@@ -229,6 +229,11 @@ pub struct CarState {
 }
 
 impl CarState {
+    /// Out of the rest state, the stillness count restarted.
+    pub(crate) fn leave_rest(&mut self) {
+        self.rest = None;
+        self.quiet_s = 0.0;
+    }
     /// Engine and gearbox.
     pub fn drivetrain(&self) -> &DrivetrainState {
         &self.drivetrain
@@ -258,8 +263,7 @@ impl CarState {
         } else {
             0.0
         };
-        self.rest = None;
-        self.quiet_s = 0.0;
+        self.leave_rest();
     }
 }
 
@@ -558,12 +562,10 @@ impl StepOutput {
 pub struct Car {
     spec: ValidCarSpec,
     state: CarState,
-    /// The last step's output, kept so a step writes it in place.
+    /// The last step's output, kept so a step writes it in place. While the state is at rest
+    /// it is the rest's stored output, or the output of the step that entered the rest, which
+    /// differs from it only in the velocities handed off (nothing else sets the rest).
     output: StepOutput,
-    /// `output` is the resting car's stored output (a step that stays at rest writes nothing).
-    /// While the state is at rest and this is false, `output` is the output of the step that
-    /// entered the rest (nothing else sets the rest).
-    output_is_rest: bool,
 }
 
 impl Car {
@@ -573,7 +575,6 @@ impl Car {
             spec,
             state: CarState::default(),
             output: StepOutput::default(),
-            output_is_rest: false,
         }
     }
     /// The car's spec.
@@ -588,8 +589,7 @@ impl Car {
     /// (a resting car wakes).
     pub fn set_spec(&mut self, spec: ValidCarSpec) {
         self.spec = spec;
-        self.state.rest = None;
-        self.state.quiet_s = 0.0;
+        self.state.leave_rest();
     }
     /// Whether the car is in its rest state: parked and still for [`REST_AFTER_S`] with nothing
     /// changing, so its step only checks that nothing has (a few tens of nanoseconds) and
@@ -602,8 +602,7 @@ impl Car {
     /// Leaves the rest state: the next step runs in full. For a host that sees the car
     /// disturbed in ways the step cannot (its physics engine woke the body after a touch).
     pub fn wake(&mut self) {
-        self.state.rest = None;
-        self.state.quiet_s = 0.0;
+        self.state.leave_rest();
     }
     /// Whether a step with `input` would keep the car at rest, so far as the input goes (the
     /// host still owes it the body's pose and the contacts, or must know they did not change).
@@ -639,14 +638,14 @@ impl Car {
     /// its output.
     pub fn update(&mut self, input: &DriverInput, sensed: &Sensed, dt: f32) -> &StepOutput {
         let rest = self.state.rest.is_some();
-        if rest && !self.output_is_rest {
-            // The output of the step that entered the rest: the rest's own differs from it only
-            // in the velocities it hands off, zero (`enter_rest`). A step that wakes the car
-            // writes its whole output anyway.
+        if rest {
+            // The kept output is the rest's, or the step's that entered it, whose handed-off
+            // velocities the rest zeroes (`enter_rest`): zeroed, it is the rest's bit for bit.
+            // A step that wakes the car writes its whole output anyway.
             self.output.linear_velocity_world = Vec3::ZERO;
             self.output.angular_velocity_world = Vec3::ZERO;
         }
-        self.output_is_rest = step_into(
+        step_into(
             &self.spec,
             &mut self.state,
             input,
@@ -1967,7 +1966,7 @@ pub fn step(
 
 /// [`step`] writing its output into `out` (a host's kept output: no 1 kB copy per step). With
 /// `out_is_rest` (`out` holds this resting car's stored output already) a car that stays at
-/// rest writes nothing at all. Returns whether `out` then holds the rest output.
+/// rest writes nothing at all.
 fn step_into(
     spec: &ValidCarSpec,
     state: &mut CarState,
@@ -1976,7 +1975,7 @@ fn step_into(
     dt: f32,
     out: &mut StepOutput,
     out_is_rest: bool,
-) -> bool {
+) {
     let (input, bad_input) = input.sanitized();
     // At rest, nothing to do while nothing changes (checked first: this is the whole cost of a
     // parked car's step).
@@ -1985,10 +1984,9 @@ fn step_into(
             if !out_is_rest {
                 *out = rest.output;
             }
-            return true;
+            return;
         }
-        state.rest = None;
-        state.quiet_s = 0.0;
+        state.leave_rest();
     }
     *out = StepOutput::default();
     out.telemetry.input = input;
@@ -2001,13 +1999,13 @@ fn step_into(
         && ch.rotation.length_squared() > 1e-6;
     if !chassis_ok {
         out.telemetry.faults.chassis = true;
-        return false;
+        return;
     }
     out.linear_velocity_world = ch.linear_velocity_world;
     out.angular_velocity_world = ch.angular_velocity_world;
     if !(dt > 0.0 && dt.is_finite()) {
         out.telemetry.faults.dt = dt != 0.0;
-        return false;
+        return;
     }
     let gravity = if finite3(sensed.gravity_world) {
         Vec3A::from(sensed.gravity_world)
@@ -2578,7 +2576,6 @@ fn step_into(
         [abs_hits, esc_hits].iter().flatten().any(|&a| a) || tcs_hit,
         dt,
     );
-    false
 }
 
 /// Whether a resting car stays at rest this step: the same input and gravity, the body where it
