@@ -180,6 +180,13 @@ fn warm_up(mix: Mix) -> usize {
     }
 }
 
+/// Sets every car's query reuse ([`gripline_rapier::CarOptions::query_reuse_steps`]).
+fn set_reuse(w: &mut World, ids: &[gripline_rapier::CarId], steps: u32) {
+    for &id in ids {
+        w.car_mut(id).set_query_reuse_steps(steps);
+    }
+}
+
 /// Runs one row: `steps` measured steps per repetition, `reps` repetitions.
 pub fn row(
     spec: &ValidCarSpec,
@@ -221,19 +228,14 @@ pub fn row(
     let mut reuse = Vec::new();
     #[cfg(feature = "parallel")]
     let mut parallel = Vec::new();
-    // Repetitions alternate between the default (an exact broad-phase query every step) and
-    // the query reuse of the extra column, so both see the same phase of the drive.
-    for rep in 0..2 * reps {
-        let reusing = rep % 2 == 1;
-        for &id in &ids {
-            w.car_mut(id)
-                .set_query_reuse_steps(if reusing { REUSE_STEPS } else { 0 });
-        }
-        let (mut tc, mut tf, mut tw) = (0.0f64, 0.0f64, 0.0f64);
-        #[cfg(feature = "parallel")]
-        let mut tp = 0.0f64;
+    let per = 1e9 / (steps * cars) as f64;
+    // Each repetition measures the columns one after another, each over its own `steps` steps
+    // of the same drive, so no column pays for another's memory traffic (the core column's
+    // copies of every car would push the world's cars out of the caches).
+    for _ in 0..reps {
+        // The core step alone, on copies (the world's cars step once per step, untimed).
+        let mut tc = 0.0f64;
         for _ in 0..steps {
-            // The core step alone, on copies so the world's cars are stepped once per step.
             let sensed = w.sense_all();
             let mut copies: Vec<gripline::Car> =
                 ids.iter().map(|&id| w.car(id).car().clone()).collect();
@@ -242,31 +244,50 @@ pub fn row(
                 std::hint::black_box(car.update(&input_of(i), s, dt));
             }
             tc += t0.elapsed().as_secs_f64();
+            w.step(dt);
+        }
+        core.push(tc * per);
+
+        // The full update on this thread, and Rapier's world step after it.
+        let (mut tf, mut tw) = (0.0f64, 0.0f64);
+        for _ in 0..steps {
             let t1 = Instant::now();
             w.update_cars(dt);
             tf += t1.elapsed().as_secs_f64();
             let t2 = Instant::now();
             w.step_physics(dt);
             tw += t2.elapsed().as_secs_f64();
-            // The same update on rayon's threads, one more world step (the cars drive on).
-            #[cfg(feature = "parallel")]
-            {
+        }
+        full.push(tf * per);
+        world.push(tw * per);
+
+        // The full update with the query reuse (one untimed step after switching it on:
+        // changing a car through the world has its next update check it in full).
+        set_reuse(&mut w, &ids, REUSE_STEPS);
+        w.step(dt);
+        let mut tr = 0.0f64;
+        for _ in 0..steps {
+            let t1 = Instant::now();
+            w.update_cars(dt);
+            tr += t1.elapsed().as_secs_f64();
+            w.step_physics(dt);
+        }
+        reuse.push(tr * per);
+        set_reuse(&mut w, &ids, 0);
+        w.step(dt);
+
+        // The same update on rayon's threads.
+        #[cfg(feature = "parallel")]
+        {
+            let mut tp = 0.0f64;
+            for _ in 0..steps {
                 let t3 = Instant::now();
                 w.update_cars_parallel(dt);
                 tp += t3.elapsed().as_secs_f64();
                 w.step_physics(dt);
             }
+            parallel.push(tp * per);
         }
-        let per = 1e9 / (steps * cars) as f64;
-        if reusing {
-            reuse.push(tf * per);
-            continue;
-        }
-        core.push(tc * per);
-        full.push(tf * per);
-        world.push(tw * per);
-        #[cfg(feature = "parallel")]
-        parallel.push(tp * per);
     }
     let full_reuse_ns = median(&mut reuse);
     #[cfg(feature = "parallel")]

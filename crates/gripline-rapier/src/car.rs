@@ -286,15 +286,8 @@ impl CarRuntime {
             return false;
         }
         self.hits.wheels.iter().all(|h| {
-            h.as_ref().is_some_and(|h| {
-                colliders.get(h.collider).is_some_and(|co| {
-                    co.parent().is_none_or(|p| {
-                        bodies
-                            .get(p)
-                            .is_some_and(|g| g.is_fixed() || g.is_sleeping())
-                    })
-                })
-            })
+            h.as_ref()
+                .is_some_and(|h| ground_is_still(h.collider, bodies, colliders))
         })
     }
 
@@ -412,6 +405,22 @@ impl CarRuntime {
     pub fn release_ground_forces(&mut self, bodies: &mut RigidBodySet) {
         self.ground_forces.release(bodies);
     }
+}
+
+/// Whether a wheel's ground `collider` holds still for a dormant car: it exists and has no
+/// body, or a fixed body, or one Rapier has asleep.
+pub(crate) fn ground_is_still(
+    collider: ColliderHandle,
+    bodies: &RigidBodySet,
+    colliders: &ColliderSet,
+) -> bool {
+    colliders.get(collider).is_some_and(|co| {
+        co.parent().is_none_or(|p| {
+            bodies
+                .get(p)
+                .is_some_and(|g| g.is_fixed() || g.is_sleeping())
+        })
+    })
 }
 
 /// A gripline car whose chassis is a Rapier rigid body.

@@ -7,7 +7,7 @@ use glam::Vec3;
 use gripline::{DriverInput, ValidCarSpec};
 use rapier3d::prelude::*;
 
-use crate::car::{hold_jointed_grounds, CarOptions, RapierCar};
+use crate::car::{ground_is_still, hold_jointed_grounds, CarOptions, RapierCar};
 
 /// Index of a car in a [`World`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -15,9 +15,9 @@ pub struct CarId(pub usize);
 
 /// With the `parallel` feature, [`World::step`] updates the cars on rayon's threads from this
 /// many cars on, unless [`World::parallel_min_cars`] says otherwise. Measured on a 2-core
-/// virtual Xeon (README, Speed), the threads lost below a few thousand cars: each car
-/// reads bodies the world step just wrote on the main thread, and moving those cache lines to
-/// the other core cost more than the second core gave; at 10 000 cars they won by 1.3×.
+/// virtual Xeon (README, Speed): waking rayon's idle threads for an update took 0.2–0.5 ms
+/// there, more than the second core gave below a few thousand cars; at 10 000 cars the
+/// threads won 1.2–1.6×.
 pub const PARALLEL_MIN_CARS: usize = 4096;
 
 /// A Rapier [`PhysicsWorld`] with gripline cars in it.
@@ -27,6 +27,8 @@ pub struct World {
     /// (otherwise they are seen from the step after Rapier's next world step).
     pub physics: PhysicsWorld,
     cars: Vec<RapierCar>,
+    /// Beside each car (same index): what lets an update pass over it while it stays dormant.
+    parked: Vec<Parked>,
     queries_dirty: bool,
     /// With the `parallel` feature: [`World::step`] updates the cars in parallel from this many
     /// cars on (default [`PARALLEL_MIN_CARS`]; measure on the target machine).
@@ -47,6 +49,7 @@ impl World {
         Self {
             physics,
             cars: Vec::new(),
+            parked: Vec::new(),
             queries_dirty: false,
             parallel_min_cars: PARALLEL_MIN_CARS,
         }
@@ -135,6 +138,7 @@ impl World {
             rotation,
             options,
         );
+        self.parked.push(Parked::of(&car));
         self.cars.push(car);
         // The query structures are brought up to date before the next sense (once for any
         // number of spawns), so the first sense sees the ground and every new car.
@@ -149,8 +153,9 @@ impl World {
     pub fn refresh_queries(&mut self) {
         self.queries_dirty = false;
         // A resting car does not sense: new or moved colliders could be under its wheels.
-        for car in &mut self.cars {
+        for (car, p) in self.cars.iter_mut().zip(&mut self.parked) {
             car.recheck();
+            p.dormant = false;
         }
         let w = &mut self.physics;
         let saved = w.integration_parameters.dt;
@@ -163,8 +168,10 @@ impl World {
     pub fn car(&self, id: CarId) -> &RapierCar {
         &self.cars[id.0]
     }
-    /// A car, mutably.
+    /// A car, mutably. Its next update then runs in full (a dormant car checks again whether
+    /// it can stay dormant).
     pub fn car_mut(&mut self, id: CarId) -> &mut RapierCar {
+        self.parked[id.0].dormant = false;
         &mut self.cars[id.0]
     }
     /// All cars.
@@ -173,16 +180,23 @@ impl World {
     }
     /// Sets a car's driver input for the following steps.
     pub fn set_input(&mut self, id: CarId, input: DriverInput) {
-        self.cars[id.0].set_input(input);
+        let car = &mut self.cars[id.0];
+        // The same input every frame (what a game sends a parked car) keeps it dormant.
+        if car.input() != input {
+            self.parked[id.0].dormant = false;
+            car.set_input(input);
+        }
     }
     /// Puts a car back on its wheels at rest at `ground_point`, heading `yaw`.
     pub fn reset_car(&mut self, id: CarId, ground_point: Vec3, yaw: f32) {
+        self.parked[id.0].dormant = false;
         self.cars[id.0].reset(&mut self.physics.bodies, ground_point, yaw);
     }
 
     /// Sets a car moving forward at `v` m/s (along its own heading), its wheels rolling at that
     /// speed, as if it had been driving.
     pub fn set_forward_speed(&mut self, id: CarId, v: f32) {
+        self.parked[id.0].dormant = false;
         let car = &mut self.cars[id.0];
         if let Some(rb) = self.physics.bodies.get_mut(car.body()) {
             let fwd = *rb.rotation() * Vec3::NEG_Z;
@@ -243,8 +257,9 @@ impl World {
     /// Every car's forces onto its body (after all cars have sensed and stepped).
     fn apply_all(&mut self, dt: f32) {
         let w = &mut self.physics;
-        for car in &mut self.cars {
-            if car.was_dormant() || !car.needs_apply() {
+        for (car, p) in self.cars.iter_mut().zip(&self.parked) {
+            // `p.dormant` is `car.was_dormant()`, without reading the car.
+            if p.dormant || !car.needs_apply() {
                 continue;
             }
             car.apply(&mut w.bodies, &w.colliders, dt);
@@ -262,11 +277,15 @@ impl World {
         }
         let w = &self.physics;
         let q = query_pipeline(w);
-        for car in &mut self.cars {
+        for (car, p) in self.cars.iter_mut().zip(&mut self.parked) {
+            if p.stays(w) {
+                continue;
+            }
             if !car.begin_update(&w.bodies, &w.colliders) {
                 let sensed = sense_in(car, w, &q);
                 car.step(&sensed, dt);
             }
+            *p = Parked::of(car);
         }
         self.apply_all(dt);
     }
@@ -281,14 +300,22 @@ impl World {
             return;
         }
         let w = &self.physics;
-        self.cars.par_iter_mut().with_min_len(16).for_each(|car| {
-            // A query filter may hold a closure that is not `Sync`: one pipeline per car.
-            if !car.begin_update(&w.bodies, &w.colliders) {
-                let q = query_pipeline(w);
-                let sensed = sense_in(car, w, &q);
-                car.step(&sensed, dt);
-            }
-        });
+        self.cars
+            .par_iter_mut()
+            .zip(self.parked.par_iter_mut())
+            .with_min_len(16)
+            .for_each(|(car, p)| {
+                if p.stays(w) {
+                    return;
+                }
+                // A query filter may hold a closure that is not `Sync`: one pipeline per car.
+                if !car.begin_update(&w.bodies, &w.colliders) {
+                    let q = query_pipeline(w);
+                    let sensed = sense_in(car, w, &q);
+                    car.step(&sensed, dt);
+                }
+                *p = Parked::of(car);
+            });
         self.apply_all(dt);
     }
 
@@ -299,7 +326,20 @@ impl World {
         }
         let w = &self.physics;
         let q = query_pipeline(w);
-        self.cars.iter_mut().map(|c| sense_in(c, w, &q)).collect()
+        self.cars
+            .iter_mut()
+            .zip(&mut self.parked)
+            .map(|(c, p)| {
+                let sensed = sense_in(c, w, &q);
+                // The casts could have found other ground: pass over the car only on what
+                // they found now.
+                *p = Parked {
+                    dormant: p.dormant && c.was_dormant(),
+                    ..Parked::of(c)
+                };
+                sensed
+            })
+            .collect()
     }
 
     /// Steps with neutral input for `seconds`, so the cars settle on their springs.
@@ -314,6 +354,51 @@ impl World {
         for (c, i) in self.cars.iter_mut().zip(saved) {
             c.set_input(i);
         }
+    }
+}
+
+/// What a [`World`] keeps beside each car so an update can pass over a dormant one without
+/// reading the car itself (5 kB: among 10 000 parked cars, fetching the few flags of each from
+/// memory cost more than all else the update did for it).
+#[derive(Debug, Clone, Copy)]
+struct Parked {
+    /// The car was dormant at its last update ([`RapierCar::was_dormant`]) and nothing has
+    /// reached it through the world's methods since (a new input, [`World::car_mut`], a reset,
+    /// [`World::refresh_queries`]).
+    dormant: bool,
+    /// Its chassis body.
+    body: RigidBodyHandle,
+    /// What its wheels stood on at its last sense (all four hit, or it is not dormant).
+    grounds: [ColliderHandle; 4],
+}
+
+impl Parked {
+    /// The record of a car as its last update left it.
+    fn of(car: &RapierCar) -> Self {
+        let hits = car.hits();
+        let mut grounds = [ColliderHandle::invalid(); 4];
+        for (g, h) in grounds.iter_mut().zip(&hits.wheels) {
+            if let Some(h) = h {
+                *g = h.collider;
+            }
+        }
+        Self {
+            dormant: car.was_dormant() && hits.wheels.iter().all(Option::is_some),
+            body: car.body(),
+            grounds,
+        }
+    }
+
+    /// Whether the car stays dormant in this update: the rest of [`RapierCar::is_dormant`]
+    /// (its body asleep, its ground still) holds; what it reads of the car itself cannot have
+    /// changed without clearing `dormant`.
+    fn stays(&self, w: &PhysicsWorld) -> bool {
+        self.dormant
+            && w.bodies.get(self.body).is_some_and(|rb| rb.is_sleeping())
+            && self
+                .grounds
+                .iter()
+                .all(|&g| ground_is_still(g, &w.bodies, &w.colliders))
     }
 }
 

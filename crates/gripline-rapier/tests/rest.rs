@@ -197,3 +197,61 @@ fn a_collider_appearing_under_a_resting_car_is_felt_at_the_next_step() {
     assert!(w.car(id).was_dormant());
     assert_eq!(*w.body(id).position(), before);
 }
+
+#[test]
+fn a_dormant_car_in_a_world_wakes_when_changed_through_car_mut_or_its_ground_goes() {
+    // The world passes over a dormant car without reading it: the same input sent every step
+    // (what a game does) keeps it dormant, a change made through `car_mut` (which the world
+    // cannot see) and its ground taken away each end that at the next update.
+    let (mut w, id) = parked(3.0);
+    assert!(w.car(id).was_dormant());
+    for _ in 0..60 {
+        w.set_input(id, handbrake());
+        w.step(DT);
+        assert!(w.car(id).was_dormant(), "the same input woke the car");
+    }
+    let throttle = DriverInput {
+        throttle: 0.6,
+        ..Default::default()
+    };
+    w.car_mut(id).set_input(throttle);
+    let z = w.body(id).translation().z;
+    w.step(DT);
+    assert!(!w.car(id).was_dormant() && !w.car(id).car().is_at_rest());
+    for _ in 0..60 {
+        w.step(DT);
+    }
+    assert!(
+        w.body(id).translation().z < z - 0.5,
+        "driven through car_mut, the car did not move off"
+    );
+
+    // The ground removed from the Rapier world directly, without `refresh_queries`.
+    let mut w = World::new();
+    let ground = w.add_ground_cuboid(400.0, 400.0, 2.0);
+    let id = w.spawn_car(
+        car("mustang-gt-2015"),
+        Vec3::ZERO,
+        0.0,
+        CarOptions::default(),
+    );
+    w.set_input(id, handbrake());
+    for _ in 0..(3.0 / DT) as usize {
+        w.step(DT);
+    }
+    assert!(w.car(id).was_dormant());
+    w.physics.remove_collider(ground);
+    w.step(DT);
+    assert!(
+        !w.car(id).was_dormant(),
+        "a car whose ground went stayed dormant"
+    );
+    for _ in 0..30 {
+        w.step(DT);
+    }
+    assert!(
+        w.body(id).translation().y < -0.5,
+        "with its ground gone the car did not fall: y = {}",
+        w.body(id).translation().y
+    );
+}
