@@ -594,7 +594,8 @@ impl Car {
     /// Whether the car is in its rest state: parked and still for [`REST_AFTER_S`] with nothing
     /// changing, so its step only checks that nothing has (a few tens of nanoseconds) and
     /// returns the same output. It wakes, within the step, when the input, the ground under a
-    /// wheel, the body's pose or velocity or gravity changes. A host may put the body to sleep
+    /// wheel, the body's pose or velocity or gravity changes; a step of `dt = 0` (a paused host)
+    /// leaves it resting, a negative or non-finite `dt` wakes it. A host may put the body to sleep
     /// meanwhile and skip sensing while [`stays_at_rest`](Self::stays_at_rest) holds.
     pub fn is_at_rest(&self) -> bool {
         self.state.rest.is_some()
@@ -1980,7 +1981,9 @@ fn step_into(
     // At rest, nothing to do while nothing changes (checked first: this is the whole cost of a
     // parked car's step).
     if let Some(rest) = &state.rest {
-        if dt > 0.0 && dt.is_finite() && still_at_rest(rest, &input, sensed) {
+        // A paused host (dt = 0) leaves a resting car resting: nothing happens in no time.
+        let runs = dt == 0.0 || (dt > 0.0 && dt.is_finite());
+        if runs && still_at_rest(rest, &input, sensed) {
             if !out_is_rest {
                 *out = rest.output;
             }

@@ -1432,6 +1432,36 @@ fn a_parked_car_rests_and_wakes_on_input_or_a_push() {
 /// over a drive that parks, rests, is woken and parks again, its outputs and state are the
 /// free `step()`'s, bit for bit, step by step.
 #[test]
+fn a_paused_host_leaves_a_resting_car_resting() {
+    // Steps of dt = 0 (a game paused) change nothing: a resting car stays in its rest state
+    // with its output, and resumes resting without a new half second of settling.
+    use gripline::sandbox::{Plane, Sandbox};
+    let spec = car("mustang-gt-2015");
+    let dt = 1.0 / 60.0;
+    let mut host = Sandbox::new(spec, Plane::default());
+    let parked = DriverInput {
+        handbrake: 1.0,
+        ..Default::default()
+    };
+    for _ in 0..180 {
+        host.step(&parked, dt);
+    }
+    assert!(host.car().is_at_rest(), "not at rest after 3 s");
+    let (state, output) = (host.car().state().clone(), *host.car().output());
+    for i in 0..120 {
+        let out = *host.step(&parked, 0.0);
+        assert_eq!(out, output, "paused step {i}");
+        assert_eq!(host.car().state(), &state, "paused step {i}");
+    }
+    let out = *host.step(&parked, dt);
+    assert!(host.car().is_at_rest(), "the pause woke the car");
+    assert_eq!(out, output);
+    // Released while paused, it leaves the rest at once.
+    host.step(&DriverInput::default(), 0.0);
+    assert!(!host.car().is_at_rest());
+}
+
+#[test]
 fn car_update_in_place_gives_the_free_steps_outputs_through_a_rest() {
     use gripline::sandbox::{Plane, Sandbox};
     let spec = car("mustang-gt-2015");
