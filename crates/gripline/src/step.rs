@@ -271,10 +271,9 @@ impl CarState {
 /// is (the driver's input, the ground under each wheel, where the body stands, gravity).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Rest {
-    /// The output of the step that entered the rest, with zero velocities handed off.
+    /// The output of the step that entered the rest, with zero velocities handed off (its
+    /// telemetry holds the sanitised input the car rests with: [`Rest::input`]).
     pub output: StepOutput,
-    /// The (sanitised) input it rests with.
-    pub input: DriverInput,
     /// Each wheel's contact distance (m) and normal at rest.
     pub contacts: [(f32, Vec3); 4],
     /// Where the centre of gravity stood (m) and the body's rotation.
@@ -283,6 +282,13 @@ pub(crate) struct Rest {
     pub rotation: Quat,
     /// Gravity at rest.
     pub gravity_world: Vec3,
+}
+
+impl Rest {
+    /// The (sanitised) input the car rests with: the entering step's.
+    fn input(&self) -> &DriverInput {
+        &self.output.telemetry.input
+    }
 }
 
 /// Non-finite or out-of-contract values the step met and neutralised.
@@ -611,7 +617,7 @@ impl Car {
         self.state
             .rest
             .as_ref()
-            .is_some_and(|r| input.sanitized().0 == r.input)
+            .is_some_and(|r| input.sanitized().0 == *r.input())
     }
     /// Back to rest: neutral, idle, wheels still.
     pub fn reset(&mut self) {
@@ -2573,7 +2579,6 @@ fn step_into(
         state,
         out,
         &frames,
-        &input,
         sensed,
         engine_before,
         [abs_hits, esc_hits].iter().flatten().any(|&a| a) || tcs_hit,
@@ -2586,7 +2591,7 @@ fn step_into(
 fn still_at_rest(rest: &Rest, input: &DriverInput, sensed: &Sensed) -> bool {
     // Written so that a NaN anywhere wakes the car (every comparison with NaN is false).
     let ch = &sensed.chassis;
-    let still = *input == rest.input
+    let still = input == rest.input()
         && sensed.gravity_world == rest.gravity_world
         && ch.linear_velocity_world.length_squared() <= REST_WAKE_SPEED * REST_WAKE_SPEED
         && ch.angular_velocity_world.length_squared() <= REST_WAKE_SPEED * REST_WAKE_SPEED
@@ -2619,7 +2624,6 @@ fn enter_rest(
     state: &mut CarState,
     out: &StepOutput,
     frames: &[WheelFrame; 4],
-    input: &DriverInput,
     sensed: &Sensed,
     engine_before: f32,
     assist_acting: bool,
@@ -2658,7 +2662,6 @@ fn enter_rest(
     }
     state.rest = Some(Rest {
         output,
-        input: *input,
         contacts,
         position_world: sensed.chassis.position_world,
         rotation: sensed.chassis.rotation,

@@ -1447,7 +1447,7 @@ fn a_paused_host_leaves_a_resting_car_resting() {
         host.step(&parked, dt);
     }
     assert!(host.car().is_at_rest(), "not at rest after 3 s");
-    let (state, output) = (host.car().state().clone(), *host.car().output());
+    let (state, output) = (*host.car().state(), *host.car().output());
     for i in 0..120 {
         let out = *host.step(&parked, 0.0);
         assert_eq!(out, output, "paused step {i}");
