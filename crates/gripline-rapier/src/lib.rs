@@ -38,4 +38,6 @@ pub use rapier3d;
 #[cfg(doctest)]
 #[doc = include_str!("../../../README.md")]
 pub struct ReadmeDoctests;
-pub use world::{wedge, CarId, World, PARALLEL_MIN_CARS};
+#[cfg(feature = "parallel")]
+pub use world::PARALLEL_CHUNKS;
+pub use world::{wedge, CarId, World, PARALLEL_MIN_AWAKE};

@@ -13,12 +13,17 @@ use crate::car::{ground_is_still, hold_jointed_grounds, CarOptions, RapierCar};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct CarId(pub usize);
 
-/// With the `parallel` feature, [`World::step`] updates the cars on rayon's threads from this
-/// many cars on, unless [`World::parallel_min_cars`] says otherwise. Measured on a 2-core
-/// virtual Xeon (README, Speed): waking rayon's idle threads for an update took 0.2–0.5 ms
-/// there, more than the second core gave below a few thousand cars; at 10 000 cars the
-/// threads won 1.2–1.6×.
-pub const PARALLEL_MIN_CARS: usize = 4096;
+/// With the `parallel` feature, [`World::step`] updates the cars on rayon's threads when its
+/// last update found at least this many cars awake (not passed over as dormant), unless
+/// [`World::parallel_min_awake`] says otherwise. Measured on a 2-core virtual Xeon (README,
+/// Speed): the threads won from 100 driving cars on (2.1 against 2.5 µs per car) and lost
+/// with 10 (waking an idle thread took 0.2–0.5 ms there, and the update waits for it).
+pub const PARALLEL_MIN_AWAKE: usize = 100;
+
+/// How many runs of cars [`World::update_cars_parallel`] cuts the cars into, for its threads
+/// to take one at a time.
+#[cfg(feature = "parallel")]
+pub const PARALLEL_CHUNKS: usize = 64;
 
 /// A Rapier [`PhysicsWorld`] with gripline cars in it.
 pub struct World {
@@ -30,9 +35,12 @@ pub struct World {
     /// Beside each car (same index): what lets an update pass over it while it stays dormant.
     parked: Vec<Parked>,
     queries_dirty: bool,
-    /// With the `parallel` feature: [`World::step`] updates the cars in parallel from this many
-    /// cars on (default [`PARALLEL_MIN_CARS`]; measure on the target machine).
-    pub parallel_min_cars: usize,
+    /// With the `parallel` feature: [`World::step`] updates the cars in parallel when its last
+    /// update found at least this many awake (default [`PARALLEL_MIN_AWAKE`]; measure on the
+    /// target machine).
+    pub parallel_min_awake: usize,
+    /// How many cars the last update did not pass over as dormant.
+    awake: usize,
 }
 
 impl Default for World {
@@ -51,7 +59,8 @@ impl World {
             cars: Vec::new(),
             parked: Vec::new(),
             queries_dirty: false,
-            parallel_min_cars: PARALLEL_MIN_CARS,
+            parallel_min_awake: PARALLEL_MIN_AWAKE,
+            awake: 0,
         }
     }
 
@@ -139,6 +148,7 @@ impl World {
             options,
         );
         self.parked.push(Parked::of(&car));
+        self.awake += 1;
         self.cars.push(car);
         // The query structures are brought up to date before the next sense (once for any
         // number of spawns), so the first sense sees the ground and every new car.
@@ -212,14 +222,14 @@ impl World {
 
     /// One step: every car senses, steps and applies ([`update_cars`](Self::update_cars)), then
     /// Rapier steps ([`step_physics`](Self::step_physics)). With the `parallel` feature and at
-    /// least [`World::parallel_min_cars`] cars, the cars are updated on rayon's threads
+    /// least [`World::parallel_min_awake`] cars awake at the last update, the cars are updated on rayon's threads
     /// ([`update_cars_parallel`](Self::update_cars_parallel)); the result is the same.
     pub fn step(&mut self, dt: f32) {
         if !(dt > 0.0 && dt.is_finite()) {
             return;
         }
         #[cfg(feature = "parallel")]
-        if self.cars.len() >= self.parallel_min_cars {
+        if self.awake >= self.parallel_min_awake {
             self.update_cars_parallel(dt);
             self.step_physics(dt);
             return;
@@ -257,9 +267,14 @@ impl World {
     /// Every car's forces onto its body (after all cars have sensed and stepped).
     fn apply_all(&mut self, dt: f32) {
         let w = &mut self.physics;
+        self.awake = 0;
         for (car, p) in self.cars.iter_mut().zip(&self.parked) {
             // `p.dormant` is `car.was_dormant()`, without reading the car.
-            if p.dormant || !car.needs_apply() {
+            if p.dormant {
+                continue;
+            }
+            self.awake += 1;
+            if !car.needs_apply() {
                 continue;
             }
             car.apply(&mut w.bodies, &w.colliders, dt);
@@ -278,14 +293,7 @@ impl World {
         let w = &self.physics;
         let q = query_pipeline(w);
         for (car, p) in self.cars.iter_mut().zip(&mut self.parked) {
-            if p.stays(w) {
-                continue;
-            }
-            if !car.begin_update(&w.bodies, &w.colliders) {
-                let sensed = sense_in(car, w, &q);
-                car.step(&sensed, dt);
-            }
-            *p = Parked::of(car);
+            update_one(car, p, w, &q, dt);
         }
         self.apply_all(dt);
     }
@@ -293,29 +301,50 @@ impl World {
     /// [`update_cars`](Self::update_cars) with the sensing and stepping spread over rayon's
     /// threads (the world is only read then); the forces are applied on this thread after.
     /// Gives bit-identical results to `update_cars`.
+    ///
+    /// The cars are cut into [`PARALLEL_CHUNKS`] runs that this thread and rayon's take one at
+    /// a time, so this thread starts at once and an idle thread joins when it wakes (on a
+    /// 2-core VM waking one took 0.2–0.5 ms, a large part of a 3 ms update).
     #[cfg(feature = "parallel")]
     pub fn update_cars_parallel(&mut self, dt: f32) {
-        use rayon::prelude::*;
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        use std::sync::Mutex;
         if !self.begin_update(dt) {
             return;
         }
         let w = &self.physics;
-        self.cars
-            .par_iter_mut()
-            .zip(self.parked.par_iter_mut())
-            .with_min_len(16)
-            .for_each(|(car, p)| {
-                if p.stays(w) {
-                    return;
-                }
-                // A query filter may hold a closure that is not `Sync`: one pipeline per car.
-                if !car.begin_update(&w.bodies, &w.colliders) {
-                    let q = query_pipeline(w);
-                    let sensed = sense_in(car, w, &q);
-                    car.step(&sensed, dt);
-                }
-                *p = Parked::of(car);
-            });
+        let per_chunk = self.cars.len().div_ceil(PARALLEL_CHUNKS).max(1);
+        let chunks: [Run<'_>; PARALLEL_CHUNKS] = std::array::from_fn(|_| Mutex::new(None));
+        for (slot, chunk) in chunks.iter().zip(
+            self.cars
+                .chunks_mut(per_chunk)
+                .zip(self.parked.chunks_mut(per_chunk)),
+        ) {
+            if let Ok(mut s) = slot.lock() {
+                *s = Some(chunk);
+            }
+        }
+        let next = AtomicUsize::new(0);
+        let work = || loop {
+            let k = next.fetch_add(1, Ordering::Relaxed);
+            let Some(slot) = chunks.get(k) else {
+                break;
+            };
+            let Some((cars, parked)) = slot.lock().ok().and_then(|mut s| s.take()) else {
+                continue;
+            };
+            // A query filter may hold a closure that is not `Sync`: one pipeline per run.
+            let q = query_pipeline(w);
+            for (car, p) in cars.iter_mut().zip(parked.iter_mut()) {
+                update_one(car, p, w, &q, dt);
+            }
+        };
+        rayon::in_place_scope(|scope| {
+            for _ in 1..rayon::current_num_threads() {
+                scope.spawn(|_| work());
+            }
+            work();
+        });
         self.apply_all(dt);
     }
 
@@ -400,6 +429,23 @@ impl Parked {
                 .iter()
                 .all(|&g| ground_is_still(g, &w.bodies, &w.colliders))
     }
+}
+
+/// A run of cars (and their records) that one thread of [`World::update_cars_parallel`] takes.
+#[cfg(feature = "parallel")]
+type Run<'a> = std::sync::Mutex<Option<(&'a mut [RapierCar], &'a mut [Parked])>>;
+
+/// One car's sense and step in an update (its forces are applied after every car's), unless
+/// it stays dormant; its record brought up to date.
+fn update_one(car: &mut RapierCar, p: &mut Parked, w: &PhysicsWorld, q: &QueryPipeline, dt: f32) {
+    if p.stays(w) {
+        return;
+    }
+    if !car.begin_update(&w.bodies, &w.colliders) {
+        let sensed = sense_in(car, w, q);
+        car.step(&sensed, dt);
+    }
+    *p = Parked::of(car);
 }
 
 /// A query pipeline over a Rapier world's colliders, without a filter.

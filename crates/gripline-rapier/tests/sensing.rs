@@ -179,40 +179,53 @@ fn in_clutter_sensing_falls_back_to_world_casts_and_still_agrees() {
 #[cfg(feature = "parallel")]
 #[test]
 fn the_parallel_update_is_bit_identical_to_the_sequential_one() {
+    // More cars than the parallel update's runs (`PARALLEL_CHUNKS`), every other one parked,
+    // so the runs hold several cars and the dormant ones are passed over on both paths.
+    let n = gripline_rapier::PARALLEL_CHUNKS * 2 + 3;
     let build = || {
         let mut w = World::new();
         w.add_ground_cuboid(400.0, 400.0, 2.0);
         let spec = car("boxster-s-2004");
-        for i in 0..40 {
+        for i in 0..n {
             let id = w.spawn_car(
                 spec.clone(),
-                Vec3::new((i % 8) as f32 * 8.0, 0.0, (i / 8) as f32 * 8.0),
+                Vec3::new((i % 12) as f32 * 8.0, 0.0, (i / 12) as f32 * 8.0),
                 0.0,
                 CarOptions::default(),
             );
             w.set_input(
                 id,
-                DriverInput {
-                    throttle: 0.6,
-                    steer: 0.05 * (i % 5) as f32,
-                    ..Default::default()
+                if i % 2 == 0 {
+                    DriverInput {
+                        throttle: 0.6,
+                        steer: 0.05 * (i % 5) as f32,
+                        ..Default::default()
+                    }
+                } else {
+                    DriverInput {
+                        handbrake: 1.0,
+                        ..Default::default()
+                    }
                 },
             );
         }
         w
     };
     let (mut a, mut b) = (build(), build());
-    for _ in 0..120 {
+    for _ in 0..150 {
         a.update_cars(DT);
         a.step_physics(DT);
         b.update_cars_parallel(DT);
         b.step_physics(DT);
     }
+    let dormant = b.cars().iter().filter(|c| c.was_dormant()).count();
+    assert!(dormant > n / 3, "only {dormant} of {n} cars dormant");
     for (ca, cb) in a.cars().iter().zip(b.cars()) {
         let (pa, pb) = (&a.physics.bodies[ca.body()], &b.physics.bodies[cb.body()]);
         assert_eq!(pa.translation(), pb.translation());
         assert_eq!(pa.linvel(), pb.linvel());
         assert_eq!(ca.car().state(), cb.car().state());
+        assert_eq!(ca.was_dormant(), cb.was_dormant());
     }
 }
 
