@@ -214,9 +214,11 @@ pub fn row(
     add_ground(&mut w.physics, ground, size);
     w.refresh_queries();
     let spots = grid(&w, cars, mix);
+    // One model: the cars share its spec, as a game spawning a fleet from one car file would.
+    let shared = std::sync::Arc::new(spec.clone());
     let ids: Vec<_> = spots
         .iter()
-        .map(|&p| w.spawn_car(spec.clone(), p, 0.0, CarOptions::default()))
+        .map(|&p| w.spawn_car(shared.clone(), p, 0.0, CarOptions::default()))
         .collect();
     for (i, &id) in ids.iter().enumerate() {
         w.set_input(id, input_of(i));

@@ -5,6 +5,7 @@
 //! keep (`CarRuntime`). Must not compute a vehicle force: every force comes from the core's step.
 
 use std::collections::HashMap;
+use std::sync::Arc;
 
 use glam::{Mat3, Quat, Vec3};
 use gripline::{
@@ -226,8 +227,9 @@ pub struct CarRuntime {
 }
 
 impl CarRuntime {
-    /// A car that has not sensed or stepped yet.
-    pub fn new(spec: ValidCarSpec) -> Self {
+    /// A car that has not sensed or stepped yet (cars given one `Arc` share their spec:
+    /// [`Car::new`]).
+    pub fn new(spec: impl Into<Arc<ValidCarSpec>>) -> Self {
         Self {
             car: Car::new(spec),
             hits: WheelHits::default(),
@@ -510,13 +512,14 @@ impl RapierCar {
     /// origin) and its collider ([`chassis_boxes`]), with the car resting at ride height on ground at
     /// `ground_point`, oriented by `rotation` (its up axis is the ground's normal there).
     pub fn spawn(
-        spec: ValidCarSpec,
+        spec: impl Into<Arc<ValidCarSpec>>,
         bodies: &mut RigidBodySet,
         colliders: &mut ColliderSet,
         ground_point: Vec3,
         rotation: Quat,
         options: CarOptions,
     ) -> Self {
+        let spec = spec.into();
         let rot = rotation.normalize();
         let pos = ground_point + rot * Vec3::Y * spec.cg_height();
         let body = RigidBodyBuilder::dynamic()

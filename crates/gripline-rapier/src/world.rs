@@ -3,6 +3,8 @@
 //! Owns a Rapier world with its cars, updated in order (or in parallel) before the world's step.
 //! Must not change a car's physics: each car's update is `RapierCar`'s.
 
+use std::sync::Arc;
+
 use glam::Vec3;
 use gripline::{DriverInput, ValidCarSpec};
 use rapier3d::prelude::*;
@@ -114,9 +116,11 @@ impl World {
     }
 
     /// Spawns a car resting on the ground at `ground_point`, heading `yaw` (rad, positive left of −Z).
+    /// Cars spawned with clones of one `Arc<ValidCarSpec>` share it (one copy in the caches for
+    /// a fleet of one model); a `ValidCarSpec` gives the car its own.
     pub fn spawn_car(
         &mut self,
-        spec: ValidCarSpec,
+        spec: impl Into<Arc<ValidCarSpec>>,
         ground_point: Vec3,
         yaw: f32,
         options: CarOptions,
@@ -133,7 +137,7 @@ impl World {
     /// ground normal, e.g. on a slope).
     pub fn spawn_car_oriented(
         &mut self,
-        spec: ValidCarSpec,
+        spec: impl Into<Arc<ValidCarSpec>>,
         ground_point: Vec3,
         rotation: glam::Quat,
         options: CarOptions,

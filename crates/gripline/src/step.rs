@@ -49,6 +49,8 @@
 // wheel's index; iterators over one of them would hide the others.
 #![allow(clippy::needless_range_loop)]
 
+use std::sync::Arc;
+
 use glam::{Mat3A, Quat, Vec3, Vec3A};
 
 use crate::drivetrain::{DrivePlan, DrivetrainState, Gear};
@@ -566,7 +568,9 @@ impl StepOutput {
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Car {
-    spec: ValidCarSpec,
+    /// Shared by every car built from the same `Arc` (e.g. a fleet of one model): one copy
+    /// in the caches for all of them.
+    spec: Arc<ValidCarSpec>,
     state: CarState,
     /// The last step's output, kept so a step writes it in place. While the state is at rest
     /// it is the rest's stored output, or the output of the step that entered the rest, which
@@ -575,10 +579,11 @@ pub struct Car {
 }
 
 impl Car {
-    /// A car at rest in neutral with the engine idling.
-    pub fn new(spec: ValidCarSpec) -> Self {
+    /// A car at rest in neutral with the engine idling. Give every car of one model the same
+    /// `Arc<ValidCarSpec>` (a `ValidCarSpec` converts into a new one) and they share it.
+    pub fn new(spec: impl Into<Arc<ValidCarSpec>>) -> Self {
         Self {
-            spec,
+            spec: spec.into(),
             state: CarState::default(),
             output: StepOutput::default(),
         }
@@ -593,8 +598,8 @@ impl Car {
     }
     /// Replaces the spec (e.g. a tuning change or a reloaded car file), keeping the state
     /// (a resting car wakes).
-    pub fn set_spec(&mut self, spec: ValidCarSpec) {
-        self.spec = spec;
+    pub fn set_spec(&mut self, spec: impl Into<Arc<ValidCarSpec>>) {
+        self.spec = spec.into();
         self.state.leave_rest();
     }
     /// Whether the car is in its rest state: parked and still for [`REST_AFTER_S`] with nothing
