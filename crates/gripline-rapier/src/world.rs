@@ -225,19 +225,16 @@ impl World {
     }
 
     /// One step: every car senses, steps and applies ([`update_cars`](Self::update_cars)), then
-    /// Rapier steps ([`step_physics`](Self::step_physics)). With the `parallel` feature and at
-    /// least [`World::parallel_min_awake`] cars awake at the last update, the cars are updated on rayon's threads
-    /// ([`update_cars_parallel`](Self::update_cars_parallel)); the result is the same.
+    /// Rapier steps ([`step_physics`](Self::step_physics)). With the `parallel` feature the cars
+    /// are updated by [`update_cars_parallel`](Self::update_cars_parallel) (on rayon's threads
+    /// from [`World::parallel_min_awake`] cars awake on); the result is the same.
     pub fn step(&mut self, dt: f32) {
         if !(dt > 0.0 && dt.is_finite()) {
             return;
         }
         #[cfg(feature = "parallel")]
-        if self.awake >= self.parallel_min_awake {
-            self.update_cars_parallel(dt);
-            self.step_physics(dt);
-            return;
-        }
+        self.update_cars_parallel(dt);
+        #[cfg(not(feature = "parallel"))]
         self.update_cars(dt);
         self.step_physics(dt);
     }
@@ -308,11 +305,18 @@ impl World {
     ///
     /// The cars are cut into [`PARALLEL_CHUNKS`] runs that this thread and rayon's take one at
     /// a time, so this thread starts at once and an idle thread joins when it wakes (on a
-    /// 2-core VM waking one took 0.2–0.5 ms, a large part of a 3 ms update).
+    /// 2-core VM waking one took 0.2–0.5 ms, a large part of a 3 ms update). The update waits
+    /// for every thread it called to have started, so with fewer than
+    /// [`World::parallel_min_awake`] cars awake at the last update it runs on this thread
+    /// alone ([`update_cars`](Self::update_cars)).
     #[cfg(feature = "parallel")]
     pub fn update_cars_parallel(&mut self, dt: f32) {
         use std::sync::atomic::{AtomicUsize, Ordering};
         use std::sync::Mutex;
+        if self.awake < self.parallel_min_awake {
+            self.update_cars(dt);
+            return;
+        }
         if !self.begin_update(dt) {
             return;
         }

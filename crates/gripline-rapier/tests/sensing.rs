@@ -212,6 +212,8 @@ fn the_parallel_update_is_bit_identical_to_the_sequential_one() {
         w
     };
     let (mut a, mut b) = (build(), build());
+    // The parallel path whatever the number of cars awake.
+    b.parallel_min_awake = 0;
     for _ in 0..150 {
         a.update_cars(DT);
         a.step_physics(DT);
