@@ -79,8 +79,9 @@ pub struct Row {
     pub rapier_controller_ns: f64,
     /// Rapier's world step, per car (in the gripline world).
     pub rapier_world_ns: f64,
-    /// gripline's full car update spread over rayon's threads (`World::update_cars_parallel`);
-    /// `None` when built without the `parallel` feature.
+    /// gripline's full car update by `World::update_cars_parallel` (on rayon's threads from
+    /// `World::parallel_min_awake` cars awake, on this thread below); `None` when built
+    /// without the `parallel` feature.
     pub full_parallel_ns: Option<f64>,
     /// gripline's full car update with `CarOptions::query_reuse_steps` = [`REUSE_STEPS`].
     pub full_reuse_ns: f64,
@@ -180,6 +181,18 @@ fn warm_up(mix: Mix) -> usize {
     }
 }
 
+/// Seconds `update` took over `steps` steps, each followed by Rapier's (untimed) world step.
+fn timed_updates(w: &mut World, steps: usize, dt: f32, update: fn(&mut World, f32)) -> f64 {
+    let mut t = 0.0f64;
+    for _ in 0..steps {
+        let t0 = Instant::now();
+        update(w, dt);
+        t += t0.elapsed().as_secs_f64();
+        w.step_physics(dt);
+    }
+    t
+}
+
 /// Sets every car's query reuse ([`gripline_rapier::CarOptions::query_reuse_steps`]).
 fn set_reuse(w: &mut World, ids: &[gripline_rapier::CarId], steps: u32) {
     for &id in ids {
@@ -233,62 +246,61 @@ pub fn row(
     let per = 1e9 / (steps * cars) as f64;
     // Each repetition measures the columns one after another, each over its own `steps` steps
     // of the same drive, so no column pays for another's memory traffic (the core column's
-    // copies of every car would push the world's cars out of the caches).
-    for _ in 0..reps {
-        // The core step alone, on copies (the world's cars step once per step, untimed).
-        let mut tc = 0.0f64;
-        for _ in 0..steps {
-            let sensed = w.sense_all();
-            let mut copies: Vec<gripline::Car> =
-                ids.iter().map(|&id| w.car(id).car().clone()).collect();
-            let t0 = Instant::now();
-            for (i, (car, s)) in copies.iter_mut().zip(&sensed).enumerate() {
-                std::hint::black_box(car.update(&input_of(i), s, dt));
+    // copies of every car would push the world's cars out of the caches); the order turns by
+    // one column per repetition, so every column is timed early and late in the drive.
+    for rep in 0..reps {
+        for column in 0..4 {
+            match (rep + column) % 4 {
+                0 => {
+                    // The core step alone, on copies (the world's cars step once per step,
+                    // untimed).
+                    let mut tc = 0.0f64;
+                    for _ in 0..steps {
+                        let sensed = w.sense_all();
+                        let mut copies: Vec<gripline::Car> =
+                            ids.iter().map(|&id| w.car(id).car().clone()).collect();
+                        let t0 = Instant::now();
+                        for (i, (car, s)) in copies.iter_mut().zip(&sensed).enumerate() {
+                            std::hint::black_box(car.update(&input_of(i), s, dt));
+                        }
+                        tc += t0.elapsed().as_secs_f64();
+                        w.step(dt);
+                    }
+                    core.push(tc * per);
+                }
+                1 => {
+                    // The full update on this thread, and Rapier's world step after it.
+                    let (mut tf, mut tw) = (0.0f64, 0.0f64);
+                    for _ in 0..steps {
+                        let t1 = Instant::now();
+                        w.update_cars(dt);
+                        tf += t1.elapsed().as_secs_f64();
+                        let t2 = Instant::now();
+                        w.step_physics(dt);
+                        tw += t2.elapsed().as_secs_f64();
+                    }
+                    full.push(tf * per);
+                    world.push(tw * per);
+                }
+                2 => {
+                    // The full update with the query reuse (one untimed step after switching
+                    // it on: changing a car through the world has its next update check it in
+                    // full).
+                    set_reuse(&mut w, &ids, REUSE_STEPS);
+                    w.step(dt);
+                    reuse.push(timed_updates(&mut w, steps, dt, World::update_cars) * per);
+                    set_reuse(&mut w, &ids, 0);
+                    w.step(dt);
+                }
+                _ => {
+                    // The parallel update as `World::step` runs it (on rayon's threads from
+                    // `World::parallel_min_awake` cars awake, on this thread below).
+                    #[cfg(feature = "parallel")]
+                    parallel.push(
+                        timed_updates(&mut w, steps, dt, World::update_cars_parallel) * per,
+                    );
+                }
             }
-            tc += t0.elapsed().as_secs_f64();
-            w.step(dt);
-        }
-        core.push(tc * per);
-
-        // The full update on this thread, and Rapier's world step after it.
-        let (mut tf, mut tw) = (0.0f64, 0.0f64);
-        for _ in 0..steps {
-            let t1 = Instant::now();
-            w.update_cars(dt);
-            tf += t1.elapsed().as_secs_f64();
-            let t2 = Instant::now();
-            w.step_physics(dt);
-            tw += t2.elapsed().as_secs_f64();
-        }
-        full.push(tf * per);
-        world.push(tw * per);
-
-        // The full update with the query reuse (one untimed step after switching it on:
-        // changing a car through the world has its next update check it in full).
-        set_reuse(&mut w, &ids, REUSE_STEPS);
-        w.step(dt);
-        let mut tr = 0.0f64;
-        for _ in 0..steps {
-            let t1 = Instant::now();
-            w.update_cars(dt);
-            tr += t1.elapsed().as_secs_f64();
-            w.step_physics(dt);
-        }
-        reuse.push(tr * per);
-        set_reuse(&mut w, &ids, 0);
-        w.step(dt);
-
-        // The same update on rayon's threads.
-        #[cfg(feature = "parallel")]
-        {
-            let mut tp = 0.0f64;
-            for _ in 0..steps {
-                let t3 = Instant::now();
-                w.update_cars_parallel(dt);
-                tp += t3.elapsed().as_secs_f64();
-                w.step_physics(dt);
-            }
-            parallel.push(tp * per);
         }
     }
     let full_reuse_ns = median(&mut reuse);

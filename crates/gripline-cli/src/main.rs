@@ -416,7 +416,7 @@ fn cmd_bench(
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
         let par = rows.iter().any(|r| r.full_parallel_ns.is_some());
         let par_head = if par {
-            format!(" gripline full, {threads} threads |")
+            format!(" gripline full, parallel ({threads} threads) |")
         } else {
             String::new()
         };

@@ -211,7 +211,7 @@ pub fn write_bench_png(rows: &[crate::bench::Row], title: &str, path: &Path) -> 
         ("gripline full, query reuse", RGBColor(230, 140, 0), |r| {
             Some(r.full_reuse_ns)
         }),
-        ("gripline full, threads", MAGENTA, |r| r.full_parallel_ns),
+        ("gripline full, parallel", MAGENTA, |r| r.full_parallel_ns),
         ("Rapier vehicle controller", BLACK, |r| {
             Some(r.rapier_controller_ns)
         }),

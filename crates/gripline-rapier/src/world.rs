@@ -18,7 +18,7 @@ pub struct CarId(pub usize);
 /// With the `parallel` feature, [`World::step`] updates the cars on rayon's threads when its
 /// last update found at least this many cars awake (not passed over as dormant), unless
 /// [`World::parallel_min_awake`] says otherwise. Measured on a 2-core virtual Xeon (README,
-/// Speed): the threads won from 100 driving cars on (2.1 against 2.5 µs per car) and lost
+/// Speed): the threads won from 100 driving cars on (2.1 against 2.6 µs per car) and lost
 /// with 10 (waking an idle thread took 0.2–0.5 ms there, and the update waits for it).
 pub const PARALLEL_MIN_AWAKE: usize = 100;
 
@@ -198,8 +198,8 @@ impl World {
         // The same input every frame (what a game sends a parked car) keeps it dormant.
         if car.input() != input {
             self.parked[id.0].dormant = false;
-            car.set_input(input);
         }
+        car.set_input(input);
     }
     /// Puts a car back on its wheels at rest at `ground_point`, heading `yaw`.
     pub fn reset_car(&mut self, id: CarId, ground_point: Vec3, yaw: f32) {
@@ -382,14 +382,15 @@ impl World {
     /// Steps with neutral input for `seconds`, so the cars settle on their springs.
     pub fn settle(&mut self, seconds: f32, dt: f32) {
         let saved: Vec<DriverInput> = self.cars.iter().map(|c| c.input()).collect();
-        for c in &mut self.cars {
-            c.set_input(DriverInput::default());
+        // Through `set_input`, so a car whose input changes is checked in full.
+        for i in 0..self.cars.len() {
+            self.set_input(CarId(i), DriverInput::default());
         }
         for _ in 0..(seconds / dt).ceil() as usize {
             self.step(dt);
         }
-        for (c, i) in self.cars.iter_mut().zip(saved) {
-            c.set_input(i);
+        for (i, input) in saved.into_iter().enumerate() {
+            self.set_input(CarId(i), input);
         }
     }
 }

@@ -20,8 +20,14 @@ fn handbrake() -> DriverInput {
 
 /// A car parked on a flat cuboid with the handbrake on, stepped for `seconds`.
 fn parked(seconds: f32) -> (World, CarId) {
+    let (w, id, _) = parked_on_ground(seconds);
+    (w, id)
+}
+
+/// [`parked`], with the ground's collider.
+fn parked_on_ground(seconds: f32) -> (World, CarId, ColliderHandle) {
     let mut w = World::new();
-    w.add_ground_cuboid(400.0, 400.0, 2.0);
+    let ground = w.add_ground_cuboid(400.0, 400.0, 2.0);
     w.refresh_queries();
     let id = w.spawn_car(
         car("mustang-gt-2015"),
@@ -33,7 +39,7 @@ fn parked(seconds: f32) -> (World, CarId) {
     for _ in 0..(seconds / DT) as usize {
         w.step(DT);
     }
-    (w, id)
+    (w, id, ground)
 }
 
 #[test]
@@ -227,18 +233,7 @@ fn a_dormant_car_in_a_world_wakes_when_changed_through_car_mut_or_its_ground_goe
     );
 
     // The ground removed from the Rapier world directly, without `refresh_queries`.
-    let mut w = World::new();
-    let ground = w.add_ground_cuboid(400.0, 400.0, 2.0);
-    let id = w.spawn_car(
-        car("mustang-gt-2015"),
-        Vec3::ZERO,
-        0.0,
-        CarOptions::default(),
-    );
-    w.set_input(id, handbrake());
-    for _ in 0..(3.0 / DT) as usize {
-        w.step(DT);
-    }
+    let (mut w, id, ground) = parked_on_ground(3.0);
     assert!(w.car(id).was_dormant());
     w.physics.remove_collider(ground);
     w.step(DT);
@@ -253,5 +248,36 @@ fn a_dormant_car_in_a_world_wakes_when_changed_through_car_mut_or_its_ground_goe
         w.body(id).translation().y < -0.5,
         "with its ground gone the car did not fall: y = {}",
         w.body(id).translation().y
+    );
+}
+
+#[test]
+fn settling_the_world_hands_a_resting_car_its_input_back() {
+    // `World::settle` steps in neutral and then restores each car's input: a car that came to
+    // rest meanwhile must drive off with it, not stay dormant.
+    let mut w = World::new();
+    w.add_ground_cuboid(400.0, 400.0, 2.0);
+    let id = w.spawn_car(
+        car("mustang-gt-2015"),
+        Vec3::ZERO,
+        0.0,
+        CarOptions::default(),
+    );
+    w.set_input(
+        id,
+        DriverInput {
+            throttle: 0.6,
+            ..Default::default()
+        },
+    );
+    w.settle(3.0, DT);
+    assert!(w.car(id).car().is_at_rest(), "not at rest after settling");
+    let z = w.body(id).translation().z;
+    for _ in 0..60 {
+        w.step(DT);
+    }
+    assert!(
+        w.body(id).translation().z < z - 0.5,
+        "the car did not drive off after settling"
     );
 }

@@ -1428,9 +1428,6 @@ fn a_parked_car_rests_and_wakes_on_input_or_a_push() {
     assert!(!sim.car().is_at_rest());
 }
 
-/// `Car::update` keeps the output in the car and, while the car stays at rest, writes nothing:
-/// over a drive that parks, rests, is woken and parks again, its outputs and state are the
-/// free `step()`'s, bit for bit, step by step.
 #[test]
 fn a_paused_host_leaves_a_resting_car_resting() {
     // Steps of dt = 0 (a game paused) change nothing: a resting car stays in its rest state
@@ -1461,6 +1458,9 @@ fn a_paused_host_leaves_a_resting_car_resting() {
     assert!(!host.car().is_at_rest());
 }
 
+/// `Car::update` keeps the output in the car and, while the car stays at rest, writes nothing:
+/// over a drive that parks, rests, is woken and parks again, its outputs and state are the
+/// free `step()`'s, bit for bit, step by step.
 #[test]
 fn car_update_in_place_gives_the_free_steps_outputs_through_a_rest() {
     use gripline::sandbox::{Plane, Sandbox};
