@@ -296,9 +296,8 @@ pub fn row(
                     // The parallel update as `World::step` runs it (on rayon's threads from
                     // `World::parallel_min_awake` cars awake, on this thread below).
                     #[cfg(feature = "parallel")]
-                    parallel.push(
-                        timed_updates(&mut w, steps, dt, World::update_cars_parallel) * per,
-                    );
+                    parallel
+                        .push(timed_updates(&mut w, steps, dt, World::update_cars_parallel) * per);
                 }
             }
         }
