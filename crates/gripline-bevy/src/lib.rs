@@ -619,8 +619,7 @@ fn recheck_resting_cars(
             (closest - centre).length() <= reach
         });
         if near {
-            let options = config.options.clone();
-            car.rt.recheck(&options);
+            car.rt.recheck(&config.options);
         }
     }
 }

@@ -24,8 +24,8 @@ fn parked(seconds: f32) -> (World, CarId) {
     (w, id)
 }
 
-/// [`parked`], with the ground's collider.
-fn parked_on_ground(seconds: f32) -> (World, CarId, ColliderHandle) {
+/// A Mustang on a flat cuboid with `input`, not stepped yet, and the ground's collider.
+fn on_flat_ground(input: DriverInput) -> (World, CarId, ColliderHandle) {
     let mut w = World::new();
     let ground = w.add_ground_cuboid(400.0, 400.0, 2.0);
     w.refresh_queries();
@@ -35,7 +35,13 @@ fn parked_on_ground(seconds: f32) -> (World, CarId, ColliderHandle) {
         0.0,
         CarOptions::default(),
     );
-    w.set_input(id, handbrake());
+    w.set_input(id, input);
+    (w, id, ground)
+}
+
+/// [`parked`], with the ground's collider.
+fn parked_on_ground(seconds: f32) -> (World, CarId, ColliderHandle) {
+    let (mut w, id, ground) = on_flat_ground(handbrake());
     for _ in 0..(seconds / DT) as usize {
         w.step(DT);
     }
@@ -255,21 +261,10 @@ fn a_dormant_car_in_a_world_wakes_when_changed_through_car_mut_or_its_ground_goe
 fn settling_the_world_hands_a_resting_car_its_input_back() {
     // `World::settle` steps in neutral and then restores each car's input: a car that came to
     // rest meanwhile must drive off with it, not stay dormant.
-    let mut w = World::new();
-    w.add_ground_cuboid(400.0, 400.0, 2.0);
-    let id = w.spawn_car(
-        car("mustang-gt-2015"),
-        Vec3::ZERO,
-        0.0,
-        CarOptions::default(),
-    );
-    w.set_input(
-        id,
-        DriverInput {
-            throttle: 0.6,
-            ..Default::default()
-        },
-    );
+    let (mut w, id, _) = on_flat_ground(DriverInput {
+        throttle: 0.6,
+        ..Default::default()
+    });
     w.settle(3.0, DT);
     assert!(w.car(id).car().is_at_rest(), "not at rest after settling");
     let z = w.body(id).translation().z;

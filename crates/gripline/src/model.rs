@@ -174,6 +174,19 @@ impl TyreModel {
             * crate::fastmath::powf(load.max(1.0) / self.nominal_load, self.load_sensitivity)
                 .min(MAX_LOAD_GAIN)
     }
+    /// The two curves at a peak lateral μ (the load's [`mu_at`](Self::mu_at) times the
+    /// surface's friction): the peaks the combined-slip force scales them by.
+    pub fn at_load(&self, mu_lat: f32) -> crate::tyre::TyreAtLoad<'_> {
+        let mu_long = mu_lat * self.long_ratio;
+        crate::tyre::TyreAtLoad {
+            long: &self.longitudinal,
+            lat: &self.lateral,
+            kappa_peak: self.longitudinal.peak_slip(mu_long, self.long_stiffness),
+            tan_alpha_peak: self.lateral.peak_slip(mu_lat, self.cornering_stiffness),
+            mu_long,
+            mu_lat,
+        }
+    }
 }
 
 /// Derived engine values; speeds in rad/s.
@@ -340,39 +353,16 @@ impl ValidCarSpec {
     /// surface of friction 1: the car's own tyre curve.
     pub fn tyre_force_longitudinal(&self, corner: Corner, load_n: f32, slip_ratio: f32) -> f32 {
         let t = &self.axles[corner.axle().index()].tyre;
-        let mu = t.mu_at(load_n) * t.long_ratio;
-        let kp = t.longitudinal.peak_slip(mu, t.long_stiffness);
-        let ap = t.lateral.peak_slip(t.mu_at(load_n), t.cornering_stiffness);
-        crate::tyre::TyreAtLoad {
-            long: &t.longitudinal,
-            lat: &t.lateral,
-            kappa_peak: kp,
-            tan_alpha_peak: ap,
-            mu_long: mu,
-            mu_lat: t.mu_at(load_n),
-        }
-        .force(slip_ratio, 0.0)
-        .0 * load_n
+        t.at_load(t.mu_at(load_n)).force(slip_ratio, 0.0).0 * load_n
     }
     /// Pure-slip lateral tyre force of a corner (N) at a load (N) and slip angle (rad), on a
     /// surface of friction 1.
     pub fn tyre_force_lateral(&self, corner: Corner, load_n: f32, slip_angle_rad: f32) -> f32 {
         let t = &self.axles[corner.axle().index()].tyre;
-        let mu = t.mu_at(load_n);
-        let kp = t
-            .longitudinal
-            .peak_slip(mu * t.long_ratio, t.long_stiffness);
-        let ap = t.lateral.peak_slip(mu, t.cornering_stiffness);
-        crate::tyre::TyreAtLoad {
-            long: &t.longitudinal,
-            lat: &t.lateral,
-            kappa_peak: kp,
-            tan_alpha_peak: ap,
-            mu_long: mu * t.long_ratio,
-            mu_lat: mu,
-        }
-        .force(0.0, libm::tanf(slip_angle_rad))
-        .1 * load_n
+        t.at_load(t.mu_at(load_n))
+            .force(0.0, libm::tanf(slip_angle_rad))
+            .1
+            * load_n
     }
     /// Peak longitudinal tyre friction μ at a corner under a load (N), with load sensitivity.
     pub fn longitudinal_grip_at_load(&self, corner: Corner, load_n: f32) -> f32 {

@@ -61,7 +61,7 @@ use crate::frame::{Axle, Corner, FORWARD, RIGHT, UP};
 use crate::input::DriverInput;
 use crate::model::ValidCarSpec;
 use crate::spec::DifferentialKind;
-use crate::tyre::{normalised_slip, TyreAtLoad};
+use crate::tyre::normalised_slip;
 use crate::weight::{lateral_transfer, longitudinal_transfer};
 
 /// What one wheel's ray or shape cast found. World space.
@@ -1395,16 +1395,8 @@ fn tyre_setup(
     if grip.is_nan() || grip <= 1.0e-3 {
         return 0.0;
     }
-    let kp = tyre.longitudinal.peak_slip(mu_long, tyre.long_stiffness);
-    let ap = tyre.lateral.peak_slip(mu_lat, tyre.cornering_stiffness);
-    let curves = TyreAtLoad {
-        long: &tyre.longitudinal,
-        lat: &tyre.lateral,
-        kappa_peak: kp,
-        tan_alpha_peak: ap,
-        mu_long,
-        mu_lat,
-    };
+    let curves = tyre.at_load(mu_lat);
+    let (kp, ap) = (curves.kappa_peak, curves.tan_alpha_peak);
     let (fx, fy) = curves.force(kappa, tan_a);
     let (_, sy, rho) = normalised_slip(kappa, tan_a, kp, ap);
     rows.combined_slip = rho;
