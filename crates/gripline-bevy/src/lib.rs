@@ -395,14 +395,20 @@ fn spawn_collider(
 fn build_cars(
     mut commands: Commands,
     mut cars: Query<
-        (Entity, &GriplineCar, &mut Transform, Option<&CarLoadError>),
+        (
+            Entity,
+            &GriplineCar,
+            &mut Transform,
+            &mut GlobalTransform,
+            Option<&CarLoadError>,
+        ),
         Without<GriplineCarState>,
     >,
     specs: Res<Assets<CarAsset>>,
     server: Res<AssetServer>,
     mut failed: MessageWriter<CarLoadFailed>,
 ) {
-    for (entity, car, mut transform, had_error) in &mut cars {
+    for (entity, car, mut transform, mut global, had_error) in &mut cars {
         let Some(spec) = spec_of(car, &specs) else {
             if let CarSource::Asset(h) = &car.source {
                 if let (LoadState::Failed(err), None) = (server.load_state(h), had_error) {
@@ -416,6 +422,14 @@ fn build_cars(
         };
         let up = transform.rotation * Vec3::Y;
         transform.translation += up * spec.cg_height();
+        // bevy_rapier creates the body at the entity's `GlobalTransform`, and its own
+        // propagation before that skips a hierarchy Bevy's `PostUpdate` has not marked changed:
+        // a car built in a later frame than it was spawned in (its car file loaded meanwhile)
+        // started from the unlifted pose, its collider in the ground, and was thrown about 3 m
+        // up. So the lift goes into the global pose too (the car's own up, in the world).
+        let mut pose = global.compute_transform();
+        pose.translation += pose.rotation * Vec3::Y * spec.cg_height();
+        *global = GlobalTransform::from(pose);
         let collider = spawn_collider(&mut commands, entity, &spec, &car.options);
         let mut e = commands.entity(entity);
         e.insert((

@@ -14,11 +14,6 @@ use gripline_bevy::{
     GriplinePlugin, WheelVisual,
 };
 
-/// These tests run one at a time: with several Bevy apps stepping in parallel in one process,
-/// a car in one of them was found about 4 m up after settling in half the runs (not understood
-/// yet; noted in the issue). Each app alone is deterministic.
-static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
 fn app(asset_root: &str) -> App {
     let mut app = App::new();
     app.add_plugins((MinimalPlugins, TransformPlugin))
@@ -89,7 +84,6 @@ fn car_state(app: &mut App, e: Entity) -> (Transform, CarTelemetry) {
 
 #[test]
 fn a_car_from_a_car_file_settles_accelerates_and_turns() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
     let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
     let wheel = app
@@ -159,7 +153,6 @@ fn a_car_from_a_car_file_settles_accelerates_and_turns() {
 
 #[test]
 fn a_car_built_from_a_spec_drives_too() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
     let spec = gripline::CarSpec::default().validate().unwrap();
     let car = app
@@ -179,6 +172,62 @@ fn a_car_built_from_a_spec_drives_too() {
     assert!((t.translation.x - 5.0).abs() < 0.2);
 }
 
+/// A car whose file loads some frames after it was spawned (the asset server reads files on
+/// another thread: under load, or with several apps in one process, that takes a few frames)
+/// starts on its springs: it was built from its unlifted pose, its collider 0.5 m in the
+/// ground, and thrown 2.9 m up (the cause of these tests' rare failures and of their running
+/// one at a time).
+#[test]
+fn a_car_whose_file_loads_frames_after_its_spawn_starts_on_its_springs() {
+    let mut app = app(&workspace());
+    let spec =
+        gripline::load_car_file(format!("{}/cars/mustang-gt-2015.toml", workspace())).unwrap();
+    let h = spec.cg_height();
+    let handle = app
+        .world()
+        .resource::<Assets<gripline_bevy::CarAsset>>()
+        .reserve_handle();
+    let car = app
+        .world_mut()
+        .spawn((
+            GriplineCar::from_asset(handle.clone()),
+            Transform::from_xyz(3.0, 0.0, -2.0),
+        ))
+        .id();
+    // Frames pass with the file "still loading", then it arrives.
+    run(&mut app, 5);
+    assert!(app.world().get::<GriplineCarState>(car).is_none());
+    app.world_mut()
+        .resource_mut::<Assets<gripline_bevy::CarAsset>>()
+        .insert(handle.id(), gripline_bevy::CarAsset(spec))
+        .unwrap();
+    until_built(&mut app, car);
+    let mut highest = f32::NEG_INFINITY;
+    let mut fastest = 0.0f32;
+    for _ in 0..120 {
+        app.update();
+        let y = app.world().get::<Transform>(car).unwrap().translation.y;
+        let v = app.world().get::<Velocity>(car).unwrap().linear;
+        highest = highest.max(y);
+        fastest = fastest.max(v.length());
+    }
+    let (t, tel) = car_state(&mut app, car);
+    println!(
+        "built late: highest {highest:.4} m (ride height {h:.4} m), fastest {fastest:.3} m/s, \
+         settled at {:.4} m",
+        t.translation.y
+    );
+    assert!(highest < h + 0.02, "rose to {highest} m, ride height {h} m");
+    assert!(fastest < 0.5, "moved at up to {fastest} m/s while settling");
+    assert!(
+        (t.translation.y - h).abs() < 0.01,
+        "settled at {}",
+        t.translation.y
+    );
+    assert!((t.translation.x - 3.0).abs() < 0.01 && (t.translation.z + 2.0).abs() < 0.01);
+    assert_eq!(tel.0.grounded_wheels, 4);
+}
+
 /// Collects the plugin's [`CarLoadFailed`] messages.
 #[derive(Resource, Default)]
 struct Failures(Vec<CarLoadFailed>);
@@ -189,7 +238,6 @@ fn collect_failures(mut r: MessageReader<CarLoadFailed>, mut f: ResMut<Failures>
 
 #[test]
 fn a_bad_car_file_leaves_the_entity_with_its_error_and_a_message_and_builds_nothing() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = std::env::temp_dir().join(format!("gripline-bevy-{}", std::process::id()));
     std::fs::create_dir_all(dir.join("cars")).unwrap();
     let good =
@@ -246,7 +294,6 @@ fn a_bad_car_file_leaves_the_entity_with_its_error_and_a_message_and_builds_noth
 
 #[test]
 fn a_users_external_force_adds_to_the_cars_own_forces() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
     let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
     until_built(&mut app, car);
@@ -292,7 +339,6 @@ fn a_users_external_force_adds_to_the_cars_own_forces() {
 
 #[test]
 fn an_edited_car_file_is_re_applied_to_the_running_car_its_mass_and_collider() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
     let (handle, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
     until_built(&mut app, car);
@@ -350,7 +396,6 @@ fn an_edited_car_file_is_re_applied_to_the_running_car_its_mass_and_collider() {
 
 #[test]
 fn a_users_external_impulse_adds_to_the_cars_own_forces() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
     let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
     until_built(&mut app, car);
@@ -386,7 +431,6 @@ fn a_users_external_impulse_adds_to_the_cars_own_forces() {
 
 #[test]
 fn a_car_on_a_dynamic_deck_pushes_it_and_takes_its_push_back_when_despawned() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
     // A 300 kg deck lying on the ground, the car set down on it.
     let deck = app
@@ -444,7 +488,6 @@ fn collect_events(mut r: MessageReader<gripline_bevy::CarEventMessage>, mut f: R
 
 #[test]
 fn a_cars_events_arrive_as_messages_with_its_entity() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
     app.init_resource::<CarEvents>()
         .add_systems(FixedPostUpdate, collect_events);
@@ -487,7 +530,6 @@ fn a_parked_car_sleeps_costs_no_update_and_wakes_when_driven_or_hit() {
     //! Issue 16 in the plugin: a car at rest has its body put to sleep and its sense, step and
     //! apply skipped while nothing disturbs it; a new input wakes it within the frame, and so
     //! does a ball dropped on its roof (Rapier wakes the body, the next update runs in full).
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut app = app(&workspace());
     let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
     until_built(&mut app, car);
