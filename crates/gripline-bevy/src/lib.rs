@@ -69,7 +69,9 @@ use bevy_rapier3d::prelude::{
     RigidBody, Sleeping, Velocity,
 };
 use gripline::{Car, Corner, DriverInput, Sensed, StepOutput, Telemetry, ValidCarSpec};
-use gripline_rapier::{chassis_boxes, hold_jointed_grounds, CarOptions, CarRuntime, WheelHits};
+use gripline_rapier::{
+    chassis_boxes, hold_jointed_grounds, CarOptions, CarRuntime, Dormancy, WheelHits,
+};
 
 pub use gripline;
 pub use gripline_rapier;
@@ -305,6 +307,30 @@ impl GriplineCarState {
     }
 }
 
+/// Beside each built car: what lets an update pass over it while it stays dormant without
+/// reading its 5 kB runtime (see [`Dormancy`]), with the input it went dormant with. The
+/// record is cleared in effect whenever the car's state or options are changed (Bevy's change
+/// detection) or its input differs.
+#[derive(Component, Debug, Clone, Copy)]
+struct Parked {
+    record: Dormancy,
+    input: DriverInput,
+}
+
+impl Parked {
+    /// The record of `rt` (chassis `body`) as the last update left it, with its `input`.
+    fn of(
+        rt: &CarRuntime,
+        body: bevy_rapier3d::rapier::prelude::RigidBodyHandle,
+        input: DriverInput,
+    ) -> Self {
+        Self {
+            record: Dormancy::of(rt, body),
+            input,
+        }
+    }
+}
+
 /// One of a car's events (a gear change, a lock-up, a slide, a landing...; see
 /// [`gripline::events`]), sent in [`GriplineSet::Step`] for every event of every step.
 #[derive(Message, Debug, Clone, Copy, PartialEq)]
@@ -431,17 +457,24 @@ fn build_cars(
         pose.translation += pose.rotation * Vec3::Y * spec.cg_height();
         *global = GlobalTransform::from(pose);
         let collider = spawn_collider(&mut commands, entity, &spec, &car.options);
+        let mass = mass_properties(&spec);
+        let rt = CarRuntime::new(spec);
         let mut e = commands.entity(entity);
         e.insert((
             RigidBody::Dynamic,
-            mass_properties(&spec),
+            mass,
             Velocity::default(),
             Sleeping::disabled(),
             Ccd {
                 enabled: car.options.ccd,
             },
+            Parked::of(
+                &rt,
+                bevy_rapier3d::rapier::prelude::RigidBodyHandle::invalid(),
+                DriverInput::default(),
+            ),
             GriplineCarState {
-                rt: CarRuntime::new(spec),
+                rt,
                 sensed: None,
                 collider,
             },
@@ -455,10 +488,11 @@ fn build_cars(
 /// [`GriplineSet::Sense`]: wheel casts against the Rapier world.
 fn sense(
     mut cars: Query<(
-        &GriplineCar,
+        Ref<GriplineCar>,
         &mut GriplineCarState,
         &RapierRigidBodyHandle,
         &CarInput,
+        &mut Parked,
     )>,
     ctx: WriteRapierContext,
     config: Query<&RapierConfiguration>,
@@ -479,13 +513,24 @@ fn sense(
         colliders,
         bevy_rapier3d::rapier::prelude::QueryFilter::default(),
     );
-    for (config, mut car, handle, input) in &mut cars {
-        let car = &mut *car;
-        // A parked car nothing has disturbed costs nothing: no casts, no step, no apply.
-        if car
-            .rt
-            .begin_update(handle.0, &config.options, &input.0, bodies, colliders)
+    for (config, mut car, handle, input, mut parked) in &mut cars {
+        // A parked car nothing has disturbed costs nothing: no casts, no step, no apply. While
+        // its state and options are untouched (not even borrowed mutably) and its input is the
+        // one it went dormant with, its record alone says so: its runtime is not read.
+        if parked.record.is_dormant()
+            && !car.is_changed()
+            && !config.is_changed()
+            && input.0 == parked.input
+            && parked.record.stays(bodies, colliders)
         {
+            continue;
+        }
+        let car = &mut *car;
+        let dormant = car
+            .rt
+            .begin_update(handle.0, &config.options, &input.0, bodies, colliders);
+        *parked = Parked::of(&car.rt, handle.0, input.0);
+        if dormant {
             car.sensed = None;
             continue;
         }
@@ -505,12 +550,23 @@ fn sense(
 
 /// [`GriplineSet::Step`]: the core step.
 fn step(
-    mut cars: Query<(Entity, &mut GriplineCarState, &CarInput, &mut CarTelemetry)>,
+    mut cars: Query<(
+        Entity,
+        &mut GriplineCarState,
+        &CarInput,
+        &mut CarTelemetry,
+        &Parked,
+    )>,
     time: Res<Time>,
     mut events: MessageWriter<CarEventMessage>,
 ) {
     let dt = time.delta_secs();
-    for (entity, mut car, input, mut telemetry) in &mut cars {
+    for (entity, mut car, input, mut telemetry, parked) in &mut cars {
+        // (A dormant car was not sensed; passed over without borrowing its state mutably, so
+        // the next sense finds it unchanged.)
+        if parked.record.is_dormant() || car.sensed.is_none() {
+            continue;
+        }
         let car = &mut *car;
         let Some(sensed) = car.sensed.take() else {
             continue;
@@ -534,6 +590,7 @@ fn apply(
         &mut GriplineCarState,
         &RapierRigidBodyHandle,
         Option<&ExternalForce>,
+        &Parked,
     )>,
     mut ctx: WriteRapierContext,
     time: Res<Time>,
@@ -544,13 +601,16 @@ fn apply(
     let dt = time.delta_secs();
     let colliders = &ctx.colliders.colliders;
     let bodies = &mut ctx.rigidbody_set.bodies;
-    for (config, mut car, handle, user) in &mut cars {
-        let car = &mut *car;
+    for (config, mut car, handle, user, parked) in &mut cars {
         // A dormant car, or one that was at rest and stayed so, has its forces (the user's
-        // included) on its body already.
-        if car.rt.was_dormant() || !car.rt.needs_apply(&config.options) {
+        // included) on its body already (read without borrowing the state mutably).
+        if parked.record.is_dormant()
+            || car.rt.was_dormant()
+            || !car.rt.needs_apply(&config.options)
+        {
             continue;
         }
+        let car = &mut *car;
         car.rt.apply(handle.0, bodies, colliders, dt);
         if let (Some(f), Some(rb)) = (user, bodies.get_mut(handle.0)) {
             if f.force != Vec3::ZERO {
@@ -684,15 +744,21 @@ fn reload_cars(
 
 /// Moves wheel visuals to their suspension length, steer angle and spin.
 fn update_wheel_visuals(
-    cars: Query<(&GriplineCarState, &CarTelemetry, &Children)>,
-    mut wheels: Query<(&WheelVisual, &mut Transform)>,
+    cars: Query<(&GriplineCarState, Ref<CarTelemetry>, Ref<Children>)>,
+    mut wheels: Query<(Ref<WheelVisual>, &mut Transform)>,
 ) {
     for (car, telemetry, children) in &cars {
-        let spec = car.core().spec();
+        // A car whose telemetry and children are as the last frame left them (a dormant car)
+        // has its wheels where they were: only a wheel visual added or changed since moves.
+        let fresh = telemetry.is_changed() || children.is_changed();
         for child in children.iter() {
             let Ok((wheel, mut t)) = wheels.get_mut(child) else {
                 continue;
             };
+            if !fresh && !wheel.is_changed() {
+                continue;
+            }
+            let spec = car.core().spec();
             let w = telemetry.0.wheels[wheel.0.index()];
             let length = if w.length_m > 0.0 {
                 w.length_m

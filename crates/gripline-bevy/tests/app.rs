@@ -525,6 +525,72 @@ fn asleep(app: &App, car: Entity) -> bool {
     app.world().get::<Sleeping>(car).is_some_and(|s| s.sleeping)
 }
 
+/// How many frames found each car's runtime changed (borrowed mutably) since the last.
+#[derive(Resource, Default)]
+struct StateChanges(u32);
+
+fn count_state_changes(cars: Query<Ref<GriplineCarState>>, mut n: ResMut<StateChanges>) {
+    n.0 += cars.iter().filter(|c| c.is_changed()).count() as u32;
+}
+
+#[test]
+fn a_dormant_car_is_passed_over_without_touching_its_runtime_and_wakes_when_it_is_touched() {
+    //! The plugin's record of a dormant car: while the car stays dormant, no system borrows
+    //! its runtime mutably (so none reads it either: the sense goes by the record). The same
+    //! input written every frame keeps it so; waking it through its state is seen at once.
+    let mut app = app(&workspace());
+    app.init_resource::<StateChanges>()
+        .add_systems(PostUpdate, count_state_changes);
+    let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
+    until_built(&mut app, car);
+    let parked = DriverInput {
+        handbrake: 1.0,
+        ..Default::default()
+    };
+    app.world_mut().get_mut::<CarInput>(car).unwrap().0 = parked;
+    run(&mut app, 180);
+    let dormant = |app: &App| {
+        app.world()
+            .get::<GriplineCarState>(car)
+            .unwrap()
+            .was_dormant()
+    };
+    assert!(dormant(&app), "not dormant after 3 s");
+    app.world_mut().resource_mut::<StateChanges>().0 = 0;
+    let (before, _) = car_state(&mut app, car);
+    for _ in 0..120 {
+        // What a game's input system does for a parked car: writes the same input.
+        app.world_mut().get_mut::<CarInput>(car).unwrap().0 = parked;
+        app.update();
+        assert!(dormant(&app));
+    }
+    let changes = app.world().resource::<StateChanges>().0;
+    println!("dormant for 120 frames: runtime changed in {changes} of them");
+    assert_eq!(changes, 0, "a dormant car's runtime was borrowed mutably");
+    assert_eq!(car_state(&mut app, car).0.translation, before.translation);
+
+    // Woken through its state (what a game does after changing gravity): the next update
+    // steps it, and it settles back to rest.
+    app.world_mut()
+        .get_mut::<GriplineCarState>(car)
+        .unwrap()
+        .wake();
+    app.update();
+    assert!(!dormant(&app), "waking the car's state did not update it");
+    assert!(app.world().resource::<StateChanges>().0 > 0);
+    let mut again = None;
+    for frame in 0..120 {
+        app.update();
+        if dormant(&app) {
+            again = Some(frame);
+            break;
+        }
+    }
+    println!("dormant again {again:?} frames after the wake");
+    assert!(again.is_some(), "not dormant again within 2 s of the wake");
+    assert!((car_state(&mut app, car).0.translation - before.translation).length() < 0.01);
+}
+
 #[test]
 fn a_parked_car_sleeps_costs_no_update_and_wakes_when_driven_or_hit() {
     //! Issue 16 in the plugin: a car at rest has its body put to sleep and its sense, step and

@@ -411,7 +411,7 @@ impl CarRuntime {
 
 /// Whether a wheel's ground `collider` holds still for a dormant car: it exists and has no
 /// body, or a fixed body, or one Rapier has asleep.
-pub(crate) fn ground_is_still(
+fn ground_is_still(
     collider: ColliderHandle,
     bodies: &RigidBodySet,
     colliders: &ColliderSet,
@@ -423,6 +423,66 @@ pub(crate) fn ground_is_still(
                 .is_some_and(|g| g.is_fixed() || g.is_sleeping())
         })
     })
+}
+
+/// What a host keeps beside each car so an update can pass over a dormant one without reading
+/// the car itself (a [`CarRuntime`] is 5 kB: among 10 000 parked cars, fetching the few flags of
+/// each from memory cost more than all else the update did for it): the chassis body, the
+/// colliders under its wheels, and whether it was dormant at its last update and nothing has
+/// reached it since. [`World`](crate::World) keeps one per car; so does the Bevy plugin.
+///
+/// The host must [`clear`](Self::clear) it whenever it changes the car (its input, its state,
+/// its options) or the car's query cache: [`stays`](Self::stays) checks only what Rapier can
+/// change (the body's and the grounds' sleep), which is the rest of
+/// [`CarRuntime::is_dormant`].
+#[derive(Debug, Clone, Copy)]
+pub struct Dormancy {
+    dormant: bool,
+    body: RigidBodyHandle,
+    /// What the wheels stood on at the last sense (all four hit, or the record is not dormant).
+    grounds: [ColliderHandle; 4],
+}
+
+impl Dormancy {
+    /// The record of a car (chassis `body`) as its last update left it: dormant if that
+    /// update passed over it ([`CarRuntime::was_dormant`]) with all four wheels on ground.
+    pub fn of(rt: &CarRuntime, body: RigidBodyHandle) -> Self {
+        let mut grounds = [ColliderHandle::invalid(); 4];
+        for (g, h) in grounds.iter_mut().zip(&rt.hits.wheels) {
+            if let Some(h) = h {
+                *g = h.collider;
+            }
+        }
+        Self {
+            dormant: rt.was_dormant() && rt.hits.wheels.iter().all(Option::is_some),
+            body,
+            grounds,
+        }
+    }
+    /// This record, dormant only if `still` too (after a sense that may have found other
+    /// ground).
+    pub fn kept_if(mut self, still: bool) -> Self {
+        self.dormant &= still;
+        self
+    }
+    /// Whether the car stays dormant in this update: it was, nothing has cleared the record,
+    /// Rapier has its body asleep and every wheel's ground is still (fixed, or asleep).
+    pub fn stays(&self, bodies: &RigidBodySet, colliders: &ColliderSet) -> bool {
+        self.dormant
+            && bodies.get(self.body).is_some_and(|rb| rb.is_sleeping())
+            && self
+                .grounds
+                .iter()
+                .all(|&g| ground_is_still(g, bodies, colliders))
+    }
+    /// Something reached the car: its next update checks it in full.
+    pub fn clear(&mut self) {
+        self.dormant = false;
+    }
+    /// Whether the record holds the car dormant (until [`stays`](Self::stays) says otherwise).
+    pub fn is_dormant(&self) -> bool {
+        self.dormant
+    }
 }
 
 /// A gripline car whose chassis is a Rapier rigid body.
@@ -551,6 +611,11 @@ impl RapierCar {
     /// The chassis rigid body.
     pub fn body(&self) -> RigidBodyHandle {
         self.body
+    }
+    /// The car's runtime (core car, hits, query cache), read-only: change the car through
+    /// [`RapierCar`]'s methods.
+    pub fn runtime(&self) -> &CarRuntime {
+        &self.rt
     }
     /// The chassis collider.
     pub fn collider(&self) -> ColliderHandle {

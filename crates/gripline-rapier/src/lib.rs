@@ -29,8 +29,8 @@ mod world;
 
 pub use car::{
     apply_output, chassis_box, chassis_boxes, chassis_state, hold_jointed_grounds, sense_wheels,
-    CarOptions, CarRuntime, GroundForces, QueryCache, RapierCar, SurfaceFriction, WheelCast,
-    WheelHit, WheelHits, SOFT_CCD_MAX_M, SOFT_CCD_MIN_TRAVEL_M, SOFT_CCD_PREDICTION,
+    CarOptions, CarRuntime, Dormancy, GroundForces, QueryCache, RapierCar, SurfaceFriction,
+    WheelCast, WheelHit, WheelHits, SOFT_CCD_MAX_M, SOFT_CCD_MIN_TRAVEL_M, SOFT_CCD_PREDICTION,
 };
 pub use rapier3d;
 

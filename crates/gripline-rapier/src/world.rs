@@ -9,7 +9,7 @@ use glam::Vec3;
 use gripline::{DriverInput, ValidCarSpec};
 use rapier3d::prelude::*;
 
-use crate::car::{ground_is_still, hold_jointed_grounds, CarOptions, RapierCar};
+use crate::car::{hold_jointed_grounds, CarOptions, Dormancy, RapierCar};
 
 /// Index of a car in a [`World`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -35,7 +35,7 @@ pub struct World {
     pub physics: PhysicsWorld,
     cars: Vec<RapierCar>,
     /// Beside each car (same index): what lets an update pass over it while it stays dormant.
-    parked: Vec<Parked>,
+    parked: Vec<Dormancy>,
     queries_dirty: bool,
     /// With the `parallel` feature: [`World::step`] updates the cars in parallel when its last
     /// update found at least this many awake (default [`PARALLEL_MIN_AWAKE`]; measure on the
@@ -151,7 +151,7 @@ impl World {
             rotation,
             options,
         );
-        self.parked.push(Parked::of(&car));
+        self.parked.push(Dormancy::of(car.runtime(), car.body()));
         self.awake += 1;
         self.cars.push(car);
         // The query structures are brought up to date before the next sense (once for any
@@ -169,7 +169,7 @@ impl World {
         // A resting car does not sense: new or moved colliders could be under its wheels.
         for (car, p) in self.cars.iter_mut().zip(&mut self.parked) {
             car.recheck();
-            p.dormant = false;
+            p.clear();
         }
         let w = &mut self.physics;
         let saved = w.integration_parameters.dt;
@@ -185,7 +185,7 @@ impl World {
     /// A car, mutably. Its next update then runs in full (a dormant car checks again whether
     /// it can stay dormant).
     pub fn car_mut(&mut self, id: CarId) -> &mut RapierCar {
-        self.parked[id.0].dormant = false;
+        self.parked[id.0].clear();
         &mut self.cars[id.0]
     }
     /// All cars.
@@ -197,20 +197,20 @@ impl World {
         let car = &mut self.cars[id.0];
         // The same input every frame (what a game sends a parked car) keeps it dormant.
         if car.input() != input {
-            self.parked[id.0].dormant = false;
+            self.parked[id.0].clear();
         }
         car.set_input(input);
     }
     /// Puts a car back on its wheels at rest at `ground_point`, heading `yaw`.
     pub fn reset_car(&mut self, id: CarId, ground_point: Vec3, yaw: f32) {
-        self.parked[id.0].dormant = false;
+        self.parked[id.0].clear();
         self.cars[id.0].reset(&mut self.physics.bodies, ground_point, yaw);
     }
 
     /// Sets a car moving forward at `v` m/s (along its own heading), its wheels rolling at that
     /// speed, as if it had been driving.
     pub fn set_forward_speed(&mut self, id: CarId, v: f32) {
-        self.parked[id.0].dormant = false;
+        self.parked[id.0].clear();
         let car = &mut self.cars[id.0];
         if let Some(rb) = self.physics.bodies.get_mut(car.body()) {
             let fwd = *rb.rotation() * Vec3::NEG_Z;
@@ -271,7 +271,7 @@ impl World {
         self.awake = 0;
         for (car, p) in self.cars.iter_mut().zip(&self.parked) {
             // `p.dormant` is `car.was_dormant()`, without reading the car.
-            if p.dormant {
+            if p.is_dormant() {
                 continue;
             }
             self.awake += 1;
@@ -370,10 +370,7 @@ impl World {
                 let sensed = sense_in(c, w, &q);
                 // The casts could have found other ground: pass over the car only on what
                 // they found now.
-                *p = Parked {
-                    dormant: p.dormant && c.was_dormant(),
-                    ..Parked::of(c)
-                };
+                *p = Dormancy::of(c.runtime(), c.body()).kept_if(p.is_dormant());
                 sensed
             })
             .collect()
@@ -395,66 +392,21 @@ impl World {
     }
 }
 
-/// What a [`World`] keeps beside each car so an update can pass over a dormant one without
-/// reading the car itself (5 kB: among 10 000 parked cars, fetching the few flags of each from
-/// memory cost more than all else the update did for it).
-#[derive(Debug, Clone, Copy)]
-struct Parked {
-    /// The car was dormant at its last update ([`RapierCar::was_dormant`]) and nothing has
-    /// reached it through the world's methods since (a new input, [`World::car_mut`], a reset,
-    /// [`World::refresh_queries`]).
-    dormant: bool,
-    /// Its chassis body.
-    body: RigidBodyHandle,
-    /// What its wheels stood on at its last sense (all four hit, or it is not dormant).
-    grounds: [ColliderHandle; 4],
-}
-
-impl Parked {
-    /// The record of a car as its last update left it.
-    fn of(car: &RapierCar) -> Self {
-        let hits = car.hits();
-        let mut grounds = [ColliderHandle::invalid(); 4];
-        for (g, h) in grounds.iter_mut().zip(&hits.wheels) {
-            if let Some(h) = h {
-                *g = h.collider;
-            }
-        }
-        Self {
-            dormant: car.was_dormant() && hits.wheels.iter().all(Option::is_some),
-            body: car.body(),
-            grounds,
-        }
-    }
-
-    /// Whether the car stays dormant in this update: the rest of [`RapierCar::is_dormant`]
-    /// (its body asleep, its ground still) holds; what it reads of the car itself cannot have
-    /// changed without clearing `dormant`.
-    fn stays(&self, w: &PhysicsWorld) -> bool {
-        self.dormant
-            && w.bodies.get(self.body).is_some_and(|rb| rb.is_sleeping())
-            && self
-                .grounds
-                .iter()
-                .all(|&g| ground_is_still(g, &w.bodies, &w.colliders))
-    }
-}
-
 /// A run of cars (and their records) that one thread of [`World::update_cars_parallel`] takes.
 #[cfg(feature = "parallel")]
-type Run<'a> = std::sync::Mutex<Option<(&'a mut [RapierCar], &'a mut [Parked])>>;
+type Run<'a> = std::sync::Mutex<Option<(&'a mut [RapierCar], &'a mut [Dormancy])>>;
 
 /// One car's sense and step in an update (its forces are applied after every car's), unless
 /// it stays dormant; its record brought up to date.
-fn update_one(car: &mut RapierCar, p: &mut Parked, w: &PhysicsWorld, q: &QueryPipeline, dt: f32) {
-    if p.stays(w) {
+fn update_one(car: &mut RapierCar, p: &mut Dormancy, w: &PhysicsWorld, q: &QueryPipeline, dt: f32) {
+    if p.stays(&w.bodies, &w.colliders) {
         return;
     }
     if !car.begin_update(&w.bodies, &w.colliders) {
         let sensed = sense_in(car, w, q);
         car.step(&sensed, dt);
     }
-    *p = Parked::of(car);
+    *p = Dormancy::of(car.runtime(), car.body());
 }
 
 /// A query pipeline over a Rapier world's colliders, without a filter.
