@@ -58,6 +58,8 @@
 //! ```
 #![warn(missing_docs)]
 
+use std::sync::Arc;
+
 use bevy::asset::io::Reader;
 use bevy::asset::{AssetLoader, LoadContext, LoadState};
 use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
@@ -156,9 +158,10 @@ impl Plugin for GriplinePlugin {
     }
 }
 
-/// A validated car file as a Bevy asset.
+/// A validated car file as a Bevy asset. The cars built from it share its spec (one `Arc`:
+/// a fleet of one car file keeps one spec in memory and in the caches).
 #[derive(Asset, TypePath, Debug, Clone)]
-pub struct CarAsset(pub ValidCarSpec);
+pub struct CarAsset(pub Arc<ValidCarSpec>);
 
 /// Loads `.toml` car files into [`CarAsset`]s; errors name the file, field path and reason.
 #[derive(Default, TypePath)]
@@ -203,7 +206,7 @@ impl AssetLoader for CarFileLoader {
         let text = String::from_utf8(bytes)
             .map_err(|_| CarFileError(format!("{file}: is not UTF-8 text: a car file is TOML")))?;
         gripline::load_car_str(&text, &file)
-            .map(CarAsset)
+            .map(|spec| CarAsset(Arc::new(spec)))
             .map_err(|e| CarFileError(e.to_string()))
     }
 
@@ -217,8 +220,8 @@ impl AssetLoader for CarFileLoader {
 pub enum CarSource {
     /// A car file asset (hot-reloaded when it changes).
     Asset(Handle<CarAsset>),
-    /// A spec built in code.
-    Spec(Box<ValidCarSpec>),
+    /// A spec built in code (shared by the cars given the same `Arc`).
+    Spec(Arc<ValidCarSpec>),
 }
 
 /// A gripline car, as you configure it. Spawn it with a [`Transform`] at the ground point
@@ -239,9 +242,9 @@ impl GriplineCar {
     pub fn from_asset(handle: Handle<CarAsset>) -> Self {
         Self::new(CarSource::Asset(handle))
     }
-    /// A car from a spec.
-    pub fn from_spec(spec: ValidCarSpec) -> Self {
-        Self::new(CarSource::Spec(Box::new(spec)))
+    /// A car from a spec (a `ValidCarSpec`, or an `Arc` of one that several cars share).
+    pub fn from_spec(spec: impl Into<Arc<ValidCarSpec>>) -> Self {
+        Self::new(CarSource::Spec(spec.into()))
     }
     fn new(source: CarSource) -> Self {
         Self {
@@ -275,7 +278,7 @@ impl GriplineCarState {
     }
     /// Replaces the spec of the running car (e.g. from a tuning panel), keeping its state. (Its
     /// mass and collider stay as built; a reloaded car file updates those too.)
-    pub fn set_spec(&mut self, spec: ValidCarSpec) {
+    pub fn set_spec(&mut self, spec: impl Into<Arc<ValidCarSpec>>) {
         self.rt.car_mut().set_spec(spec);
     }
     /// Resets the core state (neutral, idle, wheels still); move the body yourself.
@@ -378,9 +381,9 @@ fn mass_properties(spec: &ValidCarSpec) -> AdditionalMassProperties {
     })
 }
 
-fn spec_of(car: &GriplineCar, specs: &Assets<CarAsset>) -> Option<ValidCarSpec> {
+fn spec_of(car: &GriplineCar, specs: &Assets<CarAsset>) -> Option<Arc<ValidCarSpec>> {
     match &car.source {
-        CarSource::Spec(s) => Some((**s).clone()),
+        CarSource::Spec(s) => Some(s.clone()),
         CarSource::Asset(h) => specs.get(h).map(|a| a.0.clone()),
     }
 }

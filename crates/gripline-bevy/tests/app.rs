@@ -199,7 +199,7 @@ fn a_car_whose_file_loads_frames_after_its_spawn_starts_on_its_springs() {
     assert!(app.world().get::<GriplineCarState>(car).is_none());
     app.world_mut()
         .resource_mut::<Assets<gripline_bevy::CarAsset>>()
-        .insert(handle.id(), gripline_bevy::CarAsset(spec))
+        .insert(handle.id(), gripline_bevy::CarAsset(spec.into()))
         .unwrap();
     until_built(&mut app, car);
     let mut highest = f32::NEG_INFINITY;
@@ -226,6 +226,55 @@ fn a_car_whose_file_loads_frames_after_its_spawn_starts_on_its_springs() {
     );
     assert!((t.translation.x - 3.0).abs() < 0.01 && (t.translation.z + 2.0).abs() < 0.01);
     assert_eq!(tel.0.grounded_wheels, 4);
+}
+
+/// Cars built from one car file share its spec (one copy in memory, not one per car), and so
+/// do cars given one `Arc` of a spec.
+#[test]
+fn cars_from_one_car_file_share_its_spec() {
+    let mut app = app(&workspace());
+    let (handle, a) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
+    let b = app
+        .world_mut()
+        .spawn((
+            GriplineCar::from_asset(handle),
+            Transform::from_xyz(6.0, 0.0, 0.0),
+        ))
+        .id();
+    let spec = std::sync::Arc::new(gripline::CarSpec::default().validate().unwrap());
+    let c = app
+        .world_mut()
+        .spawn((
+            GriplineCar::from_spec(spec.clone()),
+            Transform::from_xyz(-6.0, 0.0, 0.0),
+        ))
+        .id();
+    let d = app
+        .world_mut()
+        .spawn((
+            GriplineCar::from_spec(spec),
+            Transform::from_xyz(-12.0, 0.0, 0.0),
+        ))
+        .id();
+    for car in [a, b, c, d] {
+        until_built(&mut app, car);
+    }
+    let spec_of = |e: Entity| -> *const gripline::ValidCarSpec {
+        app.world()
+            .get::<GriplineCarState>(e)
+            .unwrap()
+            .core()
+            .spec()
+    };
+    assert!(
+        std::ptr::eq(spec_of(a), spec_of(b)),
+        "two copies of one car file"
+    );
+    assert!(
+        std::ptr::eq(spec_of(c), spec_of(d)),
+        "two copies of one Arc"
+    );
+    assert!(!std::ptr::eq(spec_of(a), spec_of(c)));
 }
 
 /// Collects the plugin's [`CarLoadFailed`] messages.
@@ -364,7 +413,7 @@ fn an_edited_car_file_is_re_applied_to_the_running_car_its_mass_and_collider() {
     let collider_before = app.world().get::<GriplineCarState>(car).unwrap().collider();
     spec.chassis.mass_kg = 1900.0;
     spec.chassis.length_m += 0.5;
-    let edited = gripline_bevy::CarAsset(spec.validate().unwrap());
+    let edited = gripline_bevy::CarAsset(spec.validate().unwrap().into());
     app.world_mut()
         .resource_mut::<Assets<gripline_bevy::CarAsset>>()
         .insert(&handle, edited)

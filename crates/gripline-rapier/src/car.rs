@@ -972,8 +972,14 @@ pub fn sense_wheels(
                 Some(c)
             }
             None if reuse > 0 => {
-                // Gather in a region the car will not leave for a while at this speed.
-                let margin = 0.5 + chassis.linear_velocity_world.length() * reuse as f32 / 60.0;
+                // Gather in a region the car will not leave for a while at this speed (over
+                // the steps it is kept, at the car's own step; 60 Hz until it has stepped).
+                let step = if cache.step_dt > 0.0 {
+                    cache.step_dt
+                } else {
+                    1.0 / 60.0
+                };
+                let margin = 0.5 + chassis.linear_velocity_world.length() * reuse as f32 * step;
                 let region = needed.loosened(margin.min(50.0));
                 let found = Candidates::gather(&q, region);
                 cache.forget_region();
