@@ -574,6 +574,31 @@ fn asleep(app: &App, car: Entity) -> bool {
     app.world().get::<Sleeping>(car).is_some_and(|s| s.sleeping)
 }
 
+/// Whether the plugin skipped the car at the last update ([`GriplineCarState::was_dormant`]).
+fn dormant(app: &App, car: Entity) -> bool {
+    app.world()
+        .get::<GriplineCarState>(car)
+        .unwrap()
+        .was_dormant()
+}
+
+/// The handbrake input a parked car is given.
+fn parked_input() -> DriverInput {
+    DriverInput {
+        handbrake: 1.0,
+        ..Default::default()
+    }
+}
+
+/// A Mustang built from its car file, on its handbrake for 3 s (long enough to rest).
+fn parked_mustang(app: &mut App) -> Entity {
+    let (_, car) = spawn_car(app, "cars/mustang-gt-2015.toml");
+    until_built(app, car);
+    app.world_mut().get_mut::<CarInput>(car).unwrap().0 = parked_input();
+    run(app, 180);
+    car
+}
+
 /// How many frames found each car's runtime changed (borrowed mutably) since the last.
 #[derive(Resource, Default)]
 struct StateChanges(u32);
@@ -590,28 +615,15 @@ fn a_dormant_car_is_passed_over_without_touching_its_runtime_and_wakes_when_it_i
     let mut app = app(&workspace());
     app.init_resource::<StateChanges>()
         .add_systems(PostUpdate, count_state_changes);
-    let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
-    until_built(&mut app, car);
-    let parked = DriverInput {
-        handbrake: 1.0,
-        ..Default::default()
-    };
-    app.world_mut().get_mut::<CarInput>(car).unwrap().0 = parked;
-    run(&mut app, 180);
-    let dormant = |app: &App| {
-        app.world()
-            .get::<GriplineCarState>(car)
-            .unwrap()
-            .was_dormant()
-    };
-    assert!(dormant(&app), "not dormant after 3 s");
+    let car = parked_mustang(&mut app);
+    assert!(dormant(&app, car), "not dormant after 3 s");
     app.world_mut().resource_mut::<StateChanges>().0 = 0;
     let (before, _) = car_state(&mut app, car);
     for _ in 0..120 {
         // What a game's input system does for a parked car: writes the same input.
-        app.world_mut().get_mut::<CarInput>(car).unwrap().0 = parked;
+        app.world_mut().get_mut::<CarInput>(car).unwrap().0 = parked_input();
         app.update();
-        assert!(dormant(&app));
+        assert!(dormant(&app, car));
     }
     let changes = app.world().resource::<StateChanges>().0;
     println!("dormant for 120 frames: runtime changed in {changes} of them");
@@ -625,12 +637,15 @@ fn a_dormant_car_is_passed_over_without_touching_its_runtime_and_wakes_when_it_i
         .unwrap()
         .wake();
     app.update();
-    assert!(!dormant(&app), "waking the car's state did not update it");
+    assert!(
+        !dormant(&app, car),
+        "waking the car's state did not update it"
+    );
     assert!(app.world().resource::<StateChanges>().0 > 0);
     let mut again = None;
     for frame in 0..120 {
         app.update();
-        if dormant(&app) {
+        if dormant(&app, car) {
             again = Some(frame);
             break;
         }
@@ -646,19 +661,7 @@ fn a_parked_car_sleeps_costs_no_update_and_wakes_when_driven_or_hit() {
     //! apply skipped while nothing disturbs it; a new input wakes it within the frame, and so
     //! does a ball dropped on its roof (Rapier wakes the body, the next update runs in full).
     let mut app = app(&workspace());
-    let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
-    until_built(&mut app, car);
-    app.world_mut().get_mut::<CarInput>(car).unwrap().0 = DriverInput {
-        handbrake: 1.0,
-        ..Default::default()
-    };
-    run(&mut app, 180);
-    let dormant = |app: &App| {
-        app.world()
-            .get::<GriplineCarState>(car)
-            .unwrap()
-            .was_dormant()
-    };
+    let car = parked_mustang(&mut app);
     assert!(
         app.world()
             .get::<GriplineCarState>(car)
@@ -671,7 +674,7 @@ fn a_parked_car_sleeps_costs_no_update_and_wakes_when_driven_or_hit() {
     let (before, telemetry) = car_state(&mut app, car);
     for _ in 0..300 {
         app.update();
-        assert!(dormant(&app), "a parked car was updated");
+        assert!(dormant(&app, car), "a parked car was updated");
     }
     let (after, telemetry_after) = car_state(&mut app, car);
     assert_eq!(after.translation, before.translation, "a dormant car moved");
@@ -693,11 +696,11 @@ fn a_parked_car_sleeps_costs_no_update_and_wakes_when_driven_or_hit() {
     // The new collider makes the resting car sense once more (it could be under a wheel);
     // nothing changed under it, so it is dormant again at once.
     run(&mut app, 3);
-    assert!(dormant(&app), "a collider far above woke the car");
+    assert!(dormant(&app, car), "a collider far above woke the car");
     let mut woke = None;
     for frame in 3..120 {
         app.update();
-        if !dormant(&app) {
+        if !dormant(&app, car) {
             woke = Some(frame);
             break;
         }
@@ -719,7 +722,7 @@ fn a_parked_car_sleeps_costs_no_update_and_wakes_when_driven_or_hit() {
     let mut rested = false;
     for _ in 0..300 {
         app.update();
-        if dormant(&app) {
+        if dormant(&app, car) {
             rested = true;
             break;
         }
@@ -736,7 +739,7 @@ fn a_parked_car_sleeps_costs_no_update_and_wakes_when_driven_or_hit() {
     let mut woke = None;
     for frame in 0..5 {
         app.update();
-        if !dormant(&app) {
+        if !dormant(&app, car) {
             woke = Some(frame);
             break;
         }
@@ -755,7 +758,7 @@ fn a_parked_car_sleeps_costs_no_update_and_wakes_when_driven_or_hit() {
         ..Default::default()
     };
     app.update();
-    assert!(!dormant(&app), "a new input did not wake the car");
+    assert!(!dormant(&app, car), "a new input did not wake the car");
     run(&mut app, 60);
     let (t, _) = car_state(&mut app, car);
     assert!(!asleep(&app, car));
