@@ -1485,3 +1485,95 @@ fn car_update_in_place_gives_the_free_steps_outputs_through_a_rest() {
     }
     assert!(rested > 600 && woke, "rested {rested} steps, woke {woke}");
 }
+
+#[test]
+fn the_steps_slip_angles_are_eq_3_1_1_at_each_wheel() {
+    //! The telemetry's slip angle of each wheel, in a steady left turn (a moderate one and one
+    //! at the limit), against eq. 3.1.1 with the track (the oracle's `slip_angles`), from the
+    //! chassis as the step leaves it: its velocities at the step's end, in the body frame the
+    //! step was given (the step moves the body, not its frame), each wheel with its own steer
+    //! (Ackermann) and position. This explains a mismatch noted before (0.040 against 0.046
+    //! rad): the bicycle form (no track, the input steer) read with the pose after the step,
+    //! which has turned by ω·dt.
+    let spec = car("mustang-gt-2015");
+    let (fl, rl) = (
+        spec.hardpoint(Corner::FrontLeft),
+        spec.hardpoint(Corner::RearLeft),
+    );
+    let rr = spec.hardpoint(Corner::RearRight);
+    let fr = spec.hardpoint(Corner::FrontRight);
+    let (b, c) = (-fl.z, rl.z);
+    let tracks = [fr.x - fl.x, rr.x - rl.x];
+    let dt = 1.0 / 60.0;
+    for steer in [0.08f32, 0.25] {
+        let mut sim = Sandbox::new(spec.clone(), Plane::default());
+        let mut throttle = 0.3f32;
+        let mut input = DriverInput::default();
+        for k in 0..1200 {
+            // Held near 14 m/s by the throttle.
+            let v = sim.chassis().linear_velocity_world.length();
+            throttle = (throttle + 0.02 * (14.0 - v)).clamp(0.0, 1.0);
+            input = DriverInput {
+                throttle,
+                steer: if k < 60 { 0.0 } else { steer },
+                ..Default::default()
+            };
+            sim.step(&input, dt);
+        }
+        let before = *sim.chassis();
+        let out = *sim.step(&input, dt);
+        let after = *sim.chassis();
+        let tel = out.telemetry;
+        let kinematic = |rot: glam::Quat, v: Vec3, w: Vec3| {
+            let (up, fwd, left) = (rot * Vec3::Y, rot * Vec3::NEG_Z, rot * Vec3::NEG_X);
+            let steers = tel.wheels.map(|w| w.steer_rad);
+            oracle::slip_angles(
+                fwd.dot(v),
+                left.dot(v),
+                w.dot(up),
+                steers,
+                b,
+                c,
+                tracks,
+                0.5,
+            )
+        };
+        let at_end = kinematic(
+            before.rotation,
+            out.linear_velocity_world,
+            out.angular_velocity_world,
+        );
+        let moved = kinematic(
+            after.rotation,
+            after.linear_velocity_world,
+            after.angular_velocity_world,
+        );
+        let yaw_step = out.angular_velocity_world.y * dt;
+        println!(
+            "steer {steer}: {:.2} m/s², yaw {:.4} rad/s (ω·dt = {yaw_step:.5} rad)",
+            tel.acceleration_body.x.abs(),
+            out.angular_velocity_world.y
+        );
+        for c in Corner::ALL {
+            let i = c.index();
+            let a = tel.wheels[i].slip_angle_rad;
+            println!(
+                "  {c:?}: telemetry {a:.5}, eq. 3.1.1 {:.5}, with the pose after the step {:.5}",
+                at_end[i], moved[i]
+            );
+            assert!(a.abs() > 0.01, "{c:?}: no slip angle in a turn ({a})");
+            assert!(
+                (a - at_end[i]).abs() < 0.015 * a.abs() + 3e-4,
+                "{c:?}: telemetry {a} against eq. 3.1.1's {}",
+                at_end[i]
+            );
+            // The pose after the step has turned by ω·dt: its slip angles differ by about that.
+            let lag = (moved[i] - a).abs();
+            assert!(
+                (lag - yaw_step.abs()).abs() < 0.25 * yaw_step.abs(),
+                "{c:?}: after the step {} against {a}, ω·dt = {yaw_step}",
+                moved[i]
+            );
+        }
+    }
+}
