@@ -64,7 +64,10 @@ use bevy::asset::io::Reader;
 use bevy::asset::{AssetLoader, LoadContext, LoadState};
 use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
 use bevy::prelude::*;
-use bevy_rapier3d::plugin::{PhysicsSet, RapierConfiguration, WriteRapierContext};
+use bevy::transform::StaticTransformOptimizations;
+use bevy_rapier3d::plugin::{
+    PhysicsSet, RapierConfiguration, RapierTransformPropagateSet, WriteRapierContext,
+};
 use bevy_rapier3d::prelude::{
     AdditionalMassProperties, Ccd, Collider, ColliderMassProperties, CollisionGroups,
     ExternalForce, Friction, Group, MassProperties, RapierColliderHandle, RapierRigidBodyHandle,
@@ -142,6 +145,20 @@ impl Plugin for GriplinePlugin {
                         .chain()
                         .in_set(GriplineSet::Apply),
                 ),
+            )
+            // bevy_rapier brings `GlobalTransform`s up to date in its `SyncBackend` (it creates
+            // and moves bodies from them) without Bevy's `mark_dirty_trees`, and Bevy's parallel
+            // propagation skips a hierarchy not marked changed. So a car (its collider is a
+            // child) moved in the physics schedule before it (a reset, a teleport) was put back
+            // where it was, and one built there in a later frame than it was spawned in (its car
+            // file loaded meanwhile) started unlifted, its collider in the ground, and was thrown
+            // 2.9 m up. Marking first makes Rapier take the move in the same step.
+            .add_systems(
+                self.schedule,
+                bevy::transform::systems::mark_dirty_trees
+                    .in_set(PhysicsSet::SyncBackend)
+                    .before(RapierTransformPropagateSet)
+                    .run_if(resource_exists::<StaticTransformOptimizations>),
             )
             .add_systems(Update, reload_cars)
             .add_observer(release_ground_forces)
@@ -424,20 +441,14 @@ fn spawn_collider(
 fn build_cars(
     mut commands: Commands,
     mut cars: Query<
-        (
-            Entity,
-            &GriplineCar,
-            &mut Transform,
-            &mut GlobalTransform,
-            Option<&CarLoadError>,
-        ),
+        (Entity, &GriplineCar, &mut Transform, Option<&CarLoadError>),
         Without<GriplineCarState>,
     >,
     specs: Res<Assets<CarAsset>>,
     server: Res<AssetServer>,
     mut failed: MessageWriter<CarLoadFailed>,
 ) {
-    for (entity, car, mut transform, mut global, had_error) in &mut cars {
+    for (entity, car, mut transform, had_error) in &mut cars {
         let Some(spec) = spec_of(car, &specs) else {
             if let CarSource::Asset(h) = &car.source {
                 if let (LoadState::Failed(err), None) = (server.load_state(h), had_error) {
@@ -451,14 +462,6 @@ fn build_cars(
         };
         let up = transform.rotation * Vec3::Y;
         transform.translation += up * spec.cg_height();
-        // bevy_rapier creates the body at the entity's `GlobalTransform`, and its own
-        // propagation before that skips a hierarchy Bevy's `PostUpdate` has not marked changed:
-        // a car built in a later frame than it was spawned in (its car file loaded meanwhile)
-        // started from the unlifted pose, its collider in the ground, and was thrown about 3 m
-        // up. So the lift goes into the global pose too (the car's own up, in the world).
-        let mut pose = global.compute_transform();
-        pose.translation += pose.rotation * Vec3::Y * spec.cg_height();
-        *global = GlobalTransform::from(pose);
         let collider = spawn_collider(&mut commands, entity, &spec, &car.options);
         let mass = mass_properties(&spec);
         let rt = CarRuntime::new(spec);

@@ -228,6 +228,62 @@ fn a_car_whose_file_loads_frames_after_its_spawn_starts_on_its_springs() {
     assert_eq!(tel.0.grounded_wheels, 4);
 }
 
+/// Moves a car by 10 m along +X from a system in the physics schedule, once.
+#[derive(Resource, Default)]
+struct Teleport(Option<Entity>);
+
+fn teleport(mut t: ResMut<Teleport>, mut q: Query<&mut Transform>) {
+    if let Some(e) = t.0.take() {
+        if let Ok(mut tr) = q.get_mut(e) {
+            tr.translation.x += 10.0;
+        }
+    }
+}
+
+/// A car moved through its `Transform` in `FixedUpdate` before the physics (a reset, a
+/// teleport) is where it was moved: bevy_rapier took such a move from the `GlobalTransform`,
+/// which it did not bring up to date for a hierarchy, and its writeback put the car back.
+#[test]
+fn a_car_moved_in_the_physics_schedule_stays_where_it_was_moved() {
+    let mut app = app(&workspace());
+    app.init_resource::<Teleport>().add_systems(
+        FixedUpdate,
+        teleport.before(gripline_bevy::GriplineSet::Sense),
+    );
+    let (_, car) = spawn_car(&mut app, "cars/mustang-gt-2015.toml");
+    until_built(&mut app, car);
+    run(&mut app, 120);
+    let before = car_state(&mut app, car).0.translation;
+    app.world_mut().resource_mut::<Teleport>().0 = Some(car);
+    app.update();
+    let body_x = |app: &mut App| {
+        let mut ctx = app
+            .world_mut()
+            .query::<&bevy_rapier3d::plugin::context::RapierRigidBodySet>();
+        let set = ctx.single(app.world()).unwrap();
+        let h = app.world().get::<RapierRigidBodyHandle>(car).unwrap().0;
+        set.bodies[h].translation().x
+    };
+    let moved_body = body_x(&mut app);
+    run(&mut app, 60);
+    let (t, tel) = car_state(&mut app, car);
+    println!(
+        "moved from x = {:.4}: the body at {moved_body:.4} after the step, the car at {:.4} a second later",
+        before.x, t.translation.x
+    );
+    assert!(
+        (moved_body - before.x - 10.0).abs() < 0.01,
+        "Rapier's body at {moved_body}"
+    );
+    assert!(
+        (t.translation.x - before.x - 10.0).abs() < 0.01,
+        "put back to {} (moved from {})",
+        t.translation.x,
+        before.x
+    );
+    assert_eq!(tel.0.grounded_wheels, 4);
+}
+
 /// Cars built from one car file share its spec (one copy in memory, not one per car), and so
 /// do cars given one `Arc` of a spec.
 #[test]
