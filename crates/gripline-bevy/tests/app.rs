@@ -62,16 +62,27 @@ fn run(app: &mut App, frames: usize) {
     }
 }
 
-/// Updates until the car file has loaded and the car is built (the asset server reads it on
-/// another thread: how many frames that takes depends on the machine's load), at most 600.
-fn until_built(app: &mut App, car: Entity) {
-    for _ in 0..600 {
-        if app.world().get::<GriplineCarState>(car).is_some() {
-            return;
-        }
+/// Updates until `done` holds, for at most 30 s of wall-clock time: what waits on the asset
+/// server, which reads files on another thread (how many frames that takes depends on the
+/// machine's load and the other tests running: 60 frames were once not enough). Panics naming
+/// `what` otherwise.
+fn until(app: &mut App, what: &str, mut done: impl FnMut(&App) -> bool) {
+    let start = std::time::Instant::now();
+    while !done(app) {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "{what}: not within 30 s"
+        );
         app.update();
+        std::thread::sleep(Duration::from_millis(1));
     }
-    panic!("the car was not built in 600 frames");
+}
+
+/// Updates until the car file has loaded and the car is built.
+fn until_built(app: &mut App, car: Entity) {
+    until(app, "the car was not built", |app| {
+        app.world().get::<GriplineCarState>(car).is_some()
+    });
 }
 
 fn car_state(app: &mut App, e: Entity) -> (Transform, CarTelemetry) {
@@ -356,6 +367,13 @@ fn a_bad_car_file_leaves_the_entity_with_its_error_and_a_message_and_builds_noth
     app.init_resource::<Failures>()
         .add_systems(Update, collect_failures);
     let (handle, car) = spawn_car(&mut app, "cars/bad.toml");
+    until(&mut app, "the bad file's load did not fail", |app| {
+        app.world()
+            .resource::<AssetServer>()
+            .load_state(&handle)
+            .is_failed()
+    });
+    // Frames after the failure: still one message, and nothing built.
     run(&mut app, 60);
     match app.world().resource::<AssetServer>().load_state(&handle) {
         LoadState::Failed(err) => {
