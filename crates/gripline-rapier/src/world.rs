@@ -18,7 +18,7 @@ pub struct CarId(pub usize);
 /// With the `parallel` feature, [`World::step`] updates the cars on rayon's threads when its
 /// last update found at least this many cars awake (not passed over as dormant), unless
 /// [`World::parallel_min_awake`] says otherwise. Measured on a 2-core virtual Xeon (README,
-/// Speed): the threads won from 100 driving cars on (1.9 against 2.5 µs per car) and lost
+/// Speed): the threads won from 100 driving cars on (2.5 against 3.4 µs per car) and lost
 /// with 10 (waking an idle thread took 0.2–0.5 ms there, and the update waits for it).
 pub const PARALLEL_MIN_AWAKE: usize = 100;
 
@@ -270,7 +270,7 @@ impl World {
         let w = &mut self.physics;
         self.awake = 0;
         for (car, p) in self.cars.iter_mut().zip(&self.parked) {
-            // `p.dormant` is `car.was_dormant()`, without reading the car.
+            // `p.is_dormant()` is `car.was_dormant()`, without reading the car.
             if p.is_dormant() {
                 continue;
             }
