@@ -16,7 +16,7 @@ use crate::car::{hold_jointed_grounds, CarOptions, Dormancy, RapierCar};
 pub struct CarId(pub usize);
 
 /// With the `parallel` feature, [`World::step`] updates the cars on rayon's threads when its
-/// last update found at least this many cars awake (not passed over as dormant), unless
+/// at least this many cars are awake ([`World::cars_awake`]: not passed over as dormant), unless
 /// [`World::parallel_min_awake`] says otherwise. Measured on a 2-core virtual Xeon (README,
 /// Speed): the threads won from 100 driving cars on (2.5 against 3.4 µs per car) and lost
 /// with 10 (waking an idle thread took 0.2–0.5 ms there, and the update waits for it).
@@ -37,11 +37,12 @@ pub struct World {
     /// Beside each car (same index): what lets an update pass over it while it stays dormant.
     parked: Vec<Dormancy>,
     queries_dirty: bool,
-    /// With the `parallel` feature: [`World::step`] updates the cars in parallel when its last
-    /// update found at least this many awake (default [`PARALLEL_MIN_AWAKE`]; measure on the
+    /// With the `parallel` feature: [`World::step`] updates the cars in parallel when at least
+    /// this many are awake ([`World::cars_awake`]; default [`PARALLEL_MIN_AWAKE`]; measure on the
     /// target machine).
     pub parallel_min_awake: usize,
-    /// How many cars the last update did not pass over as dormant.
+    /// How many cars the next update runs in full as far as the world knows: those the last
+    /// update did not pass over as dormant, and those woken since through its methods.
     awake: usize,
 }
 
@@ -171,6 +172,7 @@ impl World {
             car.recheck();
             p.clear();
         }
+        self.awake = self.cars.len();
         let w = &mut self.physics;
         let saved = w.integration_parameters.dt;
         w.integration_parameters.dt = 0.0;
@@ -185,8 +187,24 @@ impl World {
     /// A car, mutably. Its next update then runs in full (a dormant car checks again whether
     /// it can stay dormant).
     pub fn car_mut(&mut self, id: CarId) -> &mut RapierCar {
-        self.parked[id.0].clear();
+        self.wake_record(id);
         &mut self.cars[id.0]
+    }
+    /// How many cars the next update runs in full as far as the world knows: those its last
+    /// update did not pass over as dormant, and the dormant ones woken since through its own
+    /// methods ([`World::set_input`] with a new input, [`World::car_mut`], a reset, a refresh).
+    /// A car Rapier wakes (touched, its ground moved) is found at the update itself. This is
+    /// what [`World::update_cars_parallel`] compares with [`World::parallel_min_awake`].
+    pub fn cars_awake(&self) -> usize {
+        self.awake
+    }
+    /// Clears a car's dormant record (its next update runs in full) and counts it awake.
+    fn wake_record(&mut self, id: CarId) {
+        let p = &mut self.parked[id.0];
+        if p.is_dormant() {
+            self.awake += 1;
+        }
+        p.clear();
     }
     /// All cars.
     pub fn cars(&self) -> &[RapierCar] {
@@ -194,23 +212,22 @@ impl World {
     }
     /// Sets a car's driver input for the following steps.
     pub fn set_input(&mut self, id: CarId, input: DriverInput) {
-        let car = &mut self.cars[id.0];
         // The same input every frame (what a game sends a parked car) keeps it dormant.
-        if car.input() != input {
-            self.parked[id.0].clear();
+        if self.cars[id.0].input() != input {
+            self.wake_record(id);
         }
-        car.set_input(input);
+        self.cars[id.0].set_input(input);
     }
     /// Puts a car back on its wheels at rest at `ground_point`, heading `yaw`.
     pub fn reset_car(&mut self, id: CarId, ground_point: Vec3, yaw: f32) {
-        self.parked[id.0].clear();
+        self.wake_record(id);
         self.cars[id.0].reset(&mut self.physics.bodies, ground_point, yaw);
     }
 
     /// Sets a car moving forward at `v` m/s (along its own heading), its wheels rolling at that
     /// speed, as if it had been driving.
     pub fn set_forward_speed(&mut self, id: CarId, v: f32) {
-        self.parked[id.0].clear();
+        self.wake_record(id);
         let car = &mut self.cars[id.0];
         if let Some(rb) = self.physics.bodies.get_mut(car.body()) {
             let fwd = *rb.rotation() * Vec3::NEG_Z;
@@ -307,8 +324,9 @@ impl World {
     /// a time, so this thread starts at once and an idle thread joins when it wakes (on a
     /// 2-core VM waking one took 0.2–0.5 ms, a large part of a 3 ms update). The update waits
     /// for every thread it called to have started, so with fewer than
-    /// [`World::parallel_min_awake`] cars awake at the last update it runs on this thread
-    /// alone ([`update_cars`](Self::update_cars)).
+    /// [`World::parallel_min_awake`] cars awake ([`World::cars_awake`]: at the last update, or
+    /// woken since through the world) it runs on this thread alone
+    /// ([`update_cars`](Self::update_cars)).
     #[cfg(feature = "parallel")]
     pub fn update_cars_parallel(&mut self, dt: f32) {
         use std::sync::atomic::{AtomicUsize, Ordering};

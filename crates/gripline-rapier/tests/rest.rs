@@ -258,6 +258,57 @@ fn a_dormant_car_in_a_world_wakes_when_changed_through_car_mut_or_its_ground_goe
 }
 
 #[test]
+fn cars_woken_through_the_world_count_as_awake_before_the_next_update() {
+    // A mass wake (every parked car driven at once) must reach the next update's choice of
+    // threads: it counted only the cars the last update found awake, so the first update of a
+    // city's cars all driven off at once ran on one thread.
+    let mut w = World::new();
+    w.add_ground_cuboid(400.0, 400.0, 2.0);
+    w.refresh_queries();
+    let ids: Vec<CarId> = (0..5)
+        .map(|k| {
+            let at = Vec3::new(8.0 * k as f32, 0.0, 0.0);
+            let id = w.spawn_car(car("mustang-gt-2015"), at, 0.0, CarOptions::default());
+            w.set_input(id, handbrake());
+            id
+        })
+        .collect();
+    assert_eq!(w.cars_awake(), 5, "spawned cars are awake");
+    for _ in 0..(3.0 / DT) as usize {
+        w.step(DT);
+    }
+    assert!(ids.iter().all(|&id| w.car(id).was_dormant()));
+    assert_eq!(w.cars_awake(), 0, "parked cars counted awake");
+    // The same input keeps them dormant and uncounted; a new one wakes each once.
+    for &id in &ids {
+        w.set_input(id, handbrake());
+    }
+    assert_eq!(w.cars_awake(), 0);
+    let throttle = DriverInput {
+        throttle: 0.5,
+        ..Default::default()
+    };
+    for &id in &ids[..3] {
+        w.set_input(id, throttle);
+        w.set_input(id, throttle);
+    }
+    w.car_mut(ids[3]);
+    w.car_mut(ids[3]);
+    assert_eq!(
+        w.cars_awake(),
+        4,
+        "cars woken through the world not counted"
+    );
+    w.step(DT);
+    // Counted again by the update: the three driven; the one reached through `car_mut` was
+    // checked in full, found nothing changed and is dormant again.
+    assert_eq!(w.cars_awake(), 3);
+    assert!(w.car(ids[3]).was_dormant() && !w.car(ids[0]).was_dormant());
+    w.refresh_queries();
+    assert_eq!(w.cars_awake(), 5, "a refresh rechecks every car");
+}
+
+#[test]
 fn settling_the_world_hands_a_resting_car_its_input_back() {
     // `World::settle` steps in neutral and then restores each car's input: a car that came to
     // rest meanwhile must drive off with it, not stay dormant.
