@@ -928,10 +928,20 @@ pub fn sense_wheels(
     let q = (*query).with_filter(filter);
     let shaped = options.wheel_cast != WheelCast::Ray;
 
-    // The region every wheel cast can reach: hard points to the end of the longest cast,
-    // widened by the wheel for shape casts.
+    // The region every cast can reach: hard points to the end of the longest wheel cast,
+    // widened by the wheel for shape casts, and the soft-CCD ray's segment.
     let mut origins = [Vec3::ZERO; 4];
     let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+    let wall_ray = if options.ccd {
+        wall_ray(spec, options, &chassis)
+    } else {
+        None
+    };
+    if let Some((ray, reach)) = &wall_ray {
+        let end = ray.origin + ray.dir * *reach;
+        lo = ray.origin.min(end);
+        hi = ray.origin.max(end);
+    }
     for corner in Corner::ALL {
         let i = corner.index();
         let o = chassis.position_world + rot * spec.hardpoint(corner);
@@ -1109,8 +1119,18 @@ pub fn sense_wheels(
         contacts[i] = hits[i].map(|h| h.contact);
     }
     cache.grounds = grounds_now;
-    if options.ccd {
-        hits.wall_ahead = wall_ahead(spec, options, &chassis, &q);
+    if let Some((ray, reach)) = wall_ray {
+        // Among the same candidates as the wheels (its segment is in their region): a world
+        // cast's tree walk for a ray along the ground visits most of the tree (measured: 130
+        // nodes, 2000 instructions, among 100 cars) and was 40 % of a fast car's sensing.
+        let normal = match &candidates {
+            Some(c) => c.cast_ray(&ray, reach).map(|(_, _, n, _)| n),
+            None => q
+                .cast_ray_and_get_normal(&ray, reach, true)
+                .map(|(_, hit)| hit.normal),
+        };
+        let up = rot * Vec3::Y;
+        hits.wall_ahead = normal.is_some_and(|n| n.dot(up).abs() < std::f32::consts::FRAC_1_SQRT_2);
     }
     (
         Sensed {
@@ -1188,29 +1208,27 @@ fn ground_body(handle: RigidBodyHandle, b: &RigidBody) -> Option<GroundBody> {
     })
 }
 
-/// Whether a steep surface lies in the chassis' path: one ray from the centre of gravity along
-/// its velocity in the body's ground plane, as long as the body's half-diagonal plus
-/// [`SOFT_CCD_MAX_M`]; steep is more than 45° from the body's up axis. Below 5 m/s (0.17 m per
-/// 1/30 s step, under [`SOFT_CCD_MIN_TRAVEL_M`]) it is not cast.
-fn wall_ahead(
+/// The soft-CCD ray, cast while the chassis is fast: from the centre of gravity along its
+/// velocity in the body's ground plane, as long as the body's half-diagonal plus
+/// [`SOFT_CCD_MAX_M`]; a steep surface it hits (more than 45° from the body's up axis) is a wall
+/// ahead. Below 5 m/s (0.17 m per 1/30 s step, under [`SOFT_CCD_MIN_TRAVEL_M`]) there is none.
+fn wall_ray(
     spec: &ValidCarSpec,
     options: &CarOptions,
     chassis: &ChassisState,
-    q: &QueryPipeline,
-) -> bool {
+) -> Option<(Ray, f32)> {
     let up = chassis.rotation * Vec3::Y;
     let v = chassis.linear_velocity_world;
     let along = v - up * v.dot(up);
     let speed = along.length();
     // (NaN speeds compare false too.)
     if speed.is_nan() || speed <= 5.0 {
-        return false;
+        return None;
     }
     let (half, centre) = chassis_box(spec, options.ground_clearance);
     let reach = half.length() + centre.length() + SOFT_CCD_MAX_M;
     let ray = Ray::new(chassis.position_world, along / speed);
-    q.cast_ray_and_get_normal(&ray, reach, true)
-        .is_some_and(|(_, hit)| hit.normal.dot(up).abs() < std::f32::consts::FRAC_1_SQRT_2)
+    (ray.origin.is_finite() && ray.dir.is_finite()).then_some((ray, reach))
 }
 
 /// The surface normal at a cast's hit `point`. Parry casts against cylinders and cones by an

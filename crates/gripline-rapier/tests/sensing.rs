@@ -11,7 +11,7 @@ use gripline::{Corner, DriverInput};
 mod common;
 use common::{car, DT};
 use gripline_rapier::rapier3d::prelude::*;
-use gripline_rapier::{sense_wheels, CarId, CarOptions, World};
+use gripline_rapier::{chassis_box, sense_wheels, CarId, CarOptions, World, SOFT_CCD_MAX_M};
 
 /// What four independent world ray casts find for a car: (collider, distance, normal) per wheel.
 fn reference(w: &World, id: CarId) -> [Option<(ColliderHandle, f32, Vec3)>; 4] {
@@ -322,4 +322,180 @@ fn with_query_reuse_a_collider_appearing_under_a_wheel_is_felt_after_exactly_the
     );
     w.step(DT);
     assert!(w.car(id).hits()[0].is_some_and(|h| h.collider == plate));
+}
+
+/// Whether a world cast finds a wall ahead of a car, as [`WheelHits::wall_ahead`] is defined:
+/// a ray from the centre of gravity along the velocity in the body's ground plane, as long as
+/// the body's half-diagonal plus `SOFT_CCD_MAX_M`, above 5 m/s, hitting a surface more than
+/// 45° from the body's up axis. Also returns whether the ray hit anything.
+fn wall_reference(w: &World, id: CarId) -> (bool, bool) {
+    let c = w.car(id);
+    let rb = &w.physics.bodies[c.body()];
+    let up = *rb.rotation() * Vec3::Y;
+    let v = rb.linvel();
+    let along = v - up * v.dot(up);
+    let speed = along.length();
+    if speed <= 5.0 {
+        return (false, false);
+    }
+    let (half, centre) = chassis_box(c.car().spec(), c.options().ground_clearance);
+    let reach = half.length() + centre.length() + SOFT_CCD_MAX_M;
+    let q = w.query_pipeline().with_filter(
+        QueryFilter::default()
+            .exclude_rigid_body(c.body())
+            .exclude_sensors(),
+    );
+    let hit = q.cast_ray_and_get_normal(&Ray::new(rb.translation(), along / speed), reach, true);
+    (
+        hit.is_some_and(|(_, h)| h.normal.dot(up).abs() < std::f32::consts::FRAC_1_SQRT_2),
+        hit.is_some(),
+    )
+}
+
+#[test]
+fn the_wall_ray_among_the_shared_candidates_finds_what_a_world_cast_finds() {
+    // The soft-CCD ray is cast against the colliders gathered for the wheels (its segment is
+    // in their region), or by a world cast in clutter: it must find what one world cast finds,
+    // before walls of every kind, a slope that is no wall, and nothing.
+    let mut w = World::new();
+    w.add_ground_cuboid(600.0, 600.0, 2.0);
+    // Each site: a car at x heading −Z toward something whose near face is at z = −10.
+    let face = -10.0;
+    let wall =
+        |x: f32| ColliderBuilder::cuboid(3.0, 1.0, 0.3).translation(Vec3::new(x, 1.0, face - 0.3));
+    w.add_fixed(wall(0.0));
+    // A trimesh box.
+    let (lo, hi) = (Vec3::new(57.0, 0.0, face - 0.6), Vec3::new(63.0, 2.0, face));
+    let corners: Vec<Vec3> = (0..8)
+        .map(|k| {
+            Vec3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            )
+        })
+        .collect();
+    let faces = vec![
+        [0, 2, 1],
+        [1, 2, 3],
+        [4, 5, 6],
+        [5, 7, 6],
+        [0, 1, 4],
+        [1, 5, 4],
+        [2, 6, 3],
+        [3, 6, 7],
+        [0, 4, 2],
+        [2, 4, 6],
+        [1, 3, 5],
+        [3, 7, 5],
+    ];
+    w.add_fixed(ColliderBuilder::trimesh(corners, faces).unwrap());
+    // A heightfield pit, 2 m deep with 1 m wide sides (63°), the car in it.
+    let n = 41;
+    let heights: Vec<f32> = (0..n * n)
+        .map(|k| {
+            let (r, c) = ((k / n) as i32 - 20, (k % n) as i32 - 20);
+            if r.abs() <= 10 && c.abs() <= 10 {
+                0.0
+            } else {
+                2.0
+            }
+        })
+        .collect();
+    w.add_fixed(
+        ColliderBuilder::heightfield(
+            gripline_rapier::rapier3d::parry::utils::Array2::new(n, n, heights),
+            Vec3::new(40.0, 1.0, 40.0),
+        )
+        .translation(Vec3::new(120.0, 0.001, 0.0)),
+    );
+    // A dynamic crate, another car broadside, a gentle ramp (hit, but no wall), clutter (the
+    // wheels' region holds more colliders than the shared query keeps: world casts) with a wall.
+    w.add_dynamic_box(
+        Vec3::new(180.0, 1.0, face - 0.5),
+        Vec3::new(2.0, 1.0, 0.5),
+        400.0,
+    );
+    let spec = car("mustang-gt-2015");
+    w.spawn_car(
+        spec.clone(),
+        Vec3::new(240.0, 0.0, face - 1.0),
+        std::f32::consts::FRAC_PI_2,
+        CarOptions::default(),
+    );
+    w.add_ramp(Vec3::new(300.0, 0.0, face), 6.0, 12.0, 4.0);
+    w.add_fixed(wall(360.0));
+    for i in 0..80 {
+        let (x, z) = ((i % 10) as f32 * 0.2 - 1.0, (i / 10) as f32 * 0.5 - 2.0);
+        w.add_fixed(
+            ColliderBuilder::cuboid(0.09, 0.01, 0.24).translation(Vec3::new(360.0 + x, 0.01, z)),
+        );
+    }
+    let sites = [
+        ("cuboid", 0.0),
+        ("trimesh", 60.0),
+        ("heightfield", 120.0),
+        ("dynamic", 180.0),
+        ("car", 240.0),
+        ("ramp", 300.0),
+        ("clutter", 360.0),
+    ];
+    let ids: Vec<CarId> = sites
+        .iter()
+        .map(|&(_, x)| {
+            w.spawn_car(
+                spec.clone(),
+                Vec3::new(x, 0.0, 0.0),
+                0.0,
+                CarOptions::default(),
+            )
+        })
+        .collect();
+    w.refresh_queries();
+    let ride = w.body(ids[0]).translation().y;
+    for (&(name, x), &id) in sites.iter().zip(&ids) {
+        let (mut walls, mut clear, mut hits) = (0, 0, 0);
+        for k in 0..=16 {
+            let z = face + 2.0 + 0.5 * k as f32;
+            for speed in [3.0, 15.0, 40.0] {
+                let body = w.car(id).body();
+                let rb = w.physics.bodies.get_mut(body).unwrap();
+                rb.set_translation(Vec3::new(x, ride, z), true);
+                rb.set_linvel(Vec3::new(0.3, 0.0, -speed), true);
+                w.refresh_queries();
+                let p = &w.physics;
+                let c = w.car(id);
+                let q = w.query_pipeline();
+                let (_, sensed) = sense_wheels(
+                    c.car().spec(),
+                    body,
+                    c.options(),
+                    &p.bodies,
+                    &p.colliders,
+                    &q,
+                    p.gravity,
+                    None,
+                );
+                let (wall_ahead, hit) = wall_reference(&w, id);
+                assert_eq!(
+                    sensed.wall_ahead,
+                    wall_ahead,
+                    "{name}: {} m from the face at {speed} m/s",
+                    z - face
+                );
+                walls += wall_ahead as u32;
+                clear += (!wall_ahead && speed > 5.0) as u32;
+                hits += hit as u32;
+            }
+        }
+        println!("{name}: {walls} walls, {clear} clear, {hits} hits of 51 casts");
+        if name == "ramp" {
+            assert!(walls == 0 && hits > 0, "ramp: {walls} walls, {hits} hits");
+        } else {
+            assert!(
+                walls > 4 && clear > 4,
+                "{name}: {walls} walls, {clear} clear"
+            );
+        }
+    }
 }
