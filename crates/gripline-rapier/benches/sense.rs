@@ -1,6 +1,6 @@
 //! Criterion benches of sensing: one car's four wheel casts in a world of 1000 cars on flat
-//! ground (the shared broad-phase query) against four separate world ray casts, and one car's
-//! whole update. `cargo bench -p gripline-rapier`.
+//! ground (the shared broad-phase query), standing and at speed (with the soft-CCD ray), against
+//! four separate world ray casts. `cargo bench -p gripline-rapier`.
 
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
@@ -68,6 +68,30 @@ fn sense(c: &mut Criterion) {
                 ))
             })
         });
+        if cast == WheelCast::Ray {
+            // The same car at speed: with CCD on (the default) above 5 m/s it also casts the
+            // soft-CCD ray along its velocity (`WheelHits::wall_ahead`).
+            let mut fast = world(cast);
+            let body = fast.cars()[500].body();
+            fast.physics.bodies[body].set_linvel(Vec3::new(0.0, 0.0, -25.0), false);
+            let p = &fast.physics;
+            let q = fast.query_pipeline();
+            let car = &fast.cars()[500];
+            c.bench_function("sense_wheels/Ray at 25 m/s (with the wall ray), 1000 cars", |b| {
+                b.iter(|| {
+                    black_box(sense_wheels(
+                        car.car().spec(),
+                        car.body(),
+                        car.options(),
+                        &p.bodies,
+                        &p.colliders,
+                        &q,
+                        p.gravity,
+                        None,
+                    ))
+                })
+            });
+        }
         if cast == WheelCast::Ray {
             let spec = car.car().spec();
             let rb = &p.bodies[car.body()];
