@@ -48,64 +48,59 @@ fn world(cast: WheelCast) -> World {
     w
 }
 
+/// Times `sense_wheels` for the world's car 500.
+fn bench_sense(c: &mut Criterion, name: &str, w: &World) {
+    let p = &w.physics;
+    let q = w.query_pipeline();
+    let car = &w.cars()[500];
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            black_box(sense_wheels(
+                car.car().spec(),
+                car.body(),
+                car.options(),
+                &p.bodies,
+                &p.colliders,
+                &q,
+                p.gravity,
+                None,
+            ))
+        })
+    });
+}
+
 fn sense(c: &mut Criterion) {
     for cast in [WheelCast::Ray, WheelCast::Sphere] {
-        let w = world(cast);
+        let mut w = world(cast);
+        bench_sense(c, &format!("sense_wheels/{cast:?}, 1000 cars"), &w);
+        if cast != WheelCast::Ray {
+            continue;
+        }
         let p = &w.physics;
-        let q = w.query_pipeline();
         let car = &w.cars()[500];
-        c.bench_function(&format!("sense_wheels/{cast:?}, 1000 cars"), |b| {
+        let spec = car.car().spec();
+        let rb = &p.bodies[car.body()];
+        let q = w
+            .query_pipeline()
+            .with_filter(QueryFilter::default().exclude_rigid_body(car.body()));
+        c.bench_function("four world ray casts (for comparison), 1000 cars", |b| {
             b.iter(|| {
-                black_box(sense_wheels(
-                    car.car().spec(),
-                    car.body(),
-                    car.options(),
-                    &p.bodies,
-                    &p.colliders,
-                    &q,
-                    p.gravity,
-                    None,
-                ))
+                for corner in Corner::ALL {
+                    let o = rb.translation() + *rb.rotation() * spec.hardpoint(corner);
+                    let ray = Ray::new(o, *rb.rotation() * Vec3::NEG_Y);
+                    black_box(q.cast_ray_and_get_normal(&ray, spec.ray_length(corner), true));
+                }
             })
         });
-        if cast == WheelCast::Ray {
-            // The same car at speed: with CCD on (the default) above 5 m/s it also casts the
-            // soft-CCD ray along its velocity (`WheelHits::wall_ahead`).
-            let mut fast = world(cast);
-            let body = fast.cars()[500].body();
-            fast.physics.bodies[body].set_linvel(Vec3::new(0.0, 0.0, -25.0), false);
-            let p = &fast.physics;
-            let q = fast.query_pipeline();
-            let car = &fast.cars()[500];
-            c.bench_function("sense_wheels/Ray at 25 m/s (with the wall ray), 1000 cars", |b| {
-                b.iter(|| {
-                    black_box(sense_wheels(
-                        car.car().spec(),
-                        car.body(),
-                        car.options(),
-                        &p.bodies,
-                        &p.colliders,
-                        &q,
-                        p.gravity,
-                        None,
-                    ))
-                })
-            });
-        }
-        if cast == WheelCast::Ray {
-            let spec = car.car().spec();
-            let rb = &p.bodies[car.body()];
-            let q = q.with_filter(QueryFilter::default().exclude_rigid_body(car.body()));
-            c.bench_function("four world ray casts (for comparison), 1000 cars", |b| {
-                b.iter(|| {
-                    for corner in Corner::ALL {
-                        let o = rb.translation() + *rb.rotation() * spec.hardpoint(corner);
-                        let ray = Ray::new(o, *rb.rotation() * Vec3::NEG_Y);
-                        black_box(q.cast_ray_and_get_normal(&ray, spec.ray_length(corner), true));
-                    }
-                })
-            });
-        }
+        // The same car at speed: with CCD on (the default) above 5 m/s it also casts the
+        // soft-CCD ray along its velocity (`WheelHits::wall_ahead`).
+        let body = w.cars()[500].body();
+        w.physics.bodies[body].set_linvel(Vec3::new(0.0, 0.0, -25.0), false);
+        bench_sense(
+            c,
+            "sense_wheels/Ray at 25 m/s (with the wall ray), 1000 cars",
+            &w,
+        );
     }
 }
 
