@@ -11,7 +11,9 @@ use gripline::{Corner, DriverInput};
 mod common;
 use common::{car, DT};
 use gripline_rapier::rapier3d::prelude::*;
-use gripline_rapier::{chassis_box, sense_wheels, CarId, CarOptions, World, SOFT_CCD_MAX_M};
+use gripline_rapier::{
+    chassis_box, sense_wheels, CarId, CarOptions, WheelHits, World, SOFT_CCD_MAX_M,
+};
 
 /// What four independent world ray casts find for a car: (collider, distance, normal) per wheel.
 fn reference(w: &World, id: CarId) -> [Option<(ColliderHandle, f32, Vec3)>; 4] {
@@ -33,11 +35,12 @@ fn reference(w: &World, id: CarId) -> [Option<(ColliderHandle, f32, Vec3)>; 4] {
     })
 }
 
-fn sensed(w: &World, id: CarId) -> [Option<(ColliderHandle, f32, Vec3)>; 4] {
+/// What `sense_wheels` finds for a car now (without a query cache: exact).
+fn sense_hits(w: &World, id: CarId) -> WheelHits {
     let p = &w.physics;
     let c = w.car(id);
     let q = w.query_pipeline();
-    let (_, hits) = sense_wheels(
+    sense_wheels(
         c.car().spec(),
         c.body(),
         c.options(),
@@ -46,8 +49,13 @@ fn sensed(w: &World, id: CarId) -> [Option<(ColliderHandle, f32, Vec3)>; 4] {
         &q,
         p.gravity,
         None,
-    );
-    hits.wheels
+    )
+    .1
+}
+
+fn sensed(w: &World, id: CarId) -> [Option<(ColliderHandle, f32, Vec3)>; 4] {
+    sense_hits(w, id)
+        .wheels
         .map(|h| h.map(|h| (h.collider, h.contact.distance_m, h.contact.normal_world)))
 }
 
@@ -74,6 +82,26 @@ fn assert_same(w: &World, id: CarId, what: &str) {
     }
 }
 
+/// An n × n heightfield 40 m square, its heights row by row, at `at`.
+fn heightfield(n: usize, heights: Vec<f32>, at: Vec3) -> ColliderBuilder {
+    ColliderBuilder::heightfield(
+        gripline_rapier::rapier3d::parry::utils::Array2::new(n, n, heights),
+        Vec3::new(40.0, 1.0, 40.0),
+    )
+    .translation(at)
+}
+
+/// Eighty thin fixed tiles under and around a car standing at x: more colliders in the region
+/// its wheels reach than one shared query keeps.
+fn add_tiles(w: &mut World, x0: f32) {
+    for i in 0..80 {
+        let (x, z) = ((i % 10) as f32 * 0.2 - 1.0, (i / 10) as f32 * 0.5 - 2.0);
+        w.add_fixed(
+            ColliderBuilder::cuboid(0.09, 0.01, 0.24).translation(Vec3::new(x0 + x, 0.01, z)),
+        );
+    }
+}
+
 #[test]
 fn the_shared_query_finds_what_four_world_casts_find() {
     let mut w = World::new();
@@ -83,13 +111,7 @@ fn the_shared_query_finds_what_four_world_casts_find() {
     let h: Vec<f32> = (0..n * n)
         .map(|i| 0.3 * ((i % n) as f32 * 0.4).sin() * ((i / n) as f32 * 0.3).cos() + 0.35)
         .collect();
-    w.add_fixed(
-        ColliderBuilder::heightfield(
-            gripline_rapier::rapier3d::parry::utils::Array2::new(n, n, h),
-            Vec3::new(40.0, 1.0, 40.0),
-        )
-        .translation(Vec3::new(60.0, 0.0, 0.0)),
-    );
+    w.add_fixed(heightfield(n, h, Vec3::new(60.0, 0.0, 0.0)));
     let plank = w.add_dynamic_box(
         Vec3::new(-40.0, 0.05, -1.3),
         Vec3::new(1.0, 0.05, 0.6),
@@ -154,11 +176,7 @@ fn the_shared_query_finds_what_four_world_casts_find() {
 fn in_clutter_sensing_falls_back_to_world_casts_and_still_agrees() {
     let mut w = World::new();
     w.add_ground_cuboid(200.0, 200.0, 2.0);
-    // Eighty thin fixed tiles under and around the car: more candidates than one query holds.
-    for i in 0..80 {
-        let (x, z) = ((i % 10) as f32 * 0.2 - 1.0, (i / 10) as f32 * 0.5 - 2.0);
-        w.add_fixed(ColliderBuilder::cuboid(0.09, 0.01, 0.24).translation(Vec3::new(x, 0.01, z)));
-    }
+    add_tiles(&mut w, 0.0);
     let id = w.spawn_car(
         car("boxster-s-2004"),
         Vec3::new(0.0, 0.02, 0.0),
@@ -402,13 +420,7 @@ fn the_wall_ray_among_the_shared_candidates_finds_what_a_world_cast_finds() {
             }
         })
         .collect();
-    w.add_fixed(
-        ColliderBuilder::heightfield(
-            gripline_rapier::rapier3d::parry::utils::Array2::new(n, n, heights),
-            Vec3::new(40.0, 1.0, 40.0),
-        )
-        .translation(Vec3::new(120.0, 0.001, 0.0)),
-    );
+    w.add_fixed(heightfield(n, heights, Vec3::new(120.0, 0.001, 0.0)));
     // A dynamic crate, another car broadside, a gentle ramp (hit, but no wall), clutter (the
     // wheels' region holds more colliders than the shared query keeps: world casts) with a wall.
     w.add_dynamic_box(
@@ -425,12 +437,7 @@ fn the_wall_ray_among_the_shared_candidates_finds_what_a_world_cast_finds() {
     );
     w.add_ramp(Vec3::new(300.0, 0.0, face), 6.0, 12.0, 4.0);
     w.add_fixed(wall(360.0));
-    for i in 0..80 {
-        let (x, z) = ((i % 10) as f32 * 0.2 - 1.0, (i / 10) as f32 * 0.5 - 2.0);
-        w.add_fixed(
-            ColliderBuilder::cuboid(0.09, 0.01, 0.24).translation(Vec3::new(360.0 + x, 0.01, z)),
-        );
-    }
+    add_tiles(&mut w, 360.0);
     let sites = [
         ("cuboid", 0.0),
         ("trimesh", 60.0),
@@ -463,19 +470,7 @@ fn the_wall_ray_among_the_shared_candidates_finds_what_a_world_cast_finds() {
                 rb.set_translation(Vec3::new(x, ride, z), true);
                 rb.set_linvel(Vec3::new(0.3, 0.0, -speed), true);
                 w.refresh_queries();
-                let p = &w.physics;
-                let c = w.car(id);
-                let q = w.query_pipeline();
-                let (_, sensed) = sense_wheels(
-                    c.car().spec(),
-                    body,
-                    c.options(),
-                    &p.bodies,
-                    &p.colliders,
-                    &q,
-                    p.gravity,
-                    None,
-                );
+                let sensed = sense_hits(&w, id);
                 let (wall_ahead, hit) = wall_reference(&w, id);
                 assert_eq!(
                     sensed.wall_ahead,
