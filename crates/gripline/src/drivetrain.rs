@@ -77,6 +77,9 @@ pub struct DrivetrainState {
     pub tcs_factor: f32,
     /// Traction control's brakes held a driven wheel in the last substep.
     pub tcs_braking: bool,
+    /// The largest share of a driven wheel's torque that traction control's brakes took in the
+    /// last substep (0..=1): what its throttle cut answers.
+    pub tcs_brake_share: f32,
     /// Each limited-slip differential (front axle, rear axle, centre) holds its sides together.
     pub diff_locked: [bool; 3],
 }

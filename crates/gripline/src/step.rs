@@ -480,10 +480,12 @@ const ABS_ACTIVE_SHARE: f32 = 0.98;
 /// (a near-zero-speed full lock on a short car); real steering arms stop the inner wheel about
 /// a third to a half beyond the outer one.
 const INNER_STEER_LIMIT: f32 = 1.5;
-/// Traction control's throttle cut per second while its brakes hold a spinning wheel, and the
-/// throttle's recovery per second after; the cut never goes below 20 % of the pedal.
+/// Traction control's throttle: its fastest cut and recovery per second, and the share of a
+/// driven wheel's torque its brakes may take before the throttle is cut (see
+/// [`traction_control`]); the cut never goes below 20 % of the pedal.
 const TCS_CUT_RATE: f32 = 3.0;
 const TCS_RECOVER_RATE: f32 = 3.0;
+const TCS_BRAKE_SHARE: f32 = 0.2;
 /// Stability control: yaw-rate error (rad/s) at which the braked wheel gets its full brake
 /// torque, the dead band below which it does nothing, and the characteristic speed of the
 /// reference yaw rate v·δ/(L·(1 + (v/v_ch)²)) (m/s).
@@ -1707,6 +1709,25 @@ fn solve_stage<const GROUND: bool>(
         iterations += 1;
         let mut change = 0.0f32;
         let mut rim = 0.0f32;
+        // The slipping clutch first, the wheels' rows after it: where the solve stops at its
+        // cap unconverged, the tyres and brakes, which set the slip, have the last word. (Solved
+        // last, the clutch row's unconverged impulse read as held as the launch clutch locked:
+        // it locked and slipped in alternate steps, the drive force falling to half.)
+        if let Some(c) = clutch.as_mut() {
+            // ω_e − Σ jᵢ·ωᵢ → 0 within ±capacity.
+            let vel = c.engine - (0..4).map(|i| c.j[i] * spins[i]).sum::<f32>();
+            let new = (c.imp + vel * c.inv_k).clamp(-c.cap, c.cap);
+            let dp = new - c.imp;
+            c.engine -= c.inv_inertia * dp;
+            for i in 0..4 {
+                if c.j[i] != 0.0 {
+                    apply_spin(spins, wm, coupled[i], i, c.j[i] * c.eff * dp);
+                }
+            }
+            c.imp = new;
+            // The row's speed change (rad/s), as the rim speed of a 0.1 m lever.
+            rim = rim.max((dp / c.inv_k).abs() * 0.1);
+        }
         for i in 0..4 {
             let r = &mut rows[i];
             let wii = wm[i][i];
@@ -1774,21 +1795,6 @@ fn solve_stage<const GROUND: bool>(
                 apply_spin(spins, wm, coupled[i], i, -(y - r.brake_imp));
                 r.brake_imp = y;
             }
-        }
-        if let Some(c) = clutch.as_mut() {
-            // ω_e − Σ jᵢ·ωᵢ → 0 within ±capacity.
-            let vel = c.engine - (0..4).map(|i| c.j[i] * spins[i]).sum::<f32>();
-            let new = (c.imp + vel * c.inv_k).clamp(-c.cap, c.cap);
-            let dp = new - c.imp;
-            c.engine -= c.inv_inertia * dp;
-            for i in 0..4 {
-                if c.j[i] != 0.0 {
-                    apply_spin(spins, wm, coupled[i], i, c.j[i] * c.eff * dp);
-                }
-            }
-            c.imp = new;
-            // The row's speed change (rad/s), as the rim speed of a 0.1 m lever.
-            rim = rim.max((dp / c.inv_k).abs() * 0.1);
         }
         if change < SOLVER_TOLERANCE && rim < RIM_TOLERANCE {
             break;
@@ -2357,6 +2363,7 @@ fn step_into(
         // 6. Spins and engine.
         let mut tyre_force = Vec3A::ZERO;
         let mut tcs_braking = false;
+        let mut tcs_share = 0.0f32;
         for corner in Corner::ALL {
             let i = corner.index();
             let r = &rows[i];
@@ -2409,10 +2416,14 @@ fn step_into(
                 && r.brake_imp.abs() < r.brake_hi.abs().max(r.brake_lo.abs()) * ABS_ACTIVE_SHARE;
             if r.tcs && r.brake_imp.abs() > 1e-6 {
                 tcs_braking = true;
+                // The wheel's torque balance: the drive is what the brake and the tyre take.
+                let (brake, tyre) = (r.brake_imp.abs(), (r.radius * r.long_imp).abs());
+                tcs_share = tcs_share.max(brake / (brake + tyre));
             }
             esc_hits[i] |= esc[i] > 0.0;
         }
         state.drivetrain.tcs_braking = tcs_braking;
+        state.drivetrain.tcs_brake_share = tcs_share;
         tcs_hit |= tcs_braking || state.drivetrain.tcs_factor < ON_THE_BOUND;
         let clutch = clutch.map(|c| (c.engine, c.imp.abs() < c.cap * ON_THE_BOUND));
         state.drivetrain.finish(spec, &plan, clutch, &spins, h);
@@ -2818,11 +2829,22 @@ fn traction_control(spec: &ValidCarSpec, state: &mut CarState, input: &DriverInp
         d.tcs_factor = 1.0;
         return input.throttle;
     }
-    if d.tcs_braking && input.throttle > 0.0 {
-        d.tcs_factor = (d.tcs_factor - TCS_CUT_RATE * h).max(0.2);
+    // An integral controller on the share of the driven wheels' torque that the brakes take
+    // (their side holds the slip): the throttle is cut while they take more than
+    // TCS_BRAKE_SHARE, the faster the more, and given back as they take less. (A relay — cut
+    // while braking, restore while not — kept the throttle swinging between 0.6 and 1 every
+    // 0.27 s through a launch, the slipping clutch passing the swings on as ±8 % of the drive.)
+    let share = if d.tcs_brake_share.is_finite() {
+        d.tcs_brake_share.clamp(0.0, 1.0)
     } else {
-        d.tcs_factor = (d.tcs_factor + TCS_RECOVER_RATE * h).min(1.0);
-    }
+        0.0
+    };
+    let rate = if input.throttle > 0.0 {
+        (TCS_RECOVER_RATE * (1.0 - share / TCS_BRAKE_SHARE)).max(-TCS_CUT_RATE)
+    } else {
+        TCS_RECOVER_RATE
+    };
+    d.tcs_factor = (d.tcs_factor + rate * h).clamp(0.2, 1.0);
     input.throttle * d.tcs_factor
 }
 
