@@ -29,7 +29,9 @@
 //!    inside a friction ellipse. Brakes are Coulomb friction on the wheel's spin, solved
 //!    together with the tyre row, so a braked wheel locks and a locked wheel holds the car by
 //!    static friction up to μ·W. Locked and limited-slip differentials are rows between the
-//!    wheels.
+//!    wheels; a slipping clutch is a row between the engine and the driven wheels, solved first
+//!    in each pass so that the tyres and brakes have the last word when the solve stops at its
+//!    iteration cap.
 //! 6. **Spin and engine** (`DrivetrainState::finish`): the wheels keep their solved spin; the
 //!    engine follows them or slips.
 //! 7. **Weight transfer** (`transfer_stage`, §4.4): the tyre forces act at the centre of
