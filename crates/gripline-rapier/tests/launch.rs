@@ -12,22 +12,14 @@
 
 mod common;
 
-use common::car;
-use glam::Vec3;
+use common::mustang_on_flat;
 use gripline::DriverInput;
-use gripline_rapier::{CarOptions, World};
+use gripline_rapier::CarOptions;
 
 #[test]
 fn a_full_throttle_launch_with_traction_control_locks_its_clutch_once_and_pulls_steadily() {
     for dt in [1.0 / 30.0, 1.0 / 60.0, 1.0 / 240.0] {
-        let mut w = World::new();
-        w.add_ground_cuboid(2000.0, 2000.0, 2.0);
-        let id = w.spawn_car(
-            car("mustang-gt-2015"),
-            Vec3::ZERO,
-            0.0,
-            CarOptions::default(),
-        );
+        let (mut w, id) = mustang_on_flat(CarOptions::default());
         w.settle(1.0, dt);
         let full = DriverInput {
             throttle: 1.0,

@@ -6,22 +6,15 @@ use glam::Vec3;
 use gripline::DriverInput;
 
 mod common;
-use common::{car, DT};
+use common::{car, mustang_on_flat, DT};
 use gripline_rapier::rapier3d::prelude::*;
 use gripline_rapier::{CarId, CarOptions, WheelCast, World};
 
 fn flat_world(cast: WheelCast) -> (World, CarId) {
-    let mut w = World::new();
-    w.add_ground_cuboid(2000.0, 2000.0, 2.0);
-    let id = w.spawn_car(
-        car("mustang-gt-2015"),
-        Vec3::ZERO,
-        0.0,
-        CarOptions {
-            wheel_cast: cast,
-            ..Default::default()
-        },
-    );
+    let (mut w, id) = mustang_on_flat(CarOptions {
+        wheel_cast: cast,
+        ..Default::default()
+    });
     w.settle(2.0, DT);
     (w, id)
 }

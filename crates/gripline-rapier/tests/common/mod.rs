@@ -37,6 +37,14 @@ pub fn cars() -> Vec<(String, ValidCarSpec)> {
     v
 }
 
+/// A Mustang at the origin of a flat 2 km square cuboid, not stepped yet.
+pub fn mustang_on_flat(options: CarOptions) -> (World, CarId) {
+    let mut w = World::new();
+    w.add_ground_cuboid(2000.0, 2000.0, 2.0);
+    let id = w.spawn_car(car("mustang-gt-2015"), Vec3::ZERO, 0.0, options);
+    (w, id)
+}
+
 /// A 30 % grade rising toward −Z (friction 1) with the car resting on it, heading `yaw` from
 /// uphill.
 pub fn slope_world(spec: &ValidCarSpec, yaw: f32, options: CarOptions) -> (World, CarId) {
