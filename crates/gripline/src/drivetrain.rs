@@ -75,10 +75,8 @@ pub struct DrivetrainState {
     pub started: bool,
     /// Traction control's throttle factor (0..=1; 1 = no cut).
     pub tcs_factor: f32,
-    /// Traction control's brakes held a driven wheel in the last substep.
-    pub tcs_braking: bool,
     /// The largest share of a driven wheel's torque that traction control's brakes took in the
-    /// last substep (0..=1): what its throttle cut answers.
+    /// last substep (0..=1; above 0 while they hold a wheel): what its throttle cut answers.
     pub tcs_brake_share: f32,
     /// Each limited-slip differential (front axle, rear axle, centre) holds its sides together.
     pub diff_locked: [bool; 3],

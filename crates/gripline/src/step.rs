@@ -2364,7 +2364,6 @@ fn step_into(
 
         // 6. Spins and engine.
         let mut tyre_force = Vec3A::ZERO;
-        let mut tcs_braking = false;
         let mut tcs_share = 0.0f32;
         for corner in Corner::ALL {
             let i = corner.index();
@@ -2417,16 +2416,14 @@ fn step_into(
             abs_hits[i] |= r.abs
                 && r.brake_imp.abs() < r.brake_hi.abs().max(r.brake_lo.abs()) * ABS_ACTIVE_SHARE;
             if r.tcs && r.brake_imp.abs() > 1e-6 {
-                tcs_braking = true;
                 // The wheel's torque balance: the drive is what the brake and the tyre take.
                 let (brake, tyre) = (r.brake_imp.abs(), (r.radius * r.long_imp).abs());
                 tcs_share = tcs_share.max(brake / (brake + tyre));
             }
             esc_hits[i] |= esc[i] > 0.0;
         }
-        state.drivetrain.tcs_braking = tcs_braking;
         state.drivetrain.tcs_brake_share = tcs_share;
-        tcs_hit |= tcs_braking || state.drivetrain.tcs_factor < ON_THE_BOUND;
+        tcs_hit |= tcs_share > 0.0 || state.drivetrain.tcs_factor < ON_THE_BOUND;
         let clutch = clutch.map(|c| (c.engine, c.imp.abs() < c.cap * ON_THE_BOUND));
         state.drivetrain.finish(spec, &plan, clutch, &spins, h);
 
