@@ -2128,6 +2128,14 @@ const DRIFT_THROTTLE: f32 = 0.5;
 const KICK_S: f32 = 1.2;
 
 /// The lift-off-oversteer scenario's dial values.
+/// The lift-off-oversteer scenario's road-wheel angle (degrees): the lock at a sports car's limit
+/// at 80 km/h (the path's L/R of 3° at 0.95 g plus the front tyres' peak slip of 5–6°). Full lock
+/// (34° on the project's cars) puts the front tyres far past their peak: the car ploughs (6.8°
+/// of body slip on the Mustang), with no front grip left to pivot it when the driver lifts.
+const LIFT_LOCK_DEG: f32 = 9.0;
+/// ... and its throttle through the turn: a light one (below drift assist's
+/// [`DRIFT_MIN_THROTTLE`](gripline::step::DRIFT_MIN_THROTTLE), so the turn is not a power slide).
+const LIFT_THROTTLE: f32 = 0.25;
 const LIFT_DIALS: [f32; 11] = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
 
 fn lift_off_oversteer(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
@@ -2135,8 +2143,15 @@ fn lift_off_oversteer(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32
     let mut recovers = Vec::new();
     let mut spun = Vec::new();
     let mut status = Status::default();
+    let mut failed: Vec<String> = Vec::new();
     let mut samples = Vec::new();
     let n = LIFT_DIALS.len() as f32;
+    let max_steer = spec.max_steer(gripline::Axle::Front).to_degrees();
+    let lock = if max_steer > 0.0 {
+        (LIFT_LOCK_DEG / max_steer).min(1.0)
+    } else {
+        0.0
+    };
     for (k, d) in LIFT_DIALS.into_iter().enumerate() {
         let (mut w, id) = open_world(spec, 800.0);
         w.settle(1.0, dt);
@@ -2145,11 +2160,11 @@ fn lift_off_oversteer(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32
         let mut r = Run::new(w, id, dt, 6.0, &mut cb);
         let (mut max_slip, mut recovered, mut span) = (0.0f32, None, false);
         while r.t < 6.0 {
-            // A second of full lock holding the speed, then lift: throttle off, wheel straight.
+            // A second at the limit on a light throttle, then lift: throttle off, wheel straight.
             let turning = r.t < 1.0;
             r.step(DriverInput {
-                steer: if turning { 1.0 } else { 0.0 },
-                throttle: if turning { 0.45 } else { 0.0 },
+                steer: if turning { lock } else { 0.0 },
+                throttle: if turning { LIFT_THROTTLE } else { 0.0 },
                 arcade: Some(d),
                 assists: gripline::Assists::OFF,
                 ..Default::default()
@@ -2168,7 +2183,13 @@ fn lift_off_oversteer(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32
             }
         }
         let st = r.status();
-        status = status.merge(st);
+        if !st.ok() {
+            // The first run that failed says what happened; the others are counted.
+            if failed.is_empty() {
+                status = st;
+            }
+            failed.push(format!("{d:.1}"));
+        }
         slips.push(max_slip);
         recovers.push(recovered);
         spun.push(span);
@@ -2206,6 +2227,15 @@ fn lift_off_oversteer(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32
     for k in 0..LIFT_DIALS.len() {
         metrics.push((SLIP[k], f64::from(slips[k])));
         metrics.push((REC[k], nan_if_none(recovers[k])));
+    }
+    if !failed.is_empty() {
+        status = status.with_note(format!(
+            "that was at dial {}; {} of the {} runs failed (dial {})",
+            failed[0],
+            failed.len(),
+            LIFT_DIALS.len(),
+            failed.join(", ")
+        ));
     }
     metrics.push(("spun_at_0", if spun[0] { 1.0 } else { 0.0 }));
     metrics.push(("spun_at_1", if spun[10] { 1.0 } else { 0.0 }));

@@ -75,7 +75,7 @@ fn every_car_rights_itself_lands_level_and_coasts_without_gaining_energy() {
 }
 
 /// Lift-off oversteer over the dial: the largest body slip and the time to recover never grow
-/// as the dial turns up, and at full arcade the car never spins.
+/// as the dial turns up; the Mustang spins at 0 and never at full arcade.
 #[test]
 fn lift_off_oversteer_eases_as_the_dial_turns_up() {
     let spec = car("mustang-gt-2015.toml");
@@ -89,7 +89,10 @@ fn lift_off_oversteer_eases_as_the_dial_turns_up() {
                 .map(|(_, v)| *v)
                 .collect()
         };
-        let (slip, recover) = (series("max_body_slip_deg_"), series("recover_s_"));
+        // A car that never recovers (it spun) counts as an endless recovery.
+        let endless = |v: f64| if v.is_nan() { f64::INFINITY } else { v };
+        let slip = series("max_body_slip_deg_");
+        let recover: Vec<f64> = series("recover_s_").into_iter().map(endless).collect();
         assert_eq!((slip.len(), recover.len()), (11, 11));
         for k in 1..11 {
             assert!(slip[k] <= slip[k - 1] + 1e-3, "dt {dt}: slip {slip:?}");
@@ -98,9 +101,11 @@ fn lift_off_oversteer_eases_as_the_dial_turns_up() {
                 "dt {dt}: recovery {recover:?}"
             );
         }
-        // Measured: the recovery falls from 0.58 s at 0 to 0.45 s at 1 (1/60 s); the Mustang
-        // does not spin in this test even at 0 (6.9° of slip at most).
-        assert!(recover[10] < recover[0], "dt {dt}: {recover:?}");
+        // Measured (1/30 s): it spins at 0 (180° of slip), slides 22° at 0.1 and 7.3° at 1,
+        // recovering in 0.3 s.
+        assert_eq!(metric(&o, "spun_at_0"), 1.0, "dt {dt}: {slip:?}");
+        assert!(slip[0] > 90.0 && slip[10] < 15.0, "dt {dt}: {slip:?}");
+        assert!(recover[10] < 1.0, "dt {dt}: {recover:?}");
         assert_eq!(metric(&o, "spun_at_1"), 0.0);
     }
 }

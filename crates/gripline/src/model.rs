@@ -181,6 +181,11 @@ impl ValidCarSpec {
     pub fn track(&self, axle: Axle) -> f32 {
         self.axles[axle.index()].track
     }
+    /// The road-wheel angle at full steering input on an axle (rad; 0 for an axle that does not
+    /// steer).
+    pub fn max_steer(&self, axle: Axle) -> f32 {
+        self.axles[axle.index()].max_steer
+    }
     /// Wheel radius at a corner (m).
     pub fn wheel_radius(&self, corner: Corner) -> f32 {
         self.axles[corner.axle().index()].radius
