@@ -55,28 +55,50 @@ pub struct Driver {
     pub manual_gear: Option<u8>,
     /// Shifts asked for since the last physics step: +1 up, −1 down.
     shifts: i8,
-    /// The arcade preset (P cycles): an index into [`ARCADE_PRESETS`].
-    pub arcade: usize,
+    /// The arcade dial the player chose (P cycles the presets, the tuning window's slider sets
+    /// any value); `None`: the car file's own.
+    pub dial: Option<f32>,
     /// M (or the gamepad's North button) switches between shifting by hand and by itself.
     toggle_manual: bool,
 }
 
 impl Driver {
-    /// What the HUD shows for the gearbox: `M3  shifted by hand` by the player, `D3  automatic`,
-    /// `D3  manual, auto-shift` (a manual box shifted by the auto-shift assist), `R`, `N`.
-    /// The arcade preset's HUD text: empty for `sim` (the car file's own dial), else its name and
-    /// dial, and whether an arcade assist is acting now.
-    pub fn arcade_label(&self, acting: bool) -> String {
-        match ARCADE_PRESETS.get(self.arcade) {
-            Some((name, Some(dial))) => {
-                format!(
-                    "  {name} {dial:.1}{}",
-                    if acting { ", assisting" } else { "" }
-                )
-            }
-            _ => String::new(),
+    /// The arcade dial's HUD text: empty for `sim` (the car file's own dial), else the preset's
+    /// name (or `arcade` and the value the tuning window set), and the arcade assists acting now.
+    pub fn arcade_label(&self, acting: &gripline::ArcadeTelemetry) -> String {
+        let Some(dial) = self.dial else {
+            return String::new();
+        };
+        let name = ARCADE_PRESETS
+            .iter()
+            .find(|p| p.1 == Some(dial))
+            .map_or("arcade", |p| p.0);
+        let names = [
+            (acting.air_control, "air control"),
+            (acting.self_righting, "righting"),
+            (acting.drift, "drift"),
+            (acting.stability, "stability"),
+            (acting.steering_help, "steering"),
+        ];
+        let on: Vec<&str> = names.iter().filter(|n| n.0).map(|n| n.1).collect();
+        if on.is_empty() {
+            format!("  {name} {dial:.2}")
+        } else {
+            format!("  {name} {dial:.2}: {}", on.join(", "))
         }
     }
+    /// The next preset after the current dial (P): `sim`, `sport`, `arcade`, then `sim` again;
+    /// a dial the tuning window set goes on to the next preset above it.
+    pub fn next_preset(&mut self) {
+        let at = self.dial.unwrap_or(-1.0);
+        self.dial = ARCADE_PRESETS
+            .iter()
+            .filter_map(|p| p.1)
+            .find(|&d| d > at)
+            .or(ARCADE_PRESETS[0].1);
+    }
+    /// What the HUD shows for the gearbox: `M3  shifted by hand` by the player, `D3  automatic`,
+    /// `D3  manual, auto-shift` (a manual box shifted by the auto-shift assist), `R`, `N`.
     pub fn gear_label(&self, gear: gripline::Gear, automatic: bool) -> String {
         use gripline::Gear;
         match (gear, self.manual_gear) {
@@ -91,7 +113,7 @@ impl Driver {
 
 /// The arcade presets P cycles through: `sim` leaves the car file's dial (0 unless the file
 /// sets one), `sport` turns every arcade assist to half, `arcade` to full
-/// (`gripline::spec::ArcadeSpec`).
+/// (`gripline::spec::ArcadeSpec`). They are in rising order ([`Driver::next_preset`]).
 pub const ARCADE_PRESETS: [(&str, Option<f32>); 3] =
     [("sim", None), ("sport", Some(0.5)), ("arcade", Some(1.0))];
 
@@ -199,7 +221,7 @@ fn keys(
         driver.toggle_manual = true;
     }
     if input.just_pressed(KeyCode::KeyP) {
-        driver.arcade = (driver.arcade + 1) % ARCADE_PRESETS.len();
+        driver.next_preset();
     }
     // Esc ends the native demo; a page is closed by its browser.
     if input.just_pressed(KeyCode::Escape)
@@ -363,7 +385,7 @@ fn drive(
         } else {
             gripline::Assists::default()
         },
-        arcade: ARCADE_PRESETS.get(driver.arcade).and_then(|p| p.1),
+        arcade: driver.dial,
         ..Default::default()
     };
 }

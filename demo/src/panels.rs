@@ -7,7 +7,7 @@ use bevy_egui::{egui, EguiContexts, EguiPrimaryContextPass};
 use gripline::{CarSpec, Corner};
 use gripline_bevy::{CarTelemetry, GriplineCarState};
 
-use crate::drive::PlayerCar;
+use crate::drive::{Driver, PlayerCar};
 
 /// Telemetry and tuning windows.
 pub struct PanelsPlugin;
@@ -242,6 +242,7 @@ fn scaled(base: &CarSpec, t: &Tuning) -> CarSpec {
 fn tuning_window(
     mut ctx: EguiContexts,
     mut t: ResMut<Tuning>,
+    mut driver: ResMut<Driver>,
     mut cars: Query<&mut GriplineCarState, With<PlayerCar>>,
 ) -> Result {
     let ctx = ctx.ctx_mut()?;
@@ -250,6 +251,7 @@ fn tuning_window(
     };
     let core = car.core();
     let name = core.spec().name().to_string();
+    let file_dial = core.spec().spec().arcade.dial;
     if t.base.as_ref().is_none_or(|(n, _)| *n != name) {
         *t = Tuning {
             base: Some((name.clone(), core.spec().spec().clone())),
@@ -274,6 +276,18 @@ fn tuning_window(
             slider(ui, &mut t.cg_height, "CoG height ×");
             slider(ui, &mut t.brake, "brake torque ×");
             slider(ui, &mut t.torque, "engine torque ×");
+            ui.separator();
+            // The arcade dial (P cycles its presets): a run-time input, not a change to the car.
+            let mut dial = driver.dial.unwrap_or(file_dial);
+            if ui
+                .add(egui::Slider::new(&mut dial, 0.0..=1.0).text("arcade dial"))
+                .changed()
+            {
+                driver.dial = Some(dial);
+            }
+            if ui.button("sim: the car file's dial").clicked() {
+                driver.dial = None;
+            }
             if ui.button("reset to the car file").clicked() {
                 let base = t.base.take();
                 *t = Tuning {

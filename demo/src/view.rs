@@ -671,7 +671,7 @@ fn hud(
             HudText::Car => format!(
                 "{}{}",
                 driver.car_path.trim_start_matches("cars/"),
-                driver.arcade_label(t.arcade_torque_nm != Vec3::ZERO)
+                driver.arcade_label(&t.arcade)
             ),
             HudText::Rpm => format!("{rpm:.0} rpm{}", if t.limiter { "  LIMITER" } else { "" }),
         };

@@ -15,7 +15,7 @@
 //! | [`CarEvent::SlideStart`] / [`CarEvent::SlideStop`] | combined slip past the tyre's peak ([`SLIDE_ON`]) with a slide speed over [`SLIDE_MIN_SPEED`] | combined slip under [`SLIDE_OFF`] of the peak or the slide speed under half of that, or off the ground |
 //! | [`CarEvent::Landed`] | a wheel touches the ground after [`AIR_MIN_S`] or more in the air, closing faster than [`LANDING_MIN_SPEED`] | — |
 //! | [`CarEvent::BumpStop`] | the suspension reaches its bump stop (the rubber, or the last 1 cm of travel without one) compressing faster than [`BUMP_MIN_SPEED`] | the travel is back [`BUMP_REARM_M`] below it |
-//! | [`CarEvent::Assist`] | ABS, traction or stability control acts | it has not acted for [`ASSIST_OFF_S`] (`active: false`) |
+//! | [`CarEvent::Assist`] | ABS, traction or stability control, or an arcade assist acts | it has not acted for [`ASSIST_OFF_S`] (`active: false`) |
 //!
 //! [`StepOutput`]: crate::StepOutput
 //!
@@ -57,7 +57,8 @@ pub const ASSIST_OFF_S: f32 = 0.2;
 /// The most events one step reports; more are dropped (and counted in [`Events::dropped`]).
 pub const MAX_EVENTS: usize = 32;
 
-/// A driver assist.
+/// A driver assist: the car's own (ABS, traction and stability control) or an arcade one
+/// ([`crate::spec::ArcadeSpec`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum AssistKind {
     /// Anti-lock brakes.
@@ -66,12 +67,41 @@ pub enum AssistKind {
     Tcs,
     /// Stability control.
     Esc,
+    /// Arcade air control: an attitude torque in flight.
+    AirControl,
+    /// Arcade self-righting: a roll torque that puts a car lying on its side or roof back on
+    /// its wheels.
+    SelfRighting,
+    /// Arcade drift assist: a yaw torque that holds a power slide's body slip angle, and its
+    /// counter-steer.
+    Drift,
+    /// Arcade stability: a yaw torque that catches a slide off the throttle.
+    Stability,
+    /// Arcade steering help: the front wheels kept within the tyres' peak slip of where the
+    /// front axle travels (it limits the lock at speed and counter-steers a slide).
+    SteeringHelp,
 }
 
 impl AssistKind {
-    /// All three, in a fixed order.
-    pub const ALL: [AssistKind; 3] = [AssistKind::Abs, AssistKind::Tcs, AssistKind::Esc];
+    /// All of them, in a fixed order: the car's three, then the arcade ones.
+    pub const ALL: [AssistKind; 8] = [
+        AssistKind::Abs,
+        AssistKind::Tcs,
+        AssistKind::Esc,
+        AssistKind::AirControl,
+        AssistKind::SelfRighting,
+        AssistKind::Drift,
+        AssistKind::Stability,
+        AssistKind::SteeringHelp,
+    ];
+    /// Its place in [`AssistKind::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
 }
+
+/// How many kinds of assist there are.
+pub(crate) const ASSIST_KINDS: usize = AssistKind::ALL.len();
 
 /// Something that happened in a step. See the [module docs](self) for what fires each.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -192,8 +222,8 @@ pub struct EventState {
     gear: Gear,
     limiter_armed: bool,
     limiter_quiet_s: f32,
-    assist_on: [bool; 3],
-    assist_quiet_s: [f32; 3],
+    assist_on: [bool; ASSIST_KINDS],
+    assist_quiet_s: [f32; ASSIST_KINDS],
     wheels: [WheelEvents; 4],
 }
 
@@ -233,8 +263,8 @@ pub(crate) struct WheelReading {
 pub(crate) struct CarReading {
     pub gear: Gear,
     pub limiter: bool,
-    /// ABS, TCS, ESC acted this step.
-    pub assists: [bool; 3],
+    /// Each assist acted this step, in [`AssistKind::ALL`]'s order.
+    pub assists: [bool; ASSIST_KINDS],
     pub wheels: [WheelReading; 4],
 }
 

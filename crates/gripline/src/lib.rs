@@ -164,8 +164,8 @@ pub use model::{ValidCarSpec, CAST_MARGIN_M, MAX_CAR_FILE_BYTES, STANDARD_GRAVIT
 pub use snapshot::SnapshotError;
 pub use spec::{CarSpec, DifferentialKind, Layout, TyreCurve};
 pub use step::{
-    step, Car, CarState, ChassisState, Faults, ForceAtPoint, Forces, GroundBody, Sensed,
-    StepOutput, Telemetry, WheelContact, WheelState, WheelTelemetry, PUSH_ACCELERATION,
+    step, ArcadeTelemetry, Car, CarState, ChassisState, Faults, ForceAtPoint, Forces, GroundBody,
+    Sensed, StepOutput, Telemetry, WheelContact, WheelState, WheelTelemetry, PUSH_ACCELERATION,
     REST_AFTER_S,
 };
 pub use valid::SpecWarning;

@@ -33,7 +33,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! The byte form: the bytes `GLS` and the format number (1), the state's fields in a
+//! The byte form: the bytes `GLS` and the format number (2; 1 before the arcade assists had events), the state's fields in a
 //! fixed order (floats as their IEEE bits, little-endian; an `Option` or an enum as a tag byte
 //! then its value), and a 64-bit checksum of what came before ([`digest64`]). [`SNAPSHOT_VERSION`] changes
 //! whenever that order does; an older or newer snapshot is refused with
@@ -49,7 +49,7 @@ use crate::input::{Assists, DriverInput, Selector};
 use crate::step::CarState;
 
 /// The byte form's format number (its fourth byte, after `GLS`).
-pub const SNAPSHOT_VERSION: u8 = 1;
+pub const SNAPSHOT_VERSION: u8 = 2;
 /// The first three bytes of every snapshot.
 const MAGIC: [u8; 3] = *b"GLS";
 
@@ -342,11 +342,7 @@ impl Snap for Corner {
 
 impl Snap for AssistKind {
     fn put(&self, w: &mut Vec<u8>) {
-        w.push(match self {
-            AssistKind::Abs => 0,
-            AssistKind::Tcs => 1,
-            AssistKind::Esc => 2,
-        });
+        w.push(self.index() as u8);
     }
     fn take(r: &mut Reader<'_>) -> Result<Self, SnapshotError> {
         match AssistKind::ALL.get(u8::take(r)? as usize) {
@@ -536,7 +532,7 @@ mod tests {
     fn a_default_state_round_trips_and_bad_bytes_are_refused() {
         let s = CarState::default();
         let b = s.to_bytes();
-        assert_eq!(&b[..4], b"GLS\x01");
+        assert_eq!(&b[..4], b"GLS\x02");
         assert_eq!(CarState::from_bytes(&b), Ok(s));
         assert_eq!(
             CarState::from_bytes(b"nope"),

@@ -100,3 +100,105 @@ fn at_full_arcade_a_coasting_car_never_gains_energy() {
         }
     }
 }
+
+/// 80 km/h, then a keyboard's full lock for two seconds: the front tyres' mean |slip angle| at
+/// the end, the speed left (km/h), whether steering help reported acting (telemetry and an
+/// event), and the largest steering it added (rad).
+fn full_lock_at_speed(help: Option<f32>, dt: f32) -> (f32, f32, bool, bool, f32) {
+    let mut s = gripline::load_car_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../cars/mustang-gt-2015.toml"
+    ))
+    .unwrap()
+    .spec()
+    .clone();
+    s.arcade.steering_help = help;
+    let mut sim = Sandbox::new(s.validate().unwrap(), Plane::default());
+    let settle = DriverInput::default();
+    for _ in 0..(0.5 / dt) as u32 {
+        sim.step(&settle, dt);
+    }
+    sim.set_forward_speed(80.0 / 3.6);
+    let (mut acted, mut event, mut most) = (false, false, 0.0f32);
+    let input = DriverInput {
+        steer: 1.0,
+        throttle: 0.25,
+        assists: gripline::Assists::OFF,
+        ..Default::default()
+    };
+    for _ in 0..(2.0 / dt) as u32 {
+        let out = *sim.step(&input, dt);
+        acted |= out.telemetry.arcade.steering_help;
+        most = most.max(out.telemetry.arcade.steer_rad.abs());
+        event |= out.events.iter().any(|e| {
+            matches!(
+                e,
+                gripline::CarEvent::Assist {
+                    kind: gripline::events::AssistKind::SteeringHelp,
+                    active: true
+                }
+            )
+        });
+    }
+    let t = sim.telemetry();
+    let front = 0.5 * (t.wheels[0].slip_angle_rad.abs() + t.wheels[1].slip_angle_rad.abs());
+    (front, sim.forward_speed() * 3.6, acted, event, most)
+}
+
+/// Steering help (issue 33): a keyboard's full lock at 80 km/h ploughs the pure simulation's
+/// front tyres far past their peak slip angle and scrubs speed; with steering help at 1 the
+/// front wheels are held near the peak (the lock at the limit), the car keeps more speed, the
+/// help says it acted (telemetry and an event), and with it off nothing is added.
+#[test]
+fn steering_help_turns_full_lock_at_speed_into_the_lock_at_the_limit() {
+    for dt in [1.0 / 30.0, 1.0 / 240.0] {
+        let (slip_off, speed_off, acted_off, event_off, most_off) = full_lock_at_speed(None, dt);
+        let (slip_on, speed_on, acted_on, event_on, most_on) = full_lock_at_speed(Some(1.0), dt);
+        // The Mustang's front tyres peak near 0.1 rad at their static load. Measured at 1/30 s
+        // (1/240 s): off 0.84 (0.86) rad of front slip, 46 (45) km/h left; on 0.057 (0.072)
+        // rad, 65 (62) km/h, up to 0.83 (0.94) rad of steering added (the lock taken off and
+        // the slide it started counter-steered).
+        assert!(slip_off > 0.3, "dt {dt}: off, front slip {slip_off} rad");
+        assert!(slip_on < 0.15, "dt {dt}: on, front slip {slip_on} rad");
+        assert!(
+            speed_on > speed_off + 2.0,
+            "dt {dt}: {speed_on} km/h on, {speed_off} off"
+        );
+        assert!(acted_on && event_on && most_on > 0.2, "dt {dt}: {most_on}");
+        assert!(!acted_off && !event_off && most_off == 0.0);
+    }
+}
+
+/// Steering help leaves a parking turn alone: full lock at 2 m/s is the driver's, bit for bit.
+#[test]
+fn steering_help_leaves_a_slow_turn_alone() {
+    let spec = gripline::load_car_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../cars/mustang-gt-2015.toml"
+    ))
+    .unwrap();
+    let run = |dial: Option<f32>| {
+        let mut sim = Sandbox::new(spec.clone(), Plane::default());
+        sim.set_forward_speed(2.0);
+        let input = DriverInput {
+            steer: 1.0,
+            arcade: dial,
+            ..Default::default()
+        };
+        let mut most = 0.0f32;
+        for _ in 0..120 {
+            most = most.max(
+                sim.step(&input, 1.0 / 60.0)
+                    .telemetry
+                    .arcade
+                    .steer_rad
+                    .abs(),
+            );
+        }
+        (sim.state_hash(), most)
+    };
+    let (off, _) = run(None);
+    let (on, added) = run(Some(1.0));
+    assert_eq!(added, 0.0);
+    assert_eq!(on, off);
+}

@@ -150,13 +150,14 @@ fn drive(dt: f32) {
     assert!(rested, "never at rest");
     assert!(top_gear >= 4, "top gear {top_gear}");
     assert!(down_shifts > 0, "never shifted down");
-    // Measured: 419 bytes driving; 1247 at rest, about 830 of them the output the rest returns.
+    // Measured: 444 bytes driving; 1293 at rest, about 870 of them the output the rest returns
+    // (1247 before the arcade assists reported their events and steering, format 1).
     assert!(
         largest_driving <= 1024,
         "a driving car's snapshot of {largest_driving} bytes"
     );
     assert!(
-        largest <= 1280,
+        largest <= 1344,
         "a resting car's snapshot of {largest} bytes"
     );
     println!("dt {dt}: largest snapshot {largest} bytes, driving {largest_driving}");

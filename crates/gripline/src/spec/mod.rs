@@ -591,6 +591,13 @@ pub struct ArcadeSpec {
     /// [`STABILITY_MAX_ALPHA`](crate::step::STABILITY_MAX_ALPHA).
     #[serde(default)]
     pub stability: Option<f32>,
+    /// Steering help's strength, 0..=1, instead of the dial's: faster than 3 m/s the front
+    /// wheels are turned at most the front tyres' peak slip angle away from where the front axle
+    /// travels (a keyboard's full lock at speed becomes the lock at the limit, and a slide is
+    /// counter-steered), blended with the driver's steering by the strength. It yields to drift
+    /// assist's counter-steer in a power slide drift assist holds.
+    #[serde(default)]
+    pub steering_help: Option<f32>,
 }
 
 fn default_drift_target() -> f32 {
@@ -606,6 +613,7 @@ impl Default for ArcadeSpec {
             drift: None,
             drift_target_deg: default_drift_target(),
             stability: None,
+            steering_help: None,
         }
     }
 }

@@ -1,13 +1,15 @@
-//! The arcade assists (`[arcade]`, [`DriverInput::arcade`]): air control, self-righting and drift
-//! assist, each
-//! a torque on the body that the step computes, adds to its reported torque and to
-//! [`Telemetry::arcade_torque_nm`](super::Telemetry::arcade_torque_nm), and caps in the car's own
+//! The arcade assists (`[arcade]`, [`DriverInput::arcade`]): air control, self-righting, drift
+//! assist and stability, each a torque on the body that the step computes, adds to its reported
+//! torque ([`Forces::arcade_torque`](super::Forces::arcade_torque),
+//! [`Telemetry::arcade_torque_nm`](super::Telemetry::arcade_torque_nm)) and caps in the car's own
 //! units (an angular acceleration, or a multiple of the car's weight's moment), so a kart and a
-//! truck respond alike. An assist at strength 0 is never called: the dial at 0 is the pure
-//! simulation, bit for bit.
+//! truck respond alike; and steering help and drift assist's counter-steer, which turn the front
+//! wheels (the tyres then make the force). Each reports when it acts
+//! ([`ArcadeTelemetry`](super::ArcadeTelemetry), [`CarEvent::Assist`](crate::CarEvent::Assist)).
+//! An assist at strength 0 is never called: the dial at 0 is the pure simulation, bit for bit.
 //!
-//! Owns the assists' strengths, their torques and the self-righting timer's rule. Must not touch
-//! the wheels, the drivetrain or the tyre rows.
+//! Owns the assists' strengths, their torques, the steering they add and the self-righting
+//! timer's rule. Must not touch the wheels, the drivetrain or the tyre rows.
 
 use glam::Vec3A;
 
@@ -16,6 +18,7 @@ use super::output::Accumulated;
 use super::state::CarState;
 use super::vertical::Suspension;
 use super::Substep;
+use crate::events::AssistKind;
 use crate::input::DriverInput;
 use crate::model::ValidCarSpec;
 
@@ -53,6 +56,7 @@ pub(super) struct Strengths {
     pub righting: f32,
     pub drift: f32,
     pub stability: f32,
+    pub steer_help: f32,
     /// Drift assist's target body slip angle (rad).
     pub drift_target: f32,
 }
@@ -67,6 +71,7 @@ impl Strengths {
             righting: a.self_righting.unwrap_or(dial),
             drift: a.drift.unwrap_or(dial),
             stability: a.stability.unwrap_or(dial),
+            steer_help: a.steering_help.unwrap_or(dial),
             drift_target: a.drift_target_deg.to_radians(),
         }
     }
@@ -110,10 +115,11 @@ fn torque_for(spec: &ValidCarSpec, body: &Body, alpha: Vec3A) -> Vec3A {
     body.r_mat * (local * Vec3A::from(spec.inertia))
 }
 
-fn apply(cx: &Substep, tau: Vec3A, wp: &mut Vec3A, acc: &mut Accumulated) {
+fn apply(cx: &Substep, kind: AssistKind, tau: Vec3A, wp: &mut Vec3A, acc: &mut Accumulated) {
     *wp += cx.body.inv_i * tau * cx.h;
     acc.imp_torque += tau * cx.h;
     acc.imp_arcade += tau * cx.h;
+    acc.arcade_hits[kind.index()] = true;
 }
 
 /// Air control, in flight (no wheel on the ground, faster than [`RIGHTING_MAX_SPEED`] and tilted
@@ -149,7 +155,13 @@ pub(super) fn air_control(
     let level = error * (AIR_LEVEL_OMEGA * AIR_LEVEL_OMEGA) - tilt_rate * (2.0 * AIR_LEVEL_OMEGA);
     let yaw = world_up * (AIR_YAW_GAIN * (input.steer * AIR_YAW_RATE * s - yaw_rate));
     let alpha = (level * s + yaw).clamp_length_max(s * AIR_CONTROL_MAX_ALPHA);
-    apply(cx, torque_for(cx.spec, body, alpha), wp, acc);
+    apply(
+        cx,
+        AssistKind::AirControl,
+        torque_for(cx.spec, body, alpha),
+        wp,
+        acc,
+    );
 }
 
 /// Self-righting, while [`righting_gate`] says so: roll the body back toward its wheels about
@@ -178,7 +190,7 @@ pub(super) fn self_righting(
     let half_track = 0.25 * (spec.axles[0].track + spec.axles[1].track);
     let cap = s * RIGHTING_TORQUE_WEIGHTS * spec.mass * gravity.length() * half_track;
     let tau = cap * ((target - rate) / target).clamp(-1.0, 1.0);
-    apply(cx, axis * tau, wp, acc);
+    apply(cx, AssistKind::SelfRighting, axis * tau, wp, acc);
 }
 
 /// Drift assist's yaw acceleration at strength 1 (rad/s²): about a third of what a sports car's
@@ -204,31 +216,85 @@ const COUNTERSTEER: f32 = 0.5;
 /// ... and sliding by more than this body slip angle (rad, 5°).
 const DRIFT_MIN_SLIP: f32 = 5.0 * std::f32::consts::PI / 180.0;
 
-/// Drift assist's counter-steer: in a slide (as [`drift_assist`] sees one) the front wheels are
-/// turned `s` of the way toward the velocity, on top of the driver's steering (a drifting driver's
-/// counter-steer, which keeps the front tyres from scrubbing the slide's speed away).
-pub(super) fn countersteer(
+/// Steering help fades in between these forward speeds (m/s): below the first the driver's
+/// steering is left alone (a parking turn is far from the tyres' limit, and its full lock is
+/// kinematic), above the second it acts at full strength.
+const STEER_HELP_SPEEDS: (f32, f32) = (5.0, 10.0);
+
+/// What the arcade steering did to the driver's input: the assist that acted (drift assist's
+/// counter-steer or steering help) and the road-wheel angle it added (rad, left positive).
+#[derive(Clone, Copy, Default)]
+pub(super) struct Steered {
+    pub by: Option<AssistKind>,
+    pub added: f32,
+}
+
+/// The arcade steering, before the wheels' frames are built: in a power slide drift assist holds
+/// (throttle at least [`DRIFT_MIN_THROTTLE`], body slip past [`DRIFT_ENGAGE_SLIP`], faster than
+/// 5 m/s) the front wheels turn `drift` × [`COUNTERSTEER`] of the body slip angle toward the
+/// velocity, a drifting driver's counter-steer that keeps the front tyres from scrubbing the
+/// slide's speed away; otherwise steering help keeps the front wheels within the front tyres'
+/// peak slip angle α_p (at their static load) of the direction the front axle travels, θ_f:
+/// δ_help = clamp(δ, θ_f − α_p, θ_f + α_p), blended with the driver's δ by its strength (and
+/// faded in over [`STEER_HELP_SPEEDS`]). A keyboard's full lock at speed becomes the lock at
+/// the limit, and a slide with the wheel straight is counter-steered; a car going straight, or
+/// turning within its grip, is left alone.
+pub(super) fn steering(
     spec: &ValidCarSpec,
     body: &Body,
-    v: Vec3A,
-    s: f32,
+    (v, w): (Vec3A, Vec3A),
+    st: &Strengths,
     mut input: DriverInput,
-) -> DriverInput {
-    if input.throttle < DRIFT_MIN_THROTTLE {
-        return input;
-    }
+) -> (DriverInput, Steered) {
+    let none = Steered::default();
+    let front = &spec.axles[0];
+    let max = front.max_steer;
     let forward = v.dot(body.fwd);
-    let left = -v.dot(body.right);
-    if forward < DRIFT_MIN_SPEED {
-        return input;
+    if max <= 0.0 || max.is_nan() || forward < DRIFT_MIN_SPEED.min(STEER_HELP_SPEEDS.0) {
+        return (input, none);
     }
-    let beta = left.atan2(forward);
-    let max = spec.axles[0].max_steer;
-    if beta.abs() < DRIFT_ENGAGE_SLIP || max <= 0.0 || max.is_nan() {
-        return input;
+    let beta = (-v.dot(body.right)).atan2(forward);
+    let driver = input.steer * max;
+    let (by, wheel) = if st.drift > 0.0
+        && input.throttle >= DRIFT_MIN_THROTTLE
+        && forward >= DRIFT_MIN_SPEED
+        && beta.abs() >= DRIFT_ENGAGE_SLIP
+    {
+        (AssistKind::Drift, driver + COUNTERSTEER * st.drift * beta)
+    } else if st.steer_help > 0.0 {
+        let (lo, hi) = STEER_HELP_SPEEDS;
+        let fade = ((forward - lo) / (hi - lo)).clamp(0.0, 1.0);
+        if fade <= 0.0 {
+            return (input, none);
+        }
+        let vf = v + w.cross(body.fwd * spec.b);
+        let theta = (-vf.dot(body.right)).atan2(vf.dot(body.fwd));
+        let tyre = &front.tyre;
+        let alpha_p = tyre
+            .lateral
+            .peak_slip(tyre.mu_at(front.static_load), tyre.cornering_stiffness)
+            .atan();
+        let helped = driver.clamp(theta - alpha_p, theta + alpha_p);
+        (
+            AssistKind::SteeringHelp,
+            driver + st.steer_help * fade * (helped - driver),
+        )
+    } else {
+        return (input, none);
+    };
+    let wheel = wheel.clamp(-max, max);
+    if (wheel - driver).abs() < 1e-4 {
+        return (input, none);
     }
-    input.steer = (input.steer + COUNTERSTEER * s * beta / max).clamp(-1.0, 1.0);
-    input
+    input.steer = (wheel / max).clamp(-1.0, 1.0);
+    let added = input.steer * max - driver;
+    (
+        input,
+        Steered {
+            by: Some(by),
+            added,
+        },
+    )
 }
 
 /// How fast the body's course (its velocity's heading about `up`) turned since the last step's
@@ -275,14 +341,20 @@ pub(super) fn drift_assist(
     }
     // A power-on drift the driver threw (past DRIFT_ENGAGE_SLIP) is held; off the throttle and
     // the handbrake stability takes the slide (if it is on).
-    let (target, s, omega, cap) = if throttle >= DRIFT_MIN_THROTTLE {
+    let (kind, target, s, omega, cap) = if throttle >= DRIFT_MIN_THROTTLE {
         if beta.abs() < DRIFT_ENGAGE_SLIP {
             return;
         }
-        (target, s, DRIFT_OMEGA, s * DRIFT_MAX_ALPHA)
+        (
+            AssistKind::Drift,
+            target,
+            s,
+            DRIFT_OMEGA,
+            s * DRIFT_MAX_ALPHA,
+        )
     } else if handbrake <= 0.0 {
         let cap = stability * STABILITY_MAX_ALPHA;
-        (0.0, stability, STABILITY_OMEGA, cap)
+        (AssistKind::Stability, 0.0, stability, STABILITY_OMEGA, cap)
     } else {
         return;
     };
@@ -295,5 +367,11 @@ pub(super) fn drift_assist(
     // β'' = −r' (the course turns slowly): r' = −(ω²·e − 2ω·β').
     let alpha = -(omega * omega * error - 2.0 * omega * beta_rate);
     let alpha = (alpha * s).clamp(-cap, cap);
-    apply(cx, torque_for(cx.spec, body, body.up * alpha), wp, acc);
+    apply(
+        cx,
+        kind,
+        torque_for(cx.spec, body, body.up * alpha),
+        wp,
+        acc,
+    );
 }

@@ -94,7 +94,7 @@ pub use arcade::{
 };
 pub use car::Car;
 pub use io::{ChassisState, ForceAtPoint, GroundBody, Sensed, WheelContact};
-pub use output::{Faults, Forces, StepOutput, Telemetry, WheelTelemetry};
+pub use output::{ArcadeTelemetry, Faults, Forces, StepOutput, Telemetry, WheelTelemetry};
 pub use rest::REST_AFTER_S;
 pub use state::{CarState, WheelState};
 
@@ -171,16 +171,11 @@ fn step_into(
     let body = Body::new(spec, ch, gravity);
     // The arcade assists this step: none at all with the dial at 0.
     let arcade = arcade::Strengths::of(spec, &input);
-    let input = if arcade.drift > 0.0 {
-        arcade::countersteer(
-            spec,
-            &body,
-            ch.linear_velocity_world.into(),
-            arcade.drift,
-            input,
-        )
+    let (input, steered) = if arcade.drift > 0.0 || arcade.steer_help > 0.0 {
+        let (v, w) = (ch.linear_velocity_world, ch.angular_velocity_world);
+        arcade::steering(spec, &body, (v.into(), w.into()), &arcade, input)
     } else {
-        input
+        (input, arcade::Steered::default())
     };
     let (mut frames, dyn_grounds, n_ground) =
         frames::wheel_frames(spec, &body, &input, sensed, &mut out.telemetry.faults);
@@ -208,6 +203,10 @@ fn step_into(
     let mut v = Vec3A::from(ch.linear_velocity_world);
     let mut w = Vec3A::from(ch.angular_velocity_world);
     let mut acc = Accumulated::start(&frames, &state.wheels, ch);
+    if let Some(kind) = steered.by {
+        acc.arcade_hits[kind.index()] = true;
+        acc.arcade_steer = steered.added;
+    }
     let anchor_rate = anchor::rate(h);
     for _ in 0..n_sub {
         let cx = Substep::new(spec, &body, &frames, h);

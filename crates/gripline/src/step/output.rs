@@ -11,7 +11,7 @@ use super::frames::{Body, WheelFrame};
 use super::io::{ChassisState, ForceAtPoint, Sensed};
 use super::state::{CarState, WheelState};
 use crate::drivetrain::Gear;
-use crate::events::{CarReading, Events, WheelReading};
+use crate::events::{AssistKind, CarReading, Events, WheelReading, ASSIST_KINDS};
 use crate::frame::{MAX_AXLES, MAX_WHEELS};
 use crate::input::DriverInput;
 use crate::model::ValidCarSpec;
@@ -126,6 +126,27 @@ pub struct Telemetry {
     /// The arcade assists' torque on the body this step (N·m, world; the step's mean, part of
     /// [`StepOutput::torque_world`]): zero with the dial at 0 ([`crate::spec::ArcadeSpec`]).
     pub arcade_torque_nm: Vec3,
+    /// Which arcade assists acted this step, and the steering they added.
+    pub arcade: ArcadeTelemetry,
+}
+
+/// Which arcade assists acted in a step ([`crate::spec::ArcadeSpec`]); each also reports
+/// [`CarEvent::Assist`](crate::CarEvent::Assist) when it starts and stops.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ArcadeTelemetry {
+    /// Air control turned the body in flight.
+    pub air_control: bool,
+    /// Self-righting rolled the body toward its wheels.
+    pub self_righting: bool,
+    /// Drift assist held a power slide (its yaw torque or its counter-steer).
+    pub drift: bool,
+    /// Stability caught a slide off the throttle.
+    pub stability: bool,
+    /// Steering help limited the lock or counter-steered.
+    pub steering_help: bool,
+    /// The road-wheel angle the arcade assists added to the driver's this step (rad, left
+    /// positive; drift assist's counter-steer and steering help).
+    pub steer_rad: f32,
 }
 
 impl Telemetry {
@@ -150,6 +171,9 @@ pub struct Forces {
     pub drag: ForceAtPoint,
     /// Aerodynamic lift or downforce at the front and rear axles.
     pub lift: [ForceAtPoint; MAX_AXLES],
+    /// The arcade assists' pure torque on the body (N·m, world; part of
+    /// [`StepOutput::torque_world`]): zero with the dial at 0.
+    pub arcade_torque: Vec3,
 }
 
 impl Forces {
@@ -248,6 +272,11 @@ pub(super) struct Accumulated {
     pub tcs_hit: bool,
     /// The arcade assists' torque impulse (also in `imp_torque`).
     pub imp_arcade: Vec3A,
+    /// Each arcade assist acted in some substep (or on the steering), in
+    /// [`AssistKind::ALL`]'s order (the car's own three are the hits above).
+    pub arcade_hits: [bool; ASSIST_KINDS],
+    /// The road-wheel angle the arcade assists added to the driver's (rad, left positive).
+    pub arcade_steer: f32,
 }
 
 impl Accumulated {
@@ -292,6 +321,8 @@ impl Accumulated {
             esc_hits: [false; MAX_WHEELS],
             tcs_hit: false,
             imp_arcade: Vec3A::ZERO,
+            arcade_hits: [false; ASSIST_KINDS],
+            arcade_steer: 0.0,
         }
     }
 
@@ -309,7 +340,7 @@ impl Accumulated {
     pub fn assist_acted(&self) -> bool {
         [self.abs_hits, self.esc_hits].iter().flatten().any(|&a| a)
             || self.tcs_hit
-            || self.imp_arcade != Vec3A::ZERO
+            || self.arcade_hits.iter().any(|&a| a)
     }
 
     /// The mean forces over the step, at their points, the pure torque and the velocities
@@ -360,7 +391,18 @@ impl Accumulated {
             };
         }
         out.torque_world = (self.imp_torque * inv_dt).into();
-        out.telemetry.arcade_torque_nm = (self.imp_arcade * inv_dt).into();
+        out.forces.arcade_torque = (self.imp_arcade * inv_dt).into();
+        out.telemetry.arcade_torque_nm = out.forces.arcade_torque;
+        let t = &mut out.telemetry.arcade;
+        let hit = |k: AssistKind| self.arcade_hits[k.index()];
+        *t = ArcadeTelemetry {
+            air_control: hit(AssistKind::AirControl),
+            self_righting: hit(AssistKind::SelfRighting),
+            drift: hit(AssistKind::Drift),
+            stability: hit(AssistKind::Stability),
+            steering_help: hit(AssistKind::SteeringHelp),
+            steer_rad: self.arcade_steer,
+        };
         out.linear_velocity_world = v.into();
         out.angular_velocity_world = w.into();
     }
@@ -375,11 +417,13 @@ impl Accumulated {
         let mut reading = CarReading {
             gear: state.drivetrain.gear,
             limiter: state.drivetrain.limiter_cut,
-            assists: [
-                self.abs_hits.iter().any(|&a| a),
-                self.tcs_hit,
-                self.esc_hits.iter().any(|&a| a),
-            ],
+            assists: {
+                let mut a = self.arcade_hits;
+                a[AssistKind::Abs.index()] = self.abs_hits.iter().any(|&a| a);
+                a[AssistKind::Tcs.index()] = self.tcs_hit;
+                a[AssistKind::Esc.index()] = self.esc_hits.iter().any(|&a| a);
+                a
+            },
             wheels: self.readings,
         };
         for i in 0..MAX_WHEELS {
@@ -461,7 +505,16 @@ crate::snapshot::snap_struct!(Telemetry {
     solver_iterations,
     wheels,
     faults,
-    arcade_torque_nm
+    arcade_torque_nm,
+    arcade
+});
+crate::snapshot::snap_struct!(ArcadeTelemetry {
+    air_control,
+    self_righting,
+    drift,
+    stability,
+    steering_help,
+    steer_rad
 });
 crate::snapshot::snap_struct!(WheelTelemetry {
     grounded,
@@ -494,5 +547,6 @@ crate::snapshot::snap_struct!(Forces {
     suspension,
     tyres,
     drag,
-    lift
+    lift,
+    arcade_torque
 });

@@ -241,6 +241,7 @@ impl CarSpec {
         unit("arcade.self_righting", s.arcade.self_righting)?;
         unit("arcade.drift", s.arcade.drift)?;
         unit("arcade.stability", s.arcade.stability)?;
+        unit("arcade.steering_help", s.arcade.steering_help)?;
         in_range(
             "arcade.drift_target_deg",
             s.arcade.drift_target_deg,
