@@ -431,3 +431,35 @@ fn reset_and_cycle(
         spawn_car(&mut commands, &assets, &driver.car_path.clone(), at);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// P cycles sim → sport → arcade → sim; a dial the tuning window set goes on to the next
+    /// preset above it; the HUD names the preset, or `arcade` and the value, and the assists
+    /// acting.
+    #[test]
+    fn presets_cycle_and_the_hud_names_the_acting_assists() {
+        let mut d = Driver::default();
+        let none = gripline::ArcadeTelemetry::default();
+        assert_eq!(d.arcade_label(&none), "");
+        d.next_preset();
+        assert_eq!(d.dial, Some(0.5));
+        assert_eq!(d.arcade_label(&none), "  sport 0.50");
+        d.next_preset();
+        assert_eq!(d.dial, Some(1.0));
+        let acting = gripline::ArcadeTelemetry {
+            drift: true,
+            steering_help: true,
+            ..Default::default()
+        };
+        assert_eq!(d.arcade_label(&acting), "  arcade 1.00: drift, steering");
+        d.next_preset();
+        assert_eq!(d.dial, None);
+        d.dial = Some(0.3);
+        assert_eq!(d.arcade_label(&none), "  arcade 0.30");
+        d.next_preset();
+        assert_eq!(d.dial, Some(0.5));
+    }
+}

@@ -50,7 +50,7 @@ fn every_car_rights_itself_lands_level_and_coasts_without_gaining_energy() {
             assert!(flip.status.ok(), "{name} {dt}: {}", flip.status.words());
             for k in ["upright_s_from_90", "upright_s_from_180"] {
                 let t = metric(&flip, k);
-                assert!(t.is_finite() && t < 4.5, "{name} {dt}: {k} {t}");
+                assert!(t.is_finite() && t < 3.0, "{name} {dt}: {k} {t}");
             }
             assert!(metric(&flip, "largest_step_m") < f64::from(r));
             let jump = run(Scenario::Jump, &spec, dt, &mut |_| {});

@@ -84,11 +84,12 @@ fn rolled(roll_deg: f32, input: DriverInput, dt: f32, seconds: f32) -> (Option<f
 fn self_righting_puts_a_car_on_its_side_or_roof_back_on_its_wheels() {
     for dt in [1.0 / 30.0, 1.0 / 240.0] {
         for roll in [90.0, 180.0] {
-            // On: back on its wheels within 4 s of the drop: the fall and its bounce, the second
-            // it waits at rest, then the roll (measured 2.1–3.3 s).
+            // On: back on its wheels within 3 s of the drop: the fall and its bounce, the second
+            // it waits at rest, then the roll (measured 2.0 s from its side, 2.7–2.9 s from its
+            // roof).
             let (at, moved) = rolled(roll, arcade(1.0), dt, 6.0);
             let at = at.unwrap_or_else(|| panic!("{roll}° at dt {dt}: never upright"));
-            assert!(at < 4.0, "{roll}° at dt {dt}: upright only after {at} s");
+            assert!(at < 3.0, "{roll}° at dt {dt}: upright only after {at} s");
             println!("{roll}° at dt {dt}: upright after {at:.2} s, largest step {moved:.3} m");
             // Off: it stays where it fell.
             let (at, _) = rolled(roll, arcade(0.0), dt, 6.0);
@@ -166,5 +167,68 @@ fn air_control_lands_a_nose_down_jump_level() {
         println!(
             "dt {dt}: landing pitch {on:.1}° with, {off:.1}° without; four wheels in {gap:.3} s"
         );
+    }
+}
+
+/// A high-CoG J-turn: the Mustang with its CoG raised to 1.1 m (static stability factor
+/// track / 2h ≈ 0.73, below its tyres' μ: it tips before it slides) at 60 km/h, then full lock.
+/// With self-righting alone at full strength the car still rolls over (the assist never acts
+/// while two wheels touch and never starts while the car moves faster than 0.6 m/s), and once it
+/// lies still it is put back on its wheels; with the dial at 0 it rolls and stays over.
+#[test]
+fn a_high_cog_j_turn_still_rolls_the_car_and_self_righting_acts_only_once_it_lies_still() {
+    for dt in [1.0 / 30.0, 1.0 / 240.0] {
+        for righting in [true, false] {
+            let mut spec = car("mustang-gt-2015").spec().clone();
+            spec.chassis.cg_height_m = 1.1;
+            if righting {
+                spec.arcade.self_righting = Some(1.0);
+            }
+            let spec = spec.validate().unwrap();
+            let mut w = World::new();
+            w.add_ground_cuboid(400.0, 400.0, 2.0);
+            let id = w.spawn_car(spec, Vec3::ZERO, 0.0, CarOptions::default());
+            w.settle(1.0, dt);
+            w.set_forward_speed(id, 60.0 / 3.6);
+            let (mut most, mut was_acting) = (0.0f32, false);
+            let n = (12.0 / dt) as u32;
+            for k in 0..n {
+                let t = k as f32 * dt;
+                w.set_input(
+                    id,
+                    DriverInput {
+                        steer: if t < 2.0 { 1.0 } else { 0.0 },
+                        throttle: if t < 2.0 { 0.3 } else { 0.0 },
+                        assists: gripline::Assists::OFF,
+                        ..Default::default()
+                    },
+                );
+                let speed = w.body(id).linvel().length();
+                w.step(dt);
+                most = most.max(tilt_deg(&w, id));
+                let tel = w.car(id).telemetry();
+                let acting = tel.arcade.self_righting;
+                assert!(
+                    !acting || tel.grounded_wheels < 2,
+                    "dt {dt} step {k}: acting on {} wheels",
+                    tel.grounded_wheels
+                );
+                assert!(
+                    !acting || was_acting || speed < 0.6,
+                    "dt {dt} step {k}: started at {speed} m/s"
+                );
+                assert!(righting || !acting);
+                was_acting = acting;
+            }
+            let end = tilt_deg(&w, id);
+            println!("dt {dt}, righting {righting}: tilted up to {most:.0}°, {end:.0}° at the end");
+            // Measured: 96° at most (it lands on its side), then 0° righted or 90° left there.
+            assert!(most > 90.0, "dt {dt}: it never rolled over ({most}°)");
+            if righting {
+                assert!(end < 5.0, "dt {dt}: {end}° at the end");
+            } else {
+                assert!(end > 60.0, "dt {dt}: {end}° at the end");
+            }
+        }
     }
 }

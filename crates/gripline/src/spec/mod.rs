@@ -573,7 +573,7 @@ pub struct ArcadeSpec {
     pub air_control: Option<f32>,
     /// Self-righting's strength, 0..=1, instead of the dial's: a car tilted past 70°, slower than
     /// 0.6 m/s and on fewer than two wheels for a second is rolled back onto its wheels, with at
-    /// most strength × twice its weight's moment about a wheel's contact.
+    /// most strength × three times its weight's moment about a wheel's contact.
     #[serde(default)]
     pub self_righting: Option<f32>,
     /// Drift assist's strength, 0..=1, instead of the dial's: in a slide (faster than 5 m/s,

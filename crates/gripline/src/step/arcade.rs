@@ -42,10 +42,14 @@ pub const RIGHTING_MAX_SPEED: f32 = 0.6;
 /// ... with fewer than two wheels on the ground, for this long (s).
 pub const RIGHTING_WAIT_S: f32 = 1.0;
 /// Self-righting's torque at strength 1: this many times the car's weight's moment about a wheel's
-/// contact (m·g·track/2), enough to lift it past its tipping point against gravity.
-pub const RIGHTING_TORQUE_WEIGHTS: f32 = 2.0;
+/// contact (m·g·track/2): enough to lift it past its tipping point against gravity, and to roll
+/// a car off its roof (turning about the roof's edge, a metre from its CoG, against the weight's
+/// moment about that edge) fast enough that it is back on its wheels within 3 s of being laid
+/// there, the 1 s wait included (2.6–2.9 s measured on the project's cars; twice the moment took
+/// 3.1–3.5 s).
+pub const RIGHTING_TORQUE_WEIGHTS: f32 = 3.0;
 /// Self-righting's roll rate at strength 1 (rad/s): the torque falls to zero as it is reached.
-const RIGHTING_RATE: f32 = 3.0;
+const RIGHTING_RATE: f32 = 4.0;
 /// Once started, self-righting lets go when the tilt is below this (rad, 30°) or two wheels touch.
 const RIGHTING_DONE_TILT: f32 = 30.0 * std::f32::consts::PI / 180.0;
 
@@ -124,7 +128,8 @@ fn apply(cx: &Substep, kind: AssistKind, tau: Vec3A, wp: &mut Vec3A, acc: &mut A
 
 /// Air control, in flight (no wheel on the ground, faster than [`RIGHTING_MAX_SPEED`] and tilted
 /// less than [`RIGHTING_TILT`]): level the body (pitch and roll to the horizontal, critically
-/// damped) and yaw it with the steering, at up to `s` × [`AIR_CONTROL_MAX_ALPHA`].
+/// damped) and yaw it with the steering, at up to `s` × [`AIR_CONTROL_MAX_ALPHA`]. Returns
+/// whether it acted.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn air_control(
     cx: &Substep,
@@ -135,7 +140,7 @@ pub(super) fn air_control(
     v: Vec3A,
     wp: &mut Vec3A,
     acc: &mut Accumulated,
-) {
+) -> bool {
     let body = cx.body;
     let world_up = -gravity.normalize_or_zero();
     // Flying: no wheel down, moving, and not lying on a side or the roof (a car at rest with no
@@ -144,7 +149,7 @@ pub(super) fn air_control(
         && v.length() > RIGHTING_MAX_SPEED
         && body.up.dot(world_up) > RIGHTING_TILT.cos();
     if !flying || world_up == Vec3A::ZERO {
-        return;
+        return false;
     }
     // The rotation that takes the body's up to the world's, as an axis times its angle.
     let cross = body.up.cross(world_up);
@@ -162,6 +167,7 @@ pub(super) fn air_control(
         wp,
         acc,
     );
+    true
 }
 
 /// Self-righting, while [`righting_gate`] says so: roll the body back toward its wheels about

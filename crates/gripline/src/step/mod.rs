@@ -221,11 +221,14 @@ fn step_into(
             &mut acc.imp_hp,
         );
         vertical::contact_loads(&cx, &susp, &mut acc);
-        aero::airborne_righting(&cx, &susp, gravity, &mut wp, &mut acc);
-        if arcade.air > 0.0 {
-            arcade::air_control(
+        // Air control, while it acts, takes the place of the paper's airborne CoG drop (two
+        // levellers would overshoot).
+        let air = arcade.air > 0.0
+            && arcade::air_control(
                 &cx, &susp, arcade.air, &input, gravity, v, &mut wp, &mut acc,
             );
+        if !air {
+            aero::airborne_righting(&cx, &susp, gravity, &mut wp, &mut acc);
         }
         if righting {
             arcade::self_righting(&cx, arcade.righting, gravity, &mut wp, &mut acc);
