@@ -305,8 +305,20 @@ fn cmd_test(
         let mut scenarios = Map::new();
         for o in &outcomes {
             let mut m = Map::new();
+            // A metric measured at each dial value (`name_0_0` … `name_1_0`) also comes as one
+            // array under `name`, in the dial's order.
+            let mut series: Vec<(&str, Vec<Value>)> = Vec::new();
             for (k, v) in &o.metrics {
                 m.insert((*k).to_string(), num(*v));
+                if let Some(name) = dial_series(k) {
+                    match series.iter_mut().find(|s| s.0 == name) {
+                        Some(s) => s.1.push(num(*v)),
+                        None => series.push((name, vec![num(*v)])),
+                    }
+                }
+            }
+            for (name, values) in series {
+                m.entry(name.to_string()).or_insert(Value::Array(values));
             }
             m.insert(
                 "status".to_string(),
@@ -339,6 +351,19 @@ fn cmd_test(
         print!("{}", check::warning_lines(&spec));
     }
     Ok(())
+}
+
+/// The series name of a metric measured at a dial value: `max_body_slip_deg` for
+/// `max_body_slip_deg_0_3`.
+fn dial_series(key: &str) -> Option<&str> {
+    let b = key.as_bytes();
+    let n = b.len();
+    (n > 4
+        && b[n - 4] == b'_'
+        && b[n - 3].is_ascii_digit()
+        && b[n - 2] == b'_'
+        && b[n - 1].is_ascii_digit())
+    .then(|| &key[..n - 4])
 }
 
 /// `--scenario`: `all` or a comma-separated list, each once, in the order given.

@@ -116,6 +116,40 @@ fn test_json_has_every_scenario_and_metric() {
         );
     }
     assert!(s["slope-hold"]["creep_m"].as_f64().unwrap() < 0.01);
+    // The arcade scenarios' keys (issue 33); `flip.upright_s_*` may be null (never upright).
+    for (scenario, metric) in [
+        ("drift", "target_deg"),
+        ("drift", "held_s"),
+        ("drift", "held_s_off"),
+        ("lift-off-oversteer", "spun_at_0"),
+        ("lift-off-oversteer", "spun_at_1"),
+        ("flip", "upright_s_from_90"),
+        ("flip", "upright_s_from_180"),
+        ("jump", "landing_pitch_deg_on"),
+        ("jump", "landing_pitch_deg_off"),
+        ("jump", "four_wheels_s_on"),
+        ("coast", "max_energy_rise_j"),
+    ] {
+        assert!(
+            s[scenario].get(metric).is_some(),
+            "{scenario}.{metric} missing in {out}"
+        );
+    }
+    // Measured over the dial: an array of eleven, the first value the dial 0's.
+    let slips = s["lift-off-oversteer"]["max_body_slip_deg"]
+        .as_array()
+        .expect("max_body_slip_deg is an array");
+    assert_eq!(slips.len(), 11);
+    assert_eq!(
+        slips[0].as_f64(),
+        s["lift-off-oversteer"]["max_body_slip_deg_0_0"].as_f64()
+    );
+    assert_eq!(
+        s["lift-off-oversteer"]["recover_s"]
+            .as_array()
+            .map(Vec::len),
+        Some(11)
+    );
     for name in [
         "accel",
         "top-speed",

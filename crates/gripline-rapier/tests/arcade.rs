@@ -28,6 +28,37 @@ fn tilt_deg(w: &World, id: CarId) -> f32 {
         .to_degrees()
 }
 
+/// The arcade torque a car reported this step is within the caps of the assists that acted
+/// (docs/car-file.md): air control, drift assist and stability at most their angular
+/// acceleration times the body's largest principal inertia, self-righting at most three times
+/// the weight's moment about a wheel's contact; and no torque when none acted.
+fn assert_capped(w: &World, id: CarId, what: &str) {
+    use gripline::step::{
+        AIR_CONTROL_MAX_ALPHA, DRIFT_MAX_ALPHA, RIGHTING_TORQUE_WEIGHTS, STABILITY_MAX_ALPHA,
+    };
+    let spec = w.car(id).runtime().car().spec().clone();
+    let tel = w.car(id).telemetry();
+    let a = tel.arcade;
+    let i_max = spec.inertia().max_element();
+    let half_track = 0.25 * (spec.track(gripline::Axle::Front) + spec.track(gripline::Axle::Rear));
+    let weight_moment = spec.mass() * gripline::STANDARD_GRAVITY * half_track;
+    let cap = [
+        (a.air_control, i_max * AIR_CONTROL_MAX_ALPHA),
+        (a.self_righting, RIGHTING_TORQUE_WEIGHTS * weight_moment),
+        (a.drift, i_max * DRIFT_MAX_ALPHA),
+        (a.stability, i_max * STABILITY_MAX_ALPHA),
+    ]
+    .iter()
+    .filter(|c| c.0)
+    .map(|c| c.1)
+    .sum::<f32>();
+    let tau = tel.arcade_torque_nm.length();
+    assert!(
+        tau <= cap * 1.001,
+        "{what}: an arcade torque of {tau} N·m over its cap {cap} N·m ({a:?})"
+    );
+}
+
 /// A Mustang on a flat square, its body then turned to `rotation` with its centre at `height`,
 /// moving at `velocity`.
 fn posed(rotation: Quat, height: f32, velocity: Vec3) -> (World, CarId) {
@@ -68,6 +99,7 @@ fn rolled(roll_deg: f32, input: DriverInput, dt: f32, seconds: f32) -> (Option<f
         let p = w.body(id).translation();
         largest = largest.max((p - last).length());
         last = p;
+        assert_capped(&w, id, "self-righting");
         let on_wheels = w.car(id).telemetry().grounded_wheels == 4;
         if upright_at.is_none() && tilt_deg(&w, id) < 5.0 && on_wheels {
             upright_at = Some(t);
@@ -140,6 +172,7 @@ fn air_control_lands_a_nose_down_jump_level() {
                 w.set_input(id, arcade(dial));
                 w.step(dt);
                 t += dt;
+                assert_capped(&w, id, "air control");
                 let n = w.car(id).telemetry().grounded_wheels;
                 if n > 0 && first.is_none() {
                     first = Some(t);
@@ -205,6 +238,7 @@ fn a_high_cog_j_turn_still_rolls_the_car_and_self_righting_acts_only_once_it_lie
                 );
                 let speed = w.body(id).linvel().length();
                 w.step(dt);
+                assert_capped(&w, id, "J-turn");
                 most = most.max(tilt_deg(&w, id));
                 let tel = w.car(id).telemetry();
                 let acting = tel.arcade.self_righting;
@@ -230,5 +264,43 @@ fn a_high_cog_j_turn_still_rolls_the_car_and_self_righting_acts_only_once_it_lie
                 assert!(end > 60.0, "dt {dt}: {end}° at the end");
             }
         }
+    }
+}
+
+/// Every assist at full strength through a drift, a lift and a spin (a kick of full lock and the
+/// handbrake at 60 km/h, half throttle, then off the throttle with the wheel straight): drift
+/// assist, stability and steering help all act, and no step's arcade torque exceeds the caps.
+#[test]
+fn no_arcade_torque_exceeds_its_cap_through_a_drift_and_a_lift() {
+    for dt in [1.0 / 30.0, 1.0 / 240.0] {
+        let (mut w, id) = posed(Quat::IDENTITY, 0.9, Vec3::ZERO);
+        w.settle(1.0, dt);
+        w.set_forward_speed(id, 60.0 / 3.6);
+        let mut seen = gripline::ArcadeTelemetry::default();
+        for k in 0..(8.0 / dt) as u32 {
+            let t = k as f32 * dt;
+            let kick = t < 1.2;
+            w.set_input(
+                id,
+                DriverInput {
+                    steer: if kick { 1.0 } else { 0.0 },
+                    handbrake: if kick { 1.0 } else { 0.0 },
+                    throttle: if kick || t > 5.0 { 0.0 } else { 0.5 },
+                    arcade: Some(1.0),
+                    assists: gripline::Assists::OFF,
+                    ..Default::default()
+                },
+            );
+            w.step(dt);
+            assert_capped(&w, id, "drift");
+            let a = w.car(id).telemetry().arcade;
+            seen.drift |= a.drift;
+            seen.stability |= a.stability;
+            seen.steering_help |= a.steering_help;
+        }
+        assert!(
+            seen.drift && seen.stability && seen.steering_help,
+            "dt {dt}: {seen:?}"
+        );
     }
 }
