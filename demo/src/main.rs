@@ -10,6 +10,7 @@
 mod audio;
 mod drive;
 mod effects;
+mod ghost;
 mod panels;
 mod scene;
 mod view;
@@ -59,6 +60,9 @@ pub struct Args {
     /// Headless: physics steps of 1/60 s per drawn frame (1 unless given), so a slow software
     /// renderer draws fewer frames of the same drive.
     pub steps_per_frame: Option<u32>,
+    /// Record the first this many seconds of the drive and replay them as the ghost car from
+    /// then on (what G does by hand; for a screenshot with the ghost).
+    pub ghost: Option<f32>,
 }
 
 /// The scripted drives.
@@ -71,7 +75,8 @@ pub enum Autodrive {
 }
 
 const USAGE: &str = "usage: gripline-demo [--car FILE.toml] [--frames N] [--screenshot FILE.png] \
-                     [--autodrive [road|handbrake]] [--no-effects] [--size WxH] [--steps-per-frame N]";
+                     [--autodrive [road|handbrake]] [--no-effects] [--size WxH] [--steps-per-frame N] \
+                     [--ghost SECONDS]";
 
 fn parse_args(args: impl IntoIterator<Item = String>) -> Result<Args, String> {
     let mut a = Args::default();
@@ -123,6 +128,16 @@ fn parse_args(args: impl IntoIterator<Item = String>) -> Result<Args, String> {
                     return Err(format!("--steps-per-frame: {n} is outside 1..=8"));
                 }
                 a.steps_per_frame = Some(n);
+            }
+            "--ghost" => {
+                let v = it.next().ok_or("--ghost needs a number of seconds")?;
+                let s: f32 = v
+                    .parse()
+                    .map_err(|_| format!("--ghost: `{v}` is not a number of seconds"))?;
+                if !(0.1..=600.0).contains(&s) {
+                    return Err(format!("--ghost: {s} s is outside 0.1..600"));
+                }
+                a.ghost = Some(s);
             }
             "-h" | "--help" => {
                 println!("{USAGE}");
@@ -310,6 +325,7 @@ fn main() {
         drive::DrivePlugin,
         view::ViewPlugin,
         panels::PanelsPlugin,
+        ghost::GhostPlugin,
         effects::EffectsPlugin {
             enabled: !args.no_effects,
         },

@@ -71,7 +71,6 @@ fn dress_cars(
     for (e, car) in &cars {
         let spec = car.core().spec();
         let c = &spec.spec().chassis;
-        let h = spec.cg_height();
         let paint = materials.add(StandardMaterial {
             base_color: Color::srgb(0.75, 0.08, 0.06),
             metallic: 0.4,
@@ -100,17 +99,7 @@ fn dress_cars(
         // A low-poly body from the car file's length, width and height: a side silhouette
         // (bumper, bonnet, windscreen, roof, rear window, boot) extruded across the width, the
         // roof drawn in, wheel arches cut over the wheels so the tyres and rims show.
-        let wheel_y = spec.hardpoint(Corner::FrontLeft).y - spec.rest_length(Corner::FrontLeft);
-        let ground = -h;
-        let shape = BodyShape {
-            length: c.length_m,
-            width: c.width_m,
-            ground,
-            height: c.height_m,
-            axles: [-spec.cg_to_front_axle(), spec.cg_to_rear_axle()],
-            wheel_y,
-            radius: spec.wheel_radius(Corner::FrontLeft),
-        };
+        let shape = BodyShape::of(spec);
         let (body_mesh, glass_mesh) = body_meshes(&shape);
         let body = meshes.add(body_mesh);
         let cabin = meshes.add(glass_mesh);
@@ -205,7 +194,7 @@ fn brake_lights(
 }
 
 /// The body's proportions, in the car's frame (centre of gravity at the origin, −Z forward).
-struct BodyShape {
+pub(crate) struct BodyShape {
     length: f32,
     width: f32,
     /// Height of the ground under the car, and the body's height above it (m).
@@ -219,6 +208,19 @@ struct BodyShape {
 }
 
 impl BodyShape {
+    /// The car file's body: its length, width and height, the wheels where its axles are.
+    pub(crate) fn of(spec: &gripline::ValidCarSpec) -> Self {
+        let c = &spec.spec().chassis;
+        BodyShape {
+            length: c.length_m,
+            width: c.width_m,
+            ground: -spec.cg_height(),
+            height: c.height_m,
+            axles: [-spec.cg_to_front_axle(), spec.cg_to_rear_axle()],
+            wheel_y: spec.hardpoint(Corner::FrontLeft).y - spec.rest_length(Corner::FrontLeft),
+            radius: spec.wheel_radius(Corner::FrontLeft),
+        }
+    }
     /// Height of the waist line (where the windows start).
     fn belt_y(&self) -> f32 {
         self.ground + self.height * 0.62
@@ -273,7 +275,7 @@ impl BodyShape {
 
 /// The painted body and its glass as meshes: vertical strips along the car, extruded across.
 /// (Drawn double-sided: the faces' winding is not kept consistent.)
-fn body_meshes(s: &BodyShape) -> (Mesh, Mesh) {
+pub(crate) fn body_meshes(s: &BodyShape) -> (Mesh, Mesh) {
     let n = 96;
     // Above the waist the roof is drawn in (tumblehome).
     let inset = |y: f32, z: f32| {
@@ -654,6 +656,7 @@ fn spawn_hud(mut commands: Commands) {
 
 fn hud(
     driver: Res<Driver>,
+    ghost: Res<crate::ghost::Ghost>,
     cars: Query<(&CarTelemetry, &GriplineCarState), With<PlayerCar>>,
     mut texts: Query<(&mut Text, &HudText)>,
     mut bars: Query<(&mut Node, &HudBar)>,
@@ -669,9 +672,10 @@ fn hud(
             HudText::Speed => format!("{:.0} km/h", t.speed_m_s.abs() * 3.6),
             HudText::Gear => driver.gear_label(t.gear, car.core().spec().is_automatic()),
             HudText::Car => format!(
-                "{}{}",
+                "{}{}{}",
                 driver.car_path.trim_start_matches("cars/"),
-                driver.arcade_label(&t.arcade)
+                driver.arcade_label(&t.arcade),
+                ghost.label()
             ),
             HudText::Rpm => format!("{rpm:.0} rpm{}", if t.limiter { "  LIMITER" } else { "" }),
         };

@@ -259,6 +259,13 @@ impl<G: Ground> Sandbox<G> {
 /// change updates it and says why in its commit.
 pub const REFERENCE_DRIVE_HASH: u64 = 0xbe03_5648_18b8_062c;
 
+/// [`reference_drive`] of the Mustang in a build whose glam does its maths without SIMD (its
+/// `scalar-math` feature, which Rapier's `enhanced-determinism` turns on for the whole build
+/// through `gripline-rapier`'s feature of that name): the same natively and in wasm32, but not
+/// [`REFERENCE_DRIVE_HASH`] (glam's SIMD and scalar paths round differently in places).
+/// `gripline-rapier/tests/cross_target.rs` checks it.
+pub const SCALAR_MATH_REFERENCE_HASH: u64 = 0x2d5a_e43e_e5a5_4914;
+
 /// The determinism check: `spec` driven for 20 s at 60 Hz on flat ground by a fixed script (full
 /// throttle for 8 s, then 30 %; a brake from 14 to 16 s; a slow weave of ±40 % steering
 /// throughout), then [`Sandbox::state_hash`] of the end state. The same number on two platforms

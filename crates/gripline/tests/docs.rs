@@ -361,6 +361,8 @@ fn every_file_the_docs_name_exists() {
 #[test]
 fn every_hash_the_docs_quote_is_the_golden_one() {
     let golden = format!("{:#018x}", gripline::sandbox::REFERENCE_DRIVE_HASH);
+    // The one other hash the docs may quote: the same drive in a scalar-maths build.
+    let scalar = format!("{:#018x}", gripline::sandbox::SCALAR_MATH_REFERENCE_HASH);
     let mut wrong = Vec::new();
     let mut found = 0;
     for doc in docs() {
@@ -373,7 +375,7 @@ fn every_hash_the_docs_quote_is_the_golden_one() {
             {
                 found += 1;
                 let quoted = &text[i..i + 18];
-                if quoted != golden {
+                if quoted != golden && quoted != scalar {
                     wrong.push(format!("{}: {quoted}", doc.display()));
                 }
             }
