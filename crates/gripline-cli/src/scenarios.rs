@@ -1831,7 +1831,11 @@ fn launch(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcom
 }
 
 fn burnout(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome {
-    let car = with_spec(spec, |s| s.brakes.front_bias = 1.0);
+    // A line lock holds the undriven axle's brakes: the front ones, or a front-wheel-drive
+    // car's rear ones (its driven wheels are the front ones).
+    let share = spec.drive_share();
+    let fwd = share[0] + share[1] > 0.0 && share[2] + share[3] == 0.0;
+    let car = with_spec(spec, |s| s.brakes.front_bias = if fwd { 0.0 } else { 1.0 });
     let (mut w, id) = open_world(&car, 200.0);
     w.settle(1.0, dt);
     let mut r = Run::new(w, id, dt, 3.0, progress);

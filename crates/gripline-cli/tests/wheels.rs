@@ -37,6 +37,27 @@ fn a_burnout_spins_the_rear_wheels_past_10_m_s_while_the_car_moves_under_1_m() {
     }
 }
 
+/// The burnout of a front-wheel-drive car (issue 34): the line lock holds its rear brakes, so
+/// its front tyres spin while the car stays put. (It held the front brakes, the driven wheels'
+/// own, and nothing spun.)
+#[test]
+fn a_front_wheel_drive_burnout_spins_the_front_wheels_on_the_rear_brakes() {
+    let mut s = gripline::load_car_file(format!(
+        "{}/../../cars/mustang-gt-2015.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+    .spec()
+    .clone();
+    s.drivetrain.layout = gripline::Layout::Fwd;
+    let spec = s.validate().unwrap();
+    for dt in [1.0 / 30.0, 1.0 / 240.0] {
+        let o = run(Scenario::Burnout, &spec, dt, &mut |_| {});
+        assert!(m(&o, "wheel_surface_speed_m_s") > 10.0, "{:?}", o.metrics);
+        assert!(m(&o, "car_travel_m") < 1.0, "{:?}", o.metrics);
+    }
+}
+
 #[test]
 fn a_handbrake_turn_at_60_kmh_swings_the_rear_out_past_90_degrees_in_2_s() {
     // Locked, the rear tyres slide along their travel and keep almost no side grip: the car

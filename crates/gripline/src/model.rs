@@ -49,6 +49,8 @@ pub struct ValidCarSpec {
     pub(crate) cg_height: f32,
     pub(crate) max_long_transfer: f32,
     pub(crate) airborne_drop: f32,
+    /// The speed governor's limit (m/s; `None`: no governor).
+    pub(crate) governor: Option<f32>,
     pub(crate) axles: [AxleModel; 2],
     /// The axle each wheel is on (index into `axles`), in [`Corner`] order.
     pub(crate) axle_of: [usize; MAX_WHEELS],

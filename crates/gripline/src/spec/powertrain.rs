@@ -50,6 +50,12 @@ pub struct EngineSpec {
     /// the physics.
     #[serde(default = "default_cylinders")]
     pub cylinders: u32,
+    /// A speed governor (km/h): the throttle fades from full to closed over the last 2 km/h
+    /// below this road speed ([`GOVERNOR_BAND_KMH`](crate::step::GOVERNOR_BAND_KMH)), so the car
+    /// holds just under it. Ford governs the Mustang GT to 155 mph (249 km/h), many German cars
+    /// are governed to 250 km/h, the GR Yaris to 230. None (the default): no governor.
+    #[serde(default)]
+    pub top_speed_limit_kmh: Option<f32>,
 }
 
 fn default_cylinders() -> u32 {
@@ -81,6 +87,7 @@ impl Default for EngineSpec {
             anti_stall: true,
             engine_brake_torque_nm: 30.0,
             cylinders: default_cylinders(),
+            top_speed_limit_kmh: None,
         }
     }
 }

@@ -14,6 +14,24 @@ use crate::frame::{MAX_AXLES, MAX_WHEELS};
 use crate::input::DriverInput;
 use crate::model::ValidCarSpec;
 
+/// The speed governor's band (km/h): the throttle fades from the pedal's to closed over this
+/// much below `engine.top_speed_limit_kmh`, proportionally (no state: nothing to chatter).
+pub const GOVERNOR_BAND_KMH: f32 = 2.0;
+
+/// The speed governor, before the stages: above `limit − band` the throttle is scaled down in
+/// proportion, to closed at the limit (forward road speed `forward`, m/s). A car without one
+/// keeps its input untouched.
+pub(super) fn governor(spec: &ValidCarSpec, forward: f32, mut input: DriverInput) -> DriverInput {
+    if let Some(limit) = spec.governor {
+        let band = GOVERNOR_BAND_KMH / 3.6;
+        let share = ((limit - forward) / band).clamp(0.0, 1.0);
+        if share < 1.0 {
+            input.throttle *= share;
+        }
+    }
+    input
+}
+
 /// ABS and stability control act above this forward speed (m/s): walking pace.
 pub(super) const ASSIST_MIN_SPEED: f32 = 2.0;
 /// A bounded impulse within this share of its bound counts as on it (a clutch slipping, a

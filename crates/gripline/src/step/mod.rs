@@ -92,6 +92,7 @@ pub use arcade::{
     AIR_CONTROL_MAX_ALPHA, DRIFT_MAX_ALPHA, DRIFT_MIN_THROTTLE, RIGHTING_MAX_SPEED, RIGHTING_TILT,
     RIGHTING_TORQUE_WEIGHTS, RIGHTING_WAIT_S, STABILITY_MAX_ALPHA,
 };
+pub use assists::GOVERNOR_BAND_KMH;
 pub use car::Car;
 pub use io::{ChassisState, ForceAtPoint, GroundBody, Sensed, WheelContact};
 pub use output::{ArcadeTelemetry, Faults, Forces, StepOutput, Telemetry, WheelTelemetry};
@@ -169,6 +170,7 @@ fn step_into(
     let engine_before = state.drivetrain.engine_speed;
     let ch = &sensed.chassis;
     let body = Body::new(spec, ch, gravity);
+    let input = assists::governor(spec, body.fwd.dot(ch.linear_velocity_world.into()), input);
     // The arcade assists this step: none at all with the dial at 0.
     let arcade = arcade::Strengths::of(spec, &input);
     let (input, steered) = if arcade.drift > 0.0 || arcade.steer_help > 0.0 {

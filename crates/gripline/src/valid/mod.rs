@@ -178,6 +178,11 @@ impl CarSpec {
             opt_positive("chassis.roll_inertia_kg_m2", ch.roll_inertia_kg_m2)?.unwrap_or(box_i.z),
         );
         let airborne_drop = non_negative("chassis.airborne_cg_drop_m", ch.airborne_cg_drop_m)?;
+        let governor = s
+            .engine
+            .top_speed_limit_kmh
+            .map(|v| in_range("engine.top_speed_limit_kmh", v, 10.0, 600.0).map(|v| v / 3.6))
+            .transpose()?;
 
         let loads = static_wheel_loads(mass * STANDARD_GRAVITY, b, c);
         let max_long_transfer = opt_non_negative(
@@ -260,6 +265,7 @@ impl CarSpec {
             cg_height,
             max_long_transfer,
             airborne_drop,
+            governor,
             axles,
             axle_of: Corner::ALL.map(|c| c.axle().index()),
             hardpoints,
