@@ -428,8 +428,12 @@ pub struct FitReport {
     pub evaluations: usize,
     /// Of those: by the main fit's minimiser (at most `--max-evals`), for the figures before
     /// and after, and for the uncertainties (two per parameter); the rest are the
-    /// cross-validation's.
+    /// cross-validation's and the probe's (each parameter at both bounds, before the fit).
     pub evaluations_split: (usize, usize, usize),
+    /// Figures no varied parameter moves by [`UNMOVED_PCT`] across its range (probed at the
+    /// bounds before the fit): left out of the fit's objective and its uncertainties, since a
+    /// residual the parameters cannot change would only hide the ones they can.
+    pub unmoved: Vec<&'static str>,
     /// Leave-one-out checks (empty unless asked for).
     pub cross_validation: Vec<CrossCheck>,
     /// Parameters on a bound, parameters the figures cannot tell apart, and the like.
@@ -463,6 +467,7 @@ impl FitReport {
                 "hi": num(p.hi), "at_bound": p.at_bound, "uncertainty": num(p.uncertainty)
             })).collect::<Vec<_>>(),
             "evaluations": self.evaluations,
+            "unmoved_figures": self.unmoved,
             "cross_validation": self.cross_validation.iter().map(|c| json!({
                 "left_out": c.left_out, "predicted": num(c.predicted), "target": num(c.target),
                 "error_pct": num(c.error_pct)
@@ -474,9 +479,10 @@ impl FitReport {
     /// The Markdown tables `gripline fit` prints.
     pub fn table(&self) -> String {
         let (fit, ends, sens) = self.evaluations_split;
-        let rest = self.evaluations.saturating_sub(fit + ends + sens);
+        let probe = 2 * self.parameters.len();
+        let rest = self.evaluations.saturating_sub(fit + ends + sens + probe);
         let mut s = format!(
-            "{}: {} cars simulated ({fit} by the fit, {ends} for the figures before and after, {sens} for the uncertainties{})\n\n| figure | target | before | after |\n|---|---|---|---|\n",
+            "{}: {} cars simulated ({probe} to probe which figures the parameters move, {fit} by the fit, {ends} for the figures before and after, {sens} for the uncertainties{})\n\n| figure | target | before | after |\n|---|---|---|---|\n",
             self.car,
             self.evaluations,
             if rest > 0 {
@@ -487,8 +493,13 @@ impl FitReport {
         );
         for f in &self.figures {
             s += &format!(
-                "| {} | {} | {} ({:+.1} %) | {} ({:+.1} %) |\n",
+                "| {}{} | {} | {} ({:+.1} %) | {} ({:+.1} %) |\n",
                 f.name,
+                if self.unmoved.contains(&f.name) {
+                    " (not fitted)"
+                } else {
+                    ""
+                },
                 cell(f.target),
                 cell(f.before),
                 pct(f.before, f.target),
@@ -933,9 +944,39 @@ impl Fitter {
 
         let before = self.figures_at(&x0, &names, dt);
         evaluations += 1;
-        let (best, n, spent) = self.minimise(&names, &values, options, &mut |f| progress("fit", f));
-        evaluations += n;
         let mut warnings = Vec::new();
+        let (moved, n) = self.probe(&names, &values, &before, dt, &mut |f| progress("probe", f));
+        evaluations += n;
+        let unmoved: Vec<&'static str> = self
+            .targets
+            .iter()
+            .zip(&moved)
+            .filter(|(_, m)| !**m)
+            .map(|((name, _), _)| *name)
+            .collect();
+        // The figures the fit works on: those a varied parameter moves (all of them when none
+        // does, so a fit of parameters that move nothing still reports that).
+        let (fit_names, fit_values): (Vec<&str>, Vec<f64>) = if unmoved.len() == names.len() {
+            (names.clone(), values.clone())
+        } else {
+            names
+                .iter()
+                .zip(&values)
+                .zip(&moved)
+                .filter(|(_, m)| **m)
+                .map(|((n, v), _)| (*n, *v))
+                .unzip()
+        };
+        if !unmoved.is_empty() && unmoved.len() < names.len() {
+            warnings.push(format!(
+                "no varied parameter moves {} by {UNMOVED_PCT} % across its range: left out of the fit and its uncertainties (they are the model's, not these parameters'); vary a parameter that moves them to fit them",
+                unmoved.join(", ")
+            ));
+        }
+        let (best, n, spent) = self.minimise(&fit_names, &fit_values, options, &mut |f| {
+            progress("fit", f)
+        });
+        evaluations += n;
         if spent {
             warnings.push(format!(
                 "the fit stopped on its budget of {} cars (--max-evals) before it converged: the values are the best it found, not a minimum; raise --max-evals",
@@ -984,14 +1025,20 @@ impl Fitter {
                 }
             })
             .collect();
-        let rms = (after
+        let fitted_figures: Vec<(f64, f64)> = after
             .iter()
             .zip(&values)
+            .zip(&names)
+            .filter(|(_, n)| fit_names.contains(n))
+            .map(|((a, t), _)| (*a, *t))
+            .collect();
+        let rms = (fitted_figures
+            .iter()
             .map(|(a, t)| pct(*a, *t).powi(2))
             .sum::<f64>()
-            / values.len() as f64)
+            / fitted_figures.len() as f64)
             .sqrt();
-        let (w, uncertainty, n) = self.sensitivity(&best, &names, &values, rms, dt);
+        let (w, uncertainty, n) = self.sensitivity(&best, &fit_names, &fit_values, rms, dt);
         warnings.extend(w);
         evaluations += n;
         let sensitivity = n;
@@ -1008,18 +1055,15 @@ impl Fitter {
                 if names.len() < 2 {
                     break;
                 }
-                let rest: Vec<&str> = names
+                let (rest, rest_values): (Vec<&str>, Vec<f64>) = fit_names
                     .iter()
-                    .enumerate()
-                    .filter(|(i, _)| *i != k)
-                    .map(|(_, n)| *n)
-                    .collect();
-                let rest_values: Vec<f64> = values
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| *i != k)
-                    .map(|(_, v)| *v)
-                    .collect();
+                    .zip(&fit_values)
+                    .filter(|(n, _)| **n != names[k])
+                    .map(|(n, v)| (*n, *v))
+                    .unzip();
+                if rest.is_empty() {
+                    continue;
+                }
                 let label = format!("leave out {}", names[k]);
                 let (xk, n, spent) =
                     self.minimise(&rest, &rest_values, options, &mut |f| progress(&label, f));
@@ -1083,10 +1127,47 @@ impl Fitter {
             parameters,
             evaluations,
             evaluations_split: (minimiser, 2, sensitivity),
+            unmoved,
             cross_validation,
             warnings,
             fitted_toml,
         }
+    }
+
+    /// Which figures the varied parameters move: each parameter at its lower and its upper
+    /// bound, the others at their start. A figure moves when one parameter changes it by at
+    /// least [`UNMOVED_PCT`] of its target between its bounds, or when a bound's car misses it
+    /// (a car that never reaches 100 km/h moves that figure as far as it can). Returns the flag
+    /// per figure and the cars simulated.
+    fn probe(
+        &self,
+        names: &[&str],
+        values: &[f64],
+        at_start: &[f64],
+        dt: f32,
+        progress: &mut dyn FnMut(f32),
+    ) -> (Vec<bool>, usize) {
+        let x0: Vec<f64> = self.parameters.iter().map(|p| p.start).collect();
+        let mut moved: Vec<bool> = at_start.iter().map(|f| !f.is_finite()).collect();
+        let mut evals = 0;
+        let n = self.parameters.len();
+        for (k, p) in self.parameters.iter().enumerate() {
+            let mut ends = Vec::new();
+            for b in [p.lo, p.hi] {
+                let mut x = x0.clone();
+                x[k] = b;
+                ends.push(self.figures_at(&x, names, dt));
+                evals += 1;
+                progress(evals as f32 / (2 * n) as f32);
+            }
+            for i in 0..names.len() {
+                let change = 100.0 * (ends[1][i] - ends[0][i]) / values[i];
+                if !change.is_finite() || change.abs() >= UNMOVED_PCT {
+                    moved[i] = true;
+                }
+            }
+        }
+        (moved, evals)
     }
 
     /// Nelder–Mead on the parameters scaled to their bounds (0..1), from the start, then once
@@ -1320,6 +1401,13 @@ const SD_TOLERANCE: f64 = 1e-5;
 const PRIOR_WEIGHT: f64 = 1e-3;
 /// Cost of a car that is invalid or misses a figure (it never reaches 100 km/h, say).
 const FAILED_COST: f64 = 1e8;
+/// A figure that no varied parameter moves by this much (percent of its target, between the
+/// parameter's bounds) is left out of the fit. Such a figure could fix a parameter only to a
+/// fraction σ/1 % of its whole range (σ the fit's error in percent, rarely below 0.5), so it
+/// tells the fit nothing, while its residual, the model's own error, would swamp the stopping
+/// test and the uncertainties. The Mustang's braking moves 0.7 % across the drag's class range
+/// 0.24..0.5 (aerodynamic drag is 0.7 % of its braking force): out; its quarter mile 6 %: in.
+pub const UNMOVED_PCT: f64 = 1.0;
 /// A parameter that moves the figures less than this (percent, over its whole range) is flat.
 const INSENSITIVE_PCT: f64 = 0.3;
 /// Two parameters whose estimates correlate beyond this are reported as trading off.

@@ -316,3 +316,68 @@ fn parameters_the_figures_cannot_tell_apart_are_reported() {
     }
     assert!((r.figures[0].after - 6.3).abs() < 0.03, "{:?}", r.figures);
 }
+
+const MUSTANG: &str = include_str!("../../../cars/mustang-gt-2015.toml");
+
+/// Issue 34's reproduction: the (ungoverned) Mustang with C_d 0.42 and a loss of 0.16 gives its
+/// 0–60 mph, quarter mile and top speed; the original file, its published braking and skidpad
+/// left in, is fitted to them over the drag and the loss. Neither parameter moves the braking or
+/// the skidpad, so those two are left out of the fit and named; the fit recovers both values
+/// within 1 % (it stopped at 0.410 and 0.1725, ±0.068 and ±0.091, when they swamped it).
+#[test]
+fn figures_no_parameter_moves_are_left_out_and_named() {
+    let ungoverned = replace(
+        MUSTANG,
+        "top_speed_limit_kmh = 249.0   # [M] Ford: governed to 155 mph\n",
+        "",
+    );
+    let truth = replace(
+        &ungoverned,
+        "drag_coefficient = 0.35 ",
+        "drag_coefficient = 0.42 ",
+    );
+    let truth = replace(&truth, "drivetrain_loss = 0.12 ", "drivetrain_loss = 0.16 ");
+    let spec = load_car_str(&truth, "truth.toml").expect("the changed car is valid");
+    let names = ["zero_to_60_mph_s", "quarter_mile_s", "top_speed_kmh"];
+    let figures = measure(&spec, 1.0 / 60.0, &names, &mut |_, _| {});
+    let targets: Vec<(&'static str, f64)> = names.iter().copied().zip(figures).collect();
+    let vary = parse_vary("aero.drag_coefficient,transmission.drivetrain_loss").expect("valid");
+    let fitter = Fitter::new(&ungoverned, "mustang.toml", &vary, &targets).expect("a valid fit");
+    assert_eq!(
+        fitter.targets().len(),
+        5,
+        "the published braking and skidpad stay in"
+    );
+    let report = fitter.run(&FitOptions::default(), &mut |_, _| {});
+    eprintln!("{}", report.table());
+    assert_eq!(report.unmoved, vec!["braking_100_0_m", "skidpad_g"]);
+    assert!(
+        report
+            .warnings
+            .iter()
+            .any(|w| w.contains("braking_100_0_m, skidpad_g") && w.contains("left out")),
+        "{:?}",
+        report.warnings
+    );
+    assert!(report.table().contains("skidpad_g (not fitted)"));
+    for (p, want) in report.parameters.iter().zip([0.42, 0.16]) {
+        let err = (p.fitted - want) / want * 100.0;
+        assert!(
+            err.abs() < 1.0,
+            "{}: fitted {} against {want} ({err:+.2} %)",
+            p.path,
+            p.fitted
+        );
+        assert!(
+            p.uncertainty < 0.01 * want * 5.0,
+            "{}: ±{} is not tight",
+            p.path,
+            p.uncertainty
+        );
+    }
+    let json = report.to_json().to_string();
+    assert!(
+        json.contains(r#""unmoved_figures":["braking_100_0_m","skidpad_g"]"#),
+        "{json}"
+    );
+}
