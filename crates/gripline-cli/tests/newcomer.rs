@@ -79,14 +79,17 @@ fn validate_fails_when_a_figure_is_never_reached() {
     assert!(out.contains("- : the car never reached it"), "{out}");
 }
 
-/// `--fail-above PCT` makes `validate` a CI check: the Mustang's governed top speed misses by
-/// about 10 %, so 5 % fails (naming it) and 50 % passes; a bad percentage is refused.
+/// `--fail-above PCT` makes `validate` a CI check: the Mustang's braking misses by about 8.5 %
+/// (and its top speed, governed, by under 1 %), so 5 % fails naming the one and not the other,
+/// and 50 % passes; a bad percentage is refused.
 #[test]
 fn validate_fail_above_turns_the_table_into_a_check() {
     let (ok, _, err) = gripline(&["validate", "cars/mustang-gt-2015.toml", "--fail-above", "5"]);
     assert!(!ok);
     assert!(
-        err.contains("over 5 %:") && err.contains("top_speed_kmh"),
+        err.contains("over 5 %:")
+            && err.contains("braking_100_0_m")
+            && !err.contains("top_speed_kmh"),
         "{err}"
     );
     let (ok, _, err) = gripline(&[
