@@ -1797,6 +1797,11 @@ fn launch(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcom
         let mut r = Run::new(w, id, dt, 12.0, &mut cb);
         let mut peak = 0.0f32;
         let mut t100 = None;
+        // The engine's speed while the clutch slips, once it has revved from idle (from its
+        // first reaching 90 % of the launch speed, or 0.1 s if it never does) to the lock.
+        let (mut slip_rpm, mut slip_steps, mut locked) = (0.0f64, 0u32, false);
+        let (mut held_rpm, mut held_steps, mut revved) = (0.0f64, 0u32, false);
+        let launch_rpm = f64::from(rpm(car.launch_speed()));
         while r.t < 20.0 && t100.is_none() {
             r.step(DriverInput {
                 throttle: 1.0,
@@ -1805,17 +1810,36 @@ fn launch(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcom
             if r.t <= 3.0 {
                 peak = peak.max(driven_slip(&r));
             }
+            let tel = r.world.car(r.car).telemetry();
+            locked |= !tel.clutch_slipping;
+            let engine = f64::from(rpm(tel.engine_speed_rad_s));
+            revved |= engine >= 0.9 * launch_rpm;
+            if !locked && r.t > 0.1 {
+                slip_rpm += engine;
+                slip_steps += 1;
+                if revved {
+                    held_rpm += engine;
+                    held_steps += 1;
+                }
+            }
             if r.speed() >= V100 {
                 t100 = Some(r.t);
             }
         }
         status = status.merge(r.status());
         let samples = std::mem::take(&mut r.samples);
-        runs.push((peak, t100, samples));
+        let slip = if held_steps > 0 {
+            held_rpm / f64::from(held_steps)
+        } else if slip_steps > 0 {
+            slip_rpm / f64::from(slip_steps)
+        } else {
+            f64::NAN
+        };
+        runs.push((peak, t100, samples, slip));
     }
     let (on, off) = (runs.pop(), runs.pop());
-    let (peak_on, t_on, samples) = on.unwrap_or_default();
-    let (peak_off, t_off, _) = off.unwrap_or_default();
+    let (peak_on, t_on, samples, slip_on) = on.unwrap_or_default();
+    let (peak_off, t_off, _, slip_off) = off.unwrap_or_default();
     Outcome {
         scenario: Scenario::Launch,
         metrics: vec![
@@ -1823,6 +1847,9 @@ fn launch(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcom
             ("peak_slip_ratio_tcs_on", f64::from(peak_on)),
             ("zero_to_100_kmh_s", nan_if_none(t_on)),
             ("zero_to_100_kmh_s_tcs_off", nan_if_none(t_off)),
+            ("slip_phase_rpm", slip_on),
+            ("slip_phase_rpm_tcs_off", slip_off),
+            ("launch_rpm", f64::from(rpm(spec.launch_speed()))),
         ],
         samples,
         marks: Vec::new(),

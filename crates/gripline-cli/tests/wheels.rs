@@ -145,6 +145,20 @@ fn traction_control_holds_the_launch_near_the_tyres_peak_slip() {
     }
 }
 
+/// The launch scenario reports the engine's speed while the clutch slips and the launch speed
+/// it is meant to hold: the Mustang's file gives 4250 rpm; today the clutch holds it near
+/// 2600 rpm, above idle and well below the launch speed (issue 34's item 3: the automatic
+/// clutch's capacity meets the engine's torque about 60 % of the way from idle).
+#[test]
+fn the_launch_reports_the_engine_speed_while_the_clutch_slips() {
+    let o = outcome("mustang-gt-2015.toml", Scenario::Launch, 1.0 / 60.0);
+    assert_eq!(m(&o, "launch_rpm"), 4250.0);
+    for key in ["slip_phase_rpm", "slip_phase_rpm_tcs_off"] {
+        let rpm = m(&o, key);
+        assert!((1500.0..4250.0).contains(&rpm), "{key} {rpm}");
+    }
+}
+
 #[test]
 fn the_automatic_does_not_hunt_between_gears_on_the_skidpad() {
     // The rule: at most one shift per second, shift points that rise with the throttle at once

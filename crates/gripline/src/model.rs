@@ -303,6 +303,11 @@ impl ValidCarSpec {
     pub fn drivetrain_loss(&self) -> f32 {
         self.powertrain.gearbox.loss
     }
+    /// The engine speed at which the automatic clutch is fully closed (rad/s):
+    /// `engine.launch_rpm`, or the speed of peak torque (see `anti_stall`).
+    pub fn launch_speed(&self) -> f32 {
+        self.powertrain.engine.launch
+    }
     /// Rev limiter speed (rad/s).
     pub fn redline(&self) -> f32 {
         self.powertrain.engine.redline
