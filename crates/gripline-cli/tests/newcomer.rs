@@ -328,3 +328,38 @@ fn every_scenario_writes_its_telemetry_and_plot() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A newcomer who knows the car's tyres but not their curves names the category. The Mustang
+/// with touring all-season tyres instead of its summer ones (its own μ and cornering stiffness
+/// lines taken out): the skidpad's limit is the tyres' μ, so it falls by their ratio,
+/// 0.95/1.1 = 0.864 (the same load transfer and load sensitivity scale with it), within 3 %.
+#[test]
+fn a_tyre_category_sets_the_grip_the_skidpad_measures() {
+    use gripline_cli::scenarios::{run, Scenario};
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../cars/mustang-gt-2015.toml"
+    ))
+    .unwrap();
+    let on = |category: &str| {
+        let edited: String = text
+            .lines()
+            .filter(|l| !l.starts_with("max_grip") && !l.starts_with("cornering_stiffness"))
+            .map(|l| {
+                if l.starts_with("category =") {
+                    format!("category = \"{category}\"\n")
+                } else {
+                    format!("{l}\n")
+                }
+            })
+            .collect();
+        let spec = gripline::load_car_str(&edited, "car.toml").unwrap();
+        let o = run(Scenario::Skidpad, &spec, 1.0 / 60.0, &mut |_| {});
+        assert!(o.status.ok(), "{category}: {}", o.status.words());
+        o.metric("skidpad_g").unwrap()
+    };
+    let (summer, touring) = (on("max_performance_summer"), on("touring_all_season"));
+    let ratio = touring / summer;
+    println!("skidpad {summer:.3} g on summer tyres, {touring:.3} g on touring ones: {ratio:.3}");
+    assert!((ratio - 0.95 / 1.1).abs() < 0.03, "ratio {ratio}");
+}

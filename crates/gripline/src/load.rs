@@ -89,7 +89,7 @@ impl CarSpec {
                 message,
             }
         })?;
-        serde_path_to_error::deserialize(de).map_err(|e| {
+        let mut spec: CarSpec = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
             let (line, column) = inner.span().map_or((0, 0), |s| line_col(text, s.start));
@@ -129,7 +129,9 @@ impl CarSpec {
                 path,
                 message,
             }
-        })
+        })?;
+        apply_tyre_categories(&mut spec, text);
+        Ok(spec)
     }
 
     /// Reads and parses a car file (not yet validated).
@@ -190,4 +192,34 @@ pub fn load_car_str(text: &str, file: &str) -> Result<ValidCarSpec, LoadError> {
             file: file.into(),
             error,
         })
+}
+
+/// A tyre that names its category takes the category's values for the keys its table leaves
+/// out (the file parsed once more as a plain table to see which keys it gives; it has parsed
+/// already, so this cannot fail on a file that got here).
+fn apply_tyre_categories(spec: &mut CarSpec, text: &str) {
+    if spec.tyres.front.category.is_none() && spec.tyres.rear.category.is_none() {
+        return;
+    }
+    let table: Option<toml::Table> = text.parse().ok();
+    for (axle, tyre) in [
+        ("front", &mut spec.tyres.front),
+        ("rear", &mut spec.tyres.rear),
+    ] {
+        let Some(category) = tyre.category else {
+            continue;
+        };
+        let given: Vec<&str> = crate::spec::TyreCategory::KEYS
+            .into_iter()
+            .filter(|k| {
+                table
+                    .as_ref()
+                    .and_then(|t| t.get("tyres"))
+                    .and_then(|t| t.get(axle))
+                    .and_then(|t| t.get(*k))
+                    .is_some()
+            })
+            .collect();
+        category.apply(tyre, &given);
+    }
 }

@@ -254,3 +254,68 @@ fn the_readme_minimal_car_file_loads() {
         load_car_str(&readme[start..start + len], "README.md").expect("the README's car loads");
     assert_eq!(car.name(), "My car");
 }
+
+/// A tyre that names its category takes the category's grip, cornering stiffness and load
+/// sensitivity for the keys its table leaves out; the table's own keys win; a category no one
+/// knows is refused naming the field; and the two car files that name theirs state exactly its
+/// values, so naming it changed nothing.
+#[test]
+fn a_tyre_category_fills_the_keys_the_file_leaves_out() {
+    use gripline::{Corner, TyreCategory};
+    let winter = edit(
+        "[engine]",
+        "[tyres.front]\ncategory = \"winter\"\n[tyres.rear]\ncategory = \"winter\"\nmax_grip = 0.9\n[engine]",
+    );
+    let spec = load_car_str(&winter, "winter.toml").unwrap();
+    assert_eq!(spec.spec().tyres.front.category, Some(TyreCategory::Winter));
+    assert_eq!(spec.spec().tyres.front.max_grip, 0.85);
+    assert_eq!(spec.spec().tyres.front.cornering_stiffness_per_rad, 7.0);
+    assert_eq!(spec.spec().tyres.front.load_sensitivity, -0.2);
+    // The rear table gives its own μ and takes the rest from the category.
+    assert_eq!(spec.spec().tyres.rear.max_grip, 0.9);
+    assert_eq!(spec.spec().tyres.rear.cornering_stiffness_per_rad, 7.0);
+    assert_eq!(spec.max_grip(Corner::FrontLeft), 0.85);
+    // The Rust API's tyre of a category is the file's.
+    assert_eq!(TyreCategory::Winter.tyre(), spec.spec().tyres.front);
+    // Each category's values are its documented ones, and all are within the physical limits.
+    for c in TyreCategory::ALL {
+        let t = c.tyre();
+        assert!((0.8..=1.3).contains(&t.max_grip), "{c:?}");
+        assert!(
+            (7.0..=15.0).contains(&t.cornering_stiffness_per_rad),
+            "{c:?}"
+        );
+    }
+    let err = load_car_str(
+        &edit("[engine]", "[tyres.front]\ncategory = \"slick\"\n[engine]"),
+        "bad.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("tyres.front.category") && err.contains("max_performance_summer"),
+        "{err}"
+    );
+    for name in ["mustang-gt-2015", "boxster-s-2004"] {
+        let text = std::fs::read_to_string(cars_dir().join(format!("{name}.toml"))).unwrap();
+        assert!(
+            text.contains("category = \"max_performance_summer\""),
+            "{name}"
+        );
+        let without: String = text
+            .lines()
+            .filter(|l| !l.starts_with("category ="))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let a = load_car_str(&text, "with.toml").unwrap();
+        let b = load_car_str(&without, "without.toml").unwrap();
+        let (mut sa, sb) = (a.spec().clone(), b.spec().clone());
+        assert_eq!(
+            sa.tyres.front.category,
+            Some(TyreCategory::MaxPerformanceSummer)
+        );
+        sa.tyres.front.category = None;
+        sa.tyres.rear.category = None;
+        assert_eq!(sa, sb, "{name}: naming the category changed a value");
+    }
+}

@@ -348,10 +348,105 @@ pub enum TyreCurve {
     MagicFormula,
 }
 
+/// A tyre's category: the class values of its grip and stiffness, for a car file that knows what
+/// tyres the car wears but not their curves. Each value is from docs/sources.md (tyres); the
+/// keys a file gives itself win over its category's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TyreCategory {
+    /// Touring all-season (most new cars): μ 0.95, cornering stiffness 9.5 /rad.
+    TouringAllSeason,
+    /// Ultra-high-performance all-season: μ 1.0, 15 /rad (a low-profile tyre).
+    UhpAllSeason,
+    /// Maximum-performance summer: μ 1.1, 15 /rad.
+    MaxPerformanceSummer,
+    /// Track (DOT R-compound, Cup-type semi-slick): μ 1.3, 15 /rad.
+    Track,
+    /// Winter, on dry asphalt: μ 0.85, 7 /rad (soft, siped tread blocks).
+    Winter,
+}
+
+impl TyreCategory {
+    /// Every category, in the order above.
+    pub const ALL: [TyreCategory; 5] = [
+        TyreCategory::TouringAllSeason,
+        TyreCategory::UhpAllSeason,
+        TyreCategory::MaxPerformanceSummer,
+        TyreCategory::Track,
+        TyreCategory::Winter,
+    ];
+
+    /// Peak friction coefficient across the tyre on dry asphalt (`max_grip`). Along it the
+    /// tyre grips 1.12 times as much (`longitudinal_grip`'s default) in every category.
+    pub fn max_grip(self) -> f32 {
+        match self {
+            TyreCategory::TouringAllSeason => 0.95,
+            TyreCategory::UhpAllSeason => 1.0,
+            TyreCategory::MaxPerformanceSummer => 1.1,
+            TyreCategory::Track => 1.3,
+            TyreCategory::Winter => 0.85,
+        }
+    }
+
+    /// Cornering stiffness per unit load (1/rad, `cornering_stiffness_per_rad`).
+    pub fn cornering_stiffness_per_rad(self) -> f32 {
+        match self {
+            TyreCategory::TouringAllSeason => 9.5,
+            TyreCategory::UhpAllSeason
+            | TyreCategory::MaxPerformanceSummer
+            | TyreCategory::Track => 15.0,
+            TyreCategory::Winter => 7.0,
+        }
+    }
+
+    /// Load sensitivity (`load_sensitivity`): −0.2, μ falling 13 % per doubling of load, in
+    /// every category (no public data tells the categories apart).
+    pub fn load_sensitivity(self) -> f32 {
+        default_load_sensitivity()
+    }
+
+    /// The keys a category sets, as in the car file.
+    pub const KEYS: [&'static str; 3] = [
+        "max_grip",
+        "cornering_stiffness_per_rad",
+        "load_sensitivity",
+    ];
+
+    /// A tyre of this category, every other value the default.
+    pub fn tyre(self) -> TyreSpec {
+        let mut t = TyreSpec {
+            category: Some(self),
+            ..TyreSpec::default()
+        };
+        self.apply(&mut t, &[]);
+        t
+    }
+
+    /// Sets the category's values on `tyre`, except the keys in `given` (those the car file
+    /// states itself).
+    pub fn apply(self, tyre: &mut TyreSpec, given: &[&str]) {
+        if !given.contains(&"max_grip") {
+            tyre.max_grip = self.max_grip();
+        }
+        if !given.contains(&"cornering_stiffness_per_rad") {
+            tyre.cornering_stiffness_per_rad = self.cornering_stiffness_per_rad();
+        }
+        if !given.contains(&"load_sensitivity") {
+            tyre.load_sensitivity = self.load_sensitivity();
+        }
+    }
+}
+
 /// One axle's tyres.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TyreSpec {
+    /// The tyre's category (`touring_all_season`, `uhp_all_season`, `max_performance_summer`,
+    /// `track`, `winter`): its class values of `max_grip`, `cornering_stiffness_per_rad` and
+    /// `load_sensitivity`, for those of the three the file leaves out ([`TyreCategory`]). None:
+    /// the defaults below.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub category: Option<TyreCategory>,
     /// Peak friction coefficient μ on dry asphalt. All-season 1.0, summer 1.1, semi-slick 1.3.
     /// Multiplied by the surface's friction.
     #[serde(default = "default_grip")]
@@ -436,6 +531,7 @@ fn default_shape() -> f32 {
 impl Default for TyreSpec {
     fn default() -> Self {
         Self {
+            category: None,
             max_grip: default_grip(),
             cornering_stiffness_per_rad: default_cornering_stiffness(),
             pressure_bar: default_pressure(),
