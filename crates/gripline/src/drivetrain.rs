@@ -78,6 +78,8 @@ pub(crate) struct GearboxModel {
     pub final_drive: f32,
     pub loss: f32,
     pub automatic: bool,
+    /// A dual-clutch box: forward shifts change the gear at once, the clutch slipping.
+    pub dual_clutch: bool,
     pub upshift: f32,
     pub downshift: f32,
     pub part_throttle_scale: f32,
@@ -225,7 +227,15 @@ impl DrivetrainState {
         }
         let t = pt.gearbox.shift_time;
         self.time_in_gear = 0.0;
-        if t <= 0.0 || self.gear == Gear::Neutral || to == Gear::Neutral {
+        let forward = |g: Gear| matches!(g, Gear::Forward(_));
+        if pt.gearbox.dual_clutch && forward(self.gear) && forward(to) {
+            // The other clutch takes the drive: no gap, the clutch slips until the engine
+            // turns at the new gear's speed.
+            self.gear = to;
+            self.shift_target = None;
+            self.shift_remaining = 0.0;
+            self.clutch_slipping = true;
+        } else if t <= 0.0 || self.gear == Gear::Neutral || to == Gear::Neutral {
             self.gear = to;
             self.shift_target = None;
             self.shift_remaining = 0.0;

@@ -553,3 +553,143 @@ fn a_manual_box_is_shifted_at_the_best_point_or_held_by_the_driver() {
     let (_, gears) = run(off, Selector::Manual(2));
     assert_eq!(gears.last(), Some(&Gear::Forward(2)), "{gears:?}");
 }
+
+/// A dual-clutch gearbox hands the drive from one gear to the next without a gap. The Boxster
+/// at full throttle from rest, its own gearbox (0.3 s with the clutch open per shift) against
+/// the same car with `dual_clutch`: through the 1→2 shift the manual's rear drive force falls
+/// to nothing while the dual clutch's never falls below half of what it was just before the
+/// shift; the dual clutch gets to 100 km/h sooner, by about the gaps it does not have (each
+/// gap costs the manual its full-throttle acceleration for 0.3 s, less the little its slipping
+/// clutch takes back), and its gears still go up one at a time.
+#[test]
+fn a_dual_clutch_box_shifts_without_a_gap_in_the_drive() {
+    let manual = car("boxster-s-2004");
+    let mut spec: CarSpec = manual.spec().clone();
+    spec.transmission.dual_clutch = true;
+    let dct = spec.validate().unwrap();
+    for dt in [1.0 / 30.0, 1.0 / 120.0] {
+        dual_clutch_against_manual(&manual, &dct, dt);
+    }
+}
+
+fn dual_clutch_against_manual(manual: &ValidCarSpec, dct: &ValidCarSpec, dt: f32) {
+    let drive = |spec: &ValidCarSpec| {
+        let mut sim = Sandbox::new(spec.clone(), Plane::default());
+        settle(&mut sim, 2.0, dt);
+        let (mut t, mut t100, mut gear, mut shifts) = (0.0f32, None, 1, 0);
+        let (mut before, mut lowest) = (0.0f32, f32::MAX);
+        let mut window = 0.0f32;
+        while t < 12.0 {
+            sim.step(&full_throttle(), dt);
+            t += dt;
+            let tel = sim.telemetry();
+            let force = tel.wheels[2].longitudinal_force_n + tel.wheels[3].longitudinal_force_n;
+            let g = tel.gear.number();
+            if tel.shifting || g != gear {
+                if window == 0.0 && gear == 1 {
+                    window = 0.5;
+                }
+                if g != gear {
+                    assert_eq!(g, gear + 1, "gears go up one at a time");
+                    gear = g;
+                    if t100.is_none() {
+                        shifts += 1;
+                    }
+                }
+            }
+            if window > 0.0 {
+                lowest = lowest.min(force);
+                window -= dt;
+                if window <= 0.0 {
+                    window = -1.0;
+                }
+            } else if window == 0.0 {
+                before = force;
+            }
+            if t100.is_none() && sim.forward_speed() >= 100.0 / 3.6 {
+                t100 = Some(t);
+            }
+        }
+        (t100.unwrap(), shifts, before, lowest)
+    };
+    let (t_manual, n_manual, before_m, lowest_m) = drive(manual);
+    let (t_dct, n_dct, before_d, lowest_d) = drive(dct);
+    println!(
+        "dt {dt:.4}: 0-100: manual {t_manual:.3} s ({n_manual} shifts, drive {before_m:.0} N -> {lowest_m:.0} N), dual clutch {t_dct:.3} s ({n_dct} shifts, {before_d:.0} N -> {lowest_d:.0} N)"
+    );
+    assert!(
+        lowest_m < 0.05 * before_m,
+        "the manual's gap: {lowest_m} of {before_m} N"
+    );
+    assert!(
+        lowest_d > 0.5 * before_d,
+        "the dual clutch's drive: {lowest_d} of {before_d} N"
+    );
+    // What the dual clutch saves: the gap itself, and the engine's flywheel energy, which its
+    // slipping clutch passes on to the car where the manual's engine loses it in the gap,
+    // ½·I·(ω₁² − ω₂²) from the upshift speed to the same road speed in second, over the power
+    // the wheels get there.
+    assert_eq!((n_manual, n_dct), (1, 1), "one shift before 100 km/h");
+    let gap = manual.spec().transmission.shift_time_s;
+    let (r1, r2) = (manual.gear_ratios()[0], manual.gear_ratios()[1]);
+    let w1 = manual
+        .best_upshift_speed(1)
+        .unwrap_or(manual.upshift_speed());
+    let w2 = w1 * r2 / r1;
+    let energy = 0.5 * manual.engine_inertia() * (w1 * w1 - w2 * w2);
+    let power = (0..=20)
+        .map(|i| {
+            let w = w2 + (w1 - w2) * i as f32 / 20.0;
+            manual.engine_torque(w) * w * (1.0 - manual.drivetrain_loss())
+        })
+        .fold(0.0f32, f32::max);
+    let expected = gap + energy / power;
+    let saved = t_manual - t_dct;
+    println!(
+        "saved {saved:.3} s: the gap {gap} s and the flywheel's {energy:.0} J at {power:.0} W, {expected:.3} s"
+    );
+    assert!(
+        (saved - expected).abs() < 0.15 * expected,
+        "saved {saved:.3} s against {expected:.3} s"
+    );
+}
+
+/// A dual-clutch box also shifts down: the Boxster with one, up to fourth gear at full
+/// throttle, then braked to a stop in Drive, changes one gear at a time with its engine running
+/// and every value finite, and stops in first.
+#[test]
+fn a_dual_clutch_box_shifts_down_as_the_car_brakes_to_a_stop() {
+    let mut spec: CarSpec = car("boxster-s-2004").spec().clone();
+    spec.transmission.dual_clutch = true;
+    let spec = spec.validate().unwrap();
+    for dt in [1.0 / 30.0, 1.0 / 120.0] {
+        let mut sim = Sandbox::new(spec.clone(), Plane::default());
+        settle(&mut sim, 1.0, dt);
+        let mut t = 0.0;
+        while sim.telemetry().gear.number() < 4 && t < 30.0 {
+            sim.step(&full_throttle(), dt);
+            t += dt;
+        }
+        assert_eq!(sim.telemetry().gear.number(), 4, "reached fourth gear");
+        let brake = DriverInput {
+            brake: 0.6,
+            ..Default::default()
+        };
+        let mut gear = 4;
+        for _ in 0..(20.0 / dt) as usize {
+            sim.step(&brake, dt);
+            let tel = sim.telemetry();
+            assert!(tel.engine_speed_rad_s.is_finite() && tel.speed_m_s.is_finite());
+            assert!(
+                tel.engine_speed_rad_s >= 0.9 * spec.idle(),
+                "the engine ran below idle"
+            );
+            let g = tel.gear.number();
+            // One gear at a time (lifting, the shift map may first take one more up).
+            assert!((g - gear).abs() <= 1, "from {gear} to {g}");
+            gear = g;
+        }
+        assert!(sim.forward_speed().abs() < 0.05, "stopped");
+        assert_eq!(gear, 1, "stopped in first");
+    }
+}

@@ -125,9 +125,17 @@ pub struct TransmissionSpec {
     /// closes, like an automatic's shift map (0..1; 1 = always shift at full-throttle points).
     #[serde(default = "default_part_throttle")]
     pub part_throttle_shift_scale: f32,
-    /// Time with the clutch open during a shift (s). Manual by a player 0.5, automatic 0.3, DCT 0.1.
+    /// Time with the clutch open during a shift (s). Manual by a player 0.5, automatic 0.3.
+    /// Not used by a dual-clutch gearbox, which has no such time.
     #[serde(default = "default_shift_time")]
     pub shift_time_s: f32,
+    /// A dual-clutch gearbox (DCT, DSG, PDK): the next gear is preselected on the other
+    /// clutch, so a shift between forward gears hands the drive over without a gap. The gear
+    /// changes at once and the clutch slips, passing up to its torque, while it brings the engine
+    /// to the new gear's speed; the drive never falls to nothing as it does for `shift_time_s`
+    /// in another gearbox. Default false.
+    #[serde(default)]
+    pub dual_clutch: bool,
 }
 
 fn default_true() -> bool {
@@ -148,6 +156,7 @@ impl Default for TransmissionSpec {
             final_drive: 3.9,
             drivetrain_loss: None,
             automatic: true,
+            dual_clutch: false,
             upshift_rpm: None,
             downshift_rpm: None,
             part_throttle_shift_scale: default_part_throttle(),

@@ -265,6 +265,7 @@ fn gearbox_model(
         final_drive,
         loss,
         automatic: t.automatic,
+        dual_clutch: t.dual_clutch,
         upshift: up_rpm * RAD_S_PER_RPM,
         downshift: down_rpm * RAD_S_PER_RPM,
         part_throttle_scale: scale,
