@@ -41,6 +41,10 @@ pub enum Mix {
     Parked,
     /// One car in ten drives, the others stand parked away from them: traffic or a city.
     Mixed,
+    /// Three cars in ten drive, the others stand parked: issue 36's traffic, 10 000 cars of
+    /// which 200 drive near the camera and 2 800 far from it and 7 000 are parked (without
+    /// levels of detail a far car costs what a near one does).
+    Traffic,
 }
 
 impl Mix {
@@ -50,6 +54,7 @@ impl Mix {
             Mix::Driving => "driving",
             Mix::Parked => "parked",
             Mix::Mixed => "mixed",
+            Mix::Traffic => "traffic",
         }
     }
     /// Whether car `i` of a row drives.
@@ -58,6 +63,7 @@ impl Mix {
             Mix::Driving => true,
             Mix::Parked => false,
             Mix::Mixed => i.is_multiple_of(10),
+            Mix::Traffic => i % 10 < 3,
         }
     }
 }
@@ -177,7 +183,7 @@ fn median(v: &mut [f64]) -> f64 {
 fn warm_up(mix: Mix) -> usize {
     match mix {
         Mix::Driving => 30,
-        Mix::Parked | Mix::Mixed => 150,
+        Mix::Parked | Mix::Mixed | Mix::Traffic => 150,
     }
 }
 

@@ -123,7 +123,8 @@ enum Command {
         /// flat, heightfield, or both.
         #[arg(long, default_value = "both")]
         ground: String,
-        /// driving, parked, mixed (one car in ten driving), comma-separated, or all.
+        /// driving, parked, mixed (one car in ten driving), traffic (three in ten), comma-separated,
+        /// or all (the first three).
         #[arg(long, default_value = "all")]
         mix: String,
         /// Car file for gripline's cars (the Rapier cars copy its mass, size and wheel positions).
@@ -633,8 +634,9 @@ fn cmd_bench(
                 "driving" => Ok(Mix::Driving),
                 "parked" => Ok(Mix::Parked),
                 "mixed" => Ok(Mix::Mixed),
+                "traffic" => Ok(Mix::Traffic),
                 other => Err(format!(
-                    "--mix: unknown mix `{other}`; expected driving, parked, mixed or all"
+                    "--mix: unknown mix `{other}`; expected driving, parked, mixed, traffic or all"
                 )),
             })
             .collect::<Result<_, _>>()?
@@ -676,6 +678,7 @@ fn cmd_bench(
                 "full_min_ns": num(r.full_spread.0), "full_max_ns": num(r.full_spread.1),
                 "full_query_reuse_ns": num(r.full_reuse_ns), "full_parallel_ns": r.full_parallel_ns.map_or(Value::Null, num),
                 "threads": std::thread::available_parallelism().map_or(1, |n| n.get()),
+                "car_updates_ms_per_frame": num(r.full_parallel_ns.unwrap_or(r.full_ns) * r.cars as f64 / 1e6),
                 "rapier_controller_ns": num(r.rapier_controller_ns), "rapier_controller_min_ns": num(r.rapier_spread.0),
                 "rapier_controller_max_ns": num(r.rapier_spread.1),
                 "rapier_world_ns": num(r.rapier_world_ns), "ratio": num(r.ratio)}))

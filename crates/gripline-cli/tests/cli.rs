@@ -276,6 +276,24 @@ fn bench_json_has_a_row_per_mix_ground_and_count() {
     ]);
     let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
     assert!(ok && v["rows"].as_array().unwrap().len() == 1 && v["rows"][0]["mix"] == "parked");
+    // Issue 36's traffic: three cars in ten drive; a row says what a frame of car updates costs
+    // (ms) and on how many threads: the per-car cost times the cars.
+    let (ok, out, err) = gripline(&[
+        "bench", "--cars", "10", "--steps", "2", "--reps", "1", "--mix", "traffic", "--ground",
+        "flat", "--json",
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let r = &v["rows"][0];
+    assert_eq!(r["mix"], "traffic");
+    assert!(r["threads"].as_u64().is_some_and(|t| t >= 1), "{r}");
+    let per_car = r["full_parallel_ns"]
+        .as_f64()
+        .or_else(|| r["full_ns"].as_f64())
+        .unwrap();
+    let frame = r["car_updates_ms_per_frame"].as_f64().unwrap();
+    // (The JSON rounds to a millionth.)
+    assert!((frame - per_car * 10.0 / 1e6).abs() <= 1e-6, "{r}");
 }
 
 #[test]
