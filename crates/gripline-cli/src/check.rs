@@ -114,6 +114,7 @@ pub fn to_json(spec: &ValidCarSpec) -> Value {
         "peak_power_rpm": num(d.peak_power.1.into()),
         "gear_top_speeds_kmh": d.gear_top_speeds_kmh.iter().map(|&v| num(v.into())).collect::<Vec<_>>(),
         "automatic": spec.is_automatic(),
+        "dual_clutch": spec.is_dual_clutch(),
         "drag_limited_top_speed_kmh": num(d.drag_limited_kmh.0.into()),
         "drag_limited_gear": d.drag_limited_kmh.1,
         "drag_constant_kg_per_m": num(d.drag_constant.into()),
@@ -158,11 +159,16 @@ pub fn report(spec: &ValidCarSpec) -> String {
         d.drag_limited_kmh.0, d.drag_limited_kmh.1, d.drag_constant
     ));
     s.push_str(&format!(
-        "  gearbox: {}\n",
+        "  gearbox: {}{}\n",
         if spec.is_automatic() {
             "automatic"
         } else {
             "manual (shifted by the auto-shift assist in Drive, or by the driver)"
+        },
+        if spec.is_dual_clutch() {
+            ", dual-clutch (no gap in the drive when it shifts)"
+        } else {
+            ""
         }
     ));
     s.push_str(&warning_lines(spec));

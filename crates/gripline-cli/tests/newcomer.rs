@@ -122,7 +122,21 @@ fn check_json_and_warnings_for_an_implausible_car() {
     assert_eq!(v["mass_kg"].as_f64().unwrap(), 1761.0);
     assert_eq!(v["gear_top_speeds_kmh"].as_array().unwrap().len(), 6);
     assert_eq!(v["automatic"], false);
+    assert_eq!(v["dual_clutch"], false);
     assert_eq!(v["warnings"].as_array().unwrap().len(), 0, "{v}");
+    // A dual-clutch box says so.
+    let dct = car_file("dct.toml", |t| {
+        swap(
+            &t,
+            "[transmission]\n",
+            "[transmission]\ndual_clutch = true\n",
+        )
+    });
+    let (ok, out, err) = gripline(&["check", dct.to_str().unwrap()]);
+    assert!(
+        ok && out.contains("gearbox: manual") && out.contains("dual-clutch"),
+        "{out}{err}"
+    );
     // No car the repository ships is warned about.
     for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../../cars")).unwrap() {
         let path = entry.unwrap().path();

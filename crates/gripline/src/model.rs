@@ -334,6 +334,11 @@ impl ValidCarSpec {
     pub fn is_automatic(&self) -> bool {
         self.powertrain.gearbox.automatic
     }
+    /// Whether the gearbox is a dual-clutch one (`transmission.dual_clutch`): shifts between
+    /// forward gears without a gap in the drive.
+    pub fn is_dual_clutch(&self) -> bool {
+        self.powertrain.gearbox.dual_clutch
+    }
     /// The engine speed (rad/s) at which a driver shifts up out of forward gear `gear`
     /// (1-based) for the most drive at full throttle: where the next gear's wheel torque
     /// T(ω·g₍ₙ₊₁₎/gₙ)·g₍ₙ₊₁₎ first reaches this gear's T(ω)·gₙ on the torque curve, or the
