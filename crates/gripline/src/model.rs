@@ -347,8 +347,9 @@ impl ValidCarSpec {
     ///
     /// ```
     /// let car = gripline::CarSpec::default().validate()?;
-    /// let up = car.best_upshift_speed(1).unwrap();
-    /// assert!(up > car.idle() && up <= car.upshift_speed());
+    /// assert!(car
+    ///     .best_upshift_speed(1)
+    ///     .is_some_and(|up| up > car.idle() && up <= car.upshift_speed()));
     /// assert!(car.best_upshift_speed(car.gear_ratios().len() as u8).is_none());
     /// # Ok::<(), gripline::SpecError>(())
     /// ```

@@ -4,16 +4,14 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use gripline::sandbox::{Plane, Sandbox};
 use gripline::{DriverInput, Selector};
 
 /// A 10 s drive: full throttle, a weave, a brake, the handbrake; its end state's hash.
 fn drive(dt: f32, dial: Option<f32>) -> u64 {
-    let spec = gripline::load_car_file(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../cars/mustang-gt-2015.toml"
-    ))
-    .unwrap();
+    let spec = common::car("mustang-gt-2015");
     let mut sim = Sandbox::new(spec, Plane::default());
     let n = (10.0 / dt).round() as u32;
     for k in 0..n {
@@ -62,11 +60,7 @@ fn the_dial_at_0_is_the_simulation_before_the_assists_bit_for_bit() {
 /// assists' torque is zero throughout.
 #[test]
 fn at_full_arcade_a_coasting_car_never_gains_energy() {
-    let spec = gripline::load_car_file(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../cars/boxster-s-2004.toml"
-    ))
-    .unwrap();
+    let spec = common::car("boxster-s-2004");
     let inertia = spec.inertia();
     let mass = spec.mass();
     for dt in [1.0 / 30.0, 1.0 / 240.0] {
@@ -105,13 +99,7 @@ fn at_full_arcade_a_coasting_car_never_gains_energy() {
 /// the end, the speed left (km/h), whether steering help reported acting (telemetry and an
 /// event), and the largest steering it added (rad).
 fn full_lock_at_speed(help: Option<f32>, dt: f32) -> (f32, f32, bool, bool, f32) {
-    let mut s = gripline::load_car_file(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../cars/mustang-gt-2015.toml"
-    ))
-    .unwrap()
-    .spec()
-    .clone();
+    let mut s = common::car("mustang-gt-2015").spec().clone();
     s.arcade.steering_help = help;
     let mut sim = Sandbox::new(s.validate().unwrap(), Plane::default());
     let settle = DriverInput::default();
@@ -172,11 +160,7 @@ fn steering_help_turns_full_lock_at_speed_into_the_lock_at_the_limit() {
 /// Steering help leaves a parking turn alone: full lock at 2 m/s is the driver's, bit for bit.
 #[test]
 fn steering_help_leaves_a_slow_turn_alone() {
-    let spec = gripline::load_car_file(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../cars/mustang-gt-2015.toml"
-    ))
-    .unwrap();
+    let spec = common::car("mustang-gt-2015");
     let run = |dial: Option<f32>| {
         let mut sim = Sandbox::new(spec.clone(), Plane::default());
         sim.set_forward_speed(2.0);
