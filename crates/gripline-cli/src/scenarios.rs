@@ -1099,7 +1099,9 @@ fn accel(spec: &ValidCarSpec, dt: f32, progress: &mut dyn FnMut(f32)) -> Outcome
     let (mut t100, mut t60, mut tq, mut trap, mut rollout) = (None, None, None, None, None);
     let mut pedal = 1.0f32;
     let (mut d_prev, mut v_prev) = (0.0f32, r.speed());
-    while r.t < 60.0 && tq.is_none() {
+    // On to both the quarter mile and 100 km/h: a slow car (a laden van) reaches 100 km/h only
+    // past the quarter mile.
+    while r.t < 60.0 && (tq.is_none() || t100.is_none()) {
         r.step(DriverInput {
             throttle: pedal,
             ..full

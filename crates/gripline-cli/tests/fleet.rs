@@ -151,3 +151,21 @@ fn the_kart_and_the_van_from_the_docs() {
     // 100 km/h at 0.7–0.9 g: 44–56 m.
     assert!((40.0..60.0).contains(&d), "van stops in {d} m");
 }
+
+/// The laden van reaches 100 km/h only past the quarter mile (21.8 s there, at 99.8 km/h): the
+/// `accel` scenario drives on until both are measured, so its 0–100 km/h is a time, not "never
+/// reached" (it stopped at the quarter mile before).
+#[test]
+fn a_slow_van_gets_its_0_100_timed_past_the_quarter_mile() {
+    let van = gripline::load_car_str(include_str!("data/van.toml"), "van.toml").unwrap();
+    let o = gripline_cli::scenarios::run(Scenario::Accel, &van, 1.0 / 60.0, &mut |_| {});
+    assert!(o.status.ok(), "{}", o.status.words());
+    let (t100, tq) = (
+        o.metric("zero_to_100_kmh_s").unwrap(),
+        o.metric("quarter_mile_s").unwrap(),
+    );
+    assert!(
+        t100.is_finite() && tq.is_finite() && t100 > tq,
+        "0-100 {t100} s, quarter {tq} s"
+    );
+}
