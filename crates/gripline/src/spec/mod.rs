@@ -444,7 +444,9 @@ pub struct TyreSpec {
     /// The tyre's category (`touring_all_season`, `uhp_all_season`, `max_performance_summer`,
     /// `track`, `winter`): its class values of `max_grip`, `cornering_stiffness_per_rad` and
     /// `load_sensitivity`, for those of the three the file leaves out ([`TyreCategory`]). None:
-    /// the defaults below.
+    /// the defaults below. The car-file loader applies it, since only the file says which keys
+    /// a table gives; validation does not, so a `TyreSpec` built in Rust starts from
+    /// [`TyreCategory::tyre`] (setting this field alone changes no value).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub category: Option<TyreCategory>,
     /// Peak friction coefficient μ on dry asphalt. All-season 1.0, summer 1.1, semi-slick 1.3.
