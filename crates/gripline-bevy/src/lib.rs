@@ -1,13 +1,18 @@
-//! # gripline-bevy — gripline cars in a `bevy_rapier3d` world
+//! # gripline-bevy — gripline cars in a Bevy physics world: bevy_rapier3d or Avian
 //!
-//! Add [`GriplinePlugin`] next to `RapierPhysicsPlugin` (both in the same schedule, `FixedUpdate`
-//! by default), spawn an entity with a [`GriplineCar`] and a [`Transform`] at the ground point
-//! under it, and drive it through its [`CarInput`]. The plugin builds the chassis rigid body and
-//! collider from the car file, and every step runs gripline's contract in three public sets:
-//! [`GriplineSet::Sense`] (wheel casts in the Rapier world), [`GriplineSet::Step`] (the core) and
-//! [`GriplineSet::Apply`] (forces onto the chassis, reactions onto dynamic ground), all before
-//! bevy_rapier's `PhysicsSet::SyncBackend`. [`CarTelemetry`] holds the last step's telemetry;
-//! children with a [`WheelVisual`] follow suspension travel, steer and spin.
+//! One API for both engines. Add the plugin for yours — [`GriplinePlugin`] next to bevy_rapier's
+//! `RapierPhysicsPlugin` (feature `rapier`, on by default), or
+//! [`GriplineAvianPlugin`](avian::GriplineAvianPlugin) next to Avian's `PhysicsPlugins` (feature
+//! `avian`) — each in its engine's schedule, spawn an entity with a [`GriplineCar`] and a
+//! [`Transform`] at the ground point under it, and drive it through its [`CarInput`]. The
+//! plugin builds the chassis rigid body and collider from the car file, and every step runs
+//! gripline's contract in three public sets: [`GriplineSet::Sense`] (wheel casts in the
+//! engine's world), [`GriplineSet::Step`] (the core) and [`GriplineSet::Apply`] (forces onto the
+//! chassis, reactions onto dynamic ground), all before the engine's simulation step.
+//! [`CarTelemetry`] holds the last step's telemetry; children with a [`WheelVisual`] follow
+//! suspension travel, steer and spin. Everything but the two plugins is the same type whichever
+//! engine runs: [`GriplineCar`], [`CarOptions`], [`CarInput`], [`CarTelemetry`],
+//! [`CarEventMessage`], [`GriplineCarState`], [`CarLoadError`], the asset loader and hot reload.
 //!
 //! [`GriplineCar`] is what you configure (where the spec comes from, build options); the plugin
 //! adds the car's runtime, [`GriplineCarState`] (the core car, its last output and contacts),
@@ -15,17 +20,18 @@
 //! `.toml`); a file with an error leaves the entity in place with a [`CarLoadError`] (its field
 //! path and reason) and sends a [`CarLoadFailed`] message; the car is built once the file loads.
 //! Editing a loaded car file re-applies it to the running car, its mass and its collider (with
-//! Bevy's `file_watcher` feature). A user's `ExternalForce` and `ExternalImpulse` on a car's body
-//! add to gripline's forces. Every step's events (gear changes, lock-ups, slides, landings,
-//! assists: [`gripline::events`]) arrive as [`CarEventMessage`]s with the car's entity, and the
-//! per-wheel slide speed, slip power and load for sound and effects are in [`CarTelemetry`]
+//! Bevy's `file_watcher` feature). A user's own forces on a car's body add to gripline's
+//! (bevy_rapier's `ExternalForce` and `ExternalImpulse`; Avian's `Forces` and constant forces).
+//! Every step's events (gear changes, lock-ups, slides, landings, assists:
+//! [`gripline::events`]) arrive as [`CarEventMessage`]s with the car's entity, and the per-wheel
+//! slide speed, slip power and load for sound and effects are in [`CarTelemetry`]
 //! (`examples/events.rs` wires them to sound).
 //!
 //! A parked car costs nothing: once the core is at rest its body is put to sleep, and while
-//! Rapier keeps it asleep (nothing touched it), its input stays and its ground is fixed or
+//! the engine keeps it asleep (nothing touched it), its input stays and its ground is fixed or
 //! asleep, the car is skipped ([`GriplineCarState::was_dormant`]). A new input, a touch, or the
-//! user setting its `Velocity` or `Transform` wakes it; a collider added, reshaped or moved
-//! near it (not one of a dynamic body's: those wake it by touching it) makes it sense once
+//! user setting its velocity or `Transform` wakes it; on Rapier, a collider added, reshaped or
+//! moved near it (not one of a dynamic body's: those wake it by touching it) makes it sense once
 //! more, and a changed contact wakes it; a wheel's ground removed wakes it. What reaches
 //! Rapier in bevy_rapier's `SyncBackend` (a new `Velocity`, `Transform` or `ExternalForce`)
 //! comes after the Sense set: the car wakes at the next update, so for one step its body has
@@ -56,71 +62,59 @@
 //!     .add_systems(FixedUpdate, drive.before(gripline_bevy::GriplineSet::Sense))
 //!     .run();
 //! ```
+//!
+//! The same app on Avian (`gripline-bevy = { version = "0.1", default-features = false,
+//! features = ["avian"] }`): `avian3d::prelude::*`'s `Collider::cuboid(200.0, 1.0, 200.0)` and
+//! `RigidBody::Static` for the ground, `PhysicsPlugins::default()` and
+//! `GriplineAvianPlugin::default()` in place of the two Rapier plugins (both run in
+//! `FixedPostUpdate`, so `drive` can stay in `FixedUpdate`); see [`avian`].
 #![warn(missing_docs)]
 
+#[cfg(not(any(feature = "rapier", feature = "avian")))]
+compile_error!(
+    "gripline-bevy needs a physics engine: enable the feature `rapier` (the default) or `avian`"
+);
+
+use std::collections::HashMap;
 use std::sync::Arc;
 
 /// The repository's README and this crate's, compiled as doctests so their Rust and Bevy
 /// examples cannot drift from the API.
-#[cfg(doctest)]
+#[cfg(all(doctest, feature = "rapier", feature = "avian"))]
 #[doc = include_str!("../../../README.md")]
 #[doc = include_str!("../README.md")]
 pub struct ReadmeDoctests;
 
 use bevy::asset::io::Reader;
-use bevy::asset::{AssetLoader, LoadContext, LoadState};
-use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
+use bevy::asset::{AssetLoader, LoadContext};
 use bevy::prelude::*;
-use bevy::transform::StaticTransformOptimizations;
-use bevy_rapier3d::plugin::{
-    PhysicsSet, RapierConfiguration, RapierTransformPropagateSet, WriteRapierContext,
-};
-use bevy_rapier3d::prelude::{
-    AdditionalMassProperties, Ccd, Collider, ColliderMassProperties, CollisionGroups,
-    ExternalForce, Friction, Group, MassProperties, RapierColliderHandle, RapierRigidBodyHandle,
-    RigidBody, Sleeping, Velocity,
-};
-use gripline::{Car, Corner, DriverInput, Sensed, StepOutput, Telemetry, ValidCarSpec};
-use gripline_rapier::{
-    chassis_boxes, hold_jointed_grounds, CarOptions, CarRuntime, Dormancy, WheelHits,
+use gripline::{
+    Car, Corner, DriverInput, Sensed, StepOutput, Telemetry, ValidCarSpec, WheelContact,
 };
 
 pub use gripline;
+pub use gripline::host::WheelCast;
+#[cfg(feature = "rapier")]
 pub use gripline_rapier;
 
+#[cfg(feature = "avian")]
+pub mod avian;
+#[cfg(feature = "rapier")]
+mod rapier;
 #[cfg(feature = "ggrs")]
 pub mod rollback;
 
-/// The plugin. Runs in `FixedUpdate` unless told otherwise; put `RapierPhysicsPlugin` in the
-/// same schedule (`.in_fixed_schedule()`).
-#[derive(Debug, Clone)]
-pub struct GriplinePlugin {
-    schedule: InternedScheduleLabel,
-}
+#[cfg(feature = "avian")]
+pub use avian::GriplineAvianPlugin;
+#[cfg(feature = "rapier")]
+pub use rapier::GriplinePlugin;
 
-impl Default for GriplinePlugin {
-    fn default() -> Self {
-        Self {
-            schedule: FixedUpdate.intern(),
-        }
-    }
-}
-
-impl GriplinePlugin {
-    /// Runs the car systems in `schedule` (the one bevy_rapier steps in).
-    pub fn in_schedule(schedule: impl ScheduleLabel) -> Self {
-        Self {
-            schedule: schedule.intern(),
-        }
-    }
-}
-
-/// The three stages of gripline's step contract, in order: sensing and stepping before
-/// bevy_rapier's backend sync, applying after it (after it has written the users' own
-/// `ExternalForce`s, which the apply adds to) and before the simulation step.
+/// The three stages of gripline's step contract, in order, in the engine's schedule: sensing
+/// and stepping, then applying (on Rapier after bevy_rapier's backend sync, which has written the
+/// users' own `ExternalForce`s the apply adds to), all before the engine's simulation step.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum GriplineSet {
-    /// Build new cars; cast every wheel against the Rapier world.
+    /// Build new cars; cast every wheel against the engine's world.
     Sense,
     /// Run the core step of every car.
     Step,
@@ -128,64 +122,37 @@ pub enum GriplineSet {
     Apply,
 }
 
-impl Plugin for GriplinePlugin {
-    fn build(&self, app: &mut App) {
-        app.init_asset::<CarAsset>()
-            .register_asset_loader(CarFileLoader)
-            .add_message::<CarLoadFailed>()
-            .add_message::<CarEventMessage>()
-            .configure_sets(
-                self.schedule,
-                (
-                    (GriplineSet::Sense, GriplineSet::Step)
-                        .chain()
-                        .before(PhysicsSet::SyncBackend),
-                    GriplineSet::Apply
-                        .after(GriplineSet::Step)
-                        .after(PhysicsSet::SyncBackend)
-                        .before(PhysicsSet::StepSimulation),
-                ),
-            )
-            .add_systems(
-                self.schedule,
-                (
-                    (build_cars, sense).chain().in_set(GriplineSet::Sense),
-                    step.in_set(GriplineSet::Step),
-                    (apply, recheck_resting_cars)
-                        .chain()
-                        .in_set(GriplineSet::Apply),
-                ),
-            )
-            // bevy_rapier brings `GlobalTransform`s up to date in its `SyncBackend` (it creates
-            // and moves bodies from them) without Bevy's `mark_dirty_trees`, and Bevy's parallel
-            // propagation skips a hierarchy not marked changed. So a car (its collider is a
-            // child) moved in the physics schedule before it (a reset, a teleport) was put back
-            // where it was, and one built there in a later frame than it was spawned in (its car
-            // file loaded meanwhile) started unlifted, its collider in the ground, and was thrown
-            // 2.9 m up. Marking first makes Rapier take the move in the same step.
-            .add_systems(
-                self.schedule,
-                bevy::transform::systems::mark_dirty_trees
-                    .in_set(PhysicsSet::SyncBackend)
-                    .before(RapierTransformPropagateSet)
-                    // (It reads the transforms the character controllers write.)
-                    .after(bevy_rapier3d::plugin::systems::update_character_controls)
-                    .run_if(resource_exists::<StaticTransformOptimizations>),
-            )
-            .add_systems(Update, reload_cars)
-            .add_observer(release_ground_forces)
-            .add_systems(
-                PostUpdate,
-                update_wheel_visuals.before(TransformSystems::Propagate),
-            );
-        // Only where gizmos are set up (a render app), so headless apps with the feature still run.
-        #[cfg(feature = "debug-draw")]
-        app.add_systems(
-            PostUpdate,
-            debug_draw.run_if(resource_exists::<bevy::gizmos::config::GizmoConfigStore>),
-        );
+/// What every engine's plugin adds: the car file assets, the messages, the core step, hot
+/// reload's spec half and the wheel visuals.
+fn add_shared(app: &mut App, schedule: bevy::ecs::schedule::InternedScheduleLabel) {
+    if app.world().contains_resource::<SharedAdded>() {
+        return;
     }
+    app.insert_resource(SharedAdded)
+        .init_asset::<CarAsset>()
+        .register_asset_loader(CarFileLoader)
+        .add_message::<CarLoadFailed>()
+        .add_message::<CarEventMessage>()
+        .configure_sets(
+            schedule,
+            (GriplineSet::Sense, GriplineSet::Step, GriplineSet::Apply).chain(),
+        )
+        .add_systems(schedule, step.in_set(GriplineSet::Step))
+        .add_systems(
+            PostUpdate,
+            update_wheel_visuals.before(TransformSystems::Propagate),
+        );
+    // Only where gizmos are set up (a render app), so headless apps with the feature still run.
+    #[cfg(feature = "debug-draw")]
+    app.add_systems(
+        PostUpdate,
+        debug_draw.run_if(resource_exists::<bevy::gizmos::config::GizmoConfigStore>),
+    );
 }
+
+/// Marks that [`add_shared`] ran (an app with both engines' plugins adds it once).
+#[derive(Resource)]
+struct SharedAdded;
 
 /// A validated car file as a Bevy asset. The cars built from it share its spec (one `Arc`:
 /// a fleet of one car file keeps one spec in memory and in the caches).
@@ -256,6 +223,124 @@ pub enum CarSource {
     Spec(Arc<ValidCarSpec>),
 }
 
+/// Where a wheel's surface friction factor comes from.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum SurfaceFriction {
+    /// Every surface is dry asphalt (1.0).
+    #[default]
+    Uniform,
+    /// The hit collider's friction coefficient in the engine is the factor (bevy_rapier's
+    /// `Friction::coefficient`, Avian's `Friction::dynamic_coefficient`): set 1.0 on asphalt,
+    /// 0.55 on gravel, 0.35 on grass. Note that both engines' default friction is 0.5.
+    Collider,
+    /// A table from collider entity to factor; colliders not in it give 1.0.
+    Table(HashMap<Entity, f32>),
+}
+
+/// Collision groups as bit masks (bit i is group i + 1), the same on both engines: a chassis
+/// collider is a member of `memberships` and touches colliders in `filter`; its wheel casts
+/// see only colliders whose memberships meet `filter`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct CollisionGroups {
+    /// The groups the chassis is in.
+    pub memberships: u32,
+    /// The groups the chassis and its wheels interact with.
+    pub filter: u32,
+}
+
+impl CollisionGroups {
+    /// In every group, interacting with every group.
+    pub const ALL: Self = Self {
+        memberships: u32::MAX,
+        filter: u32::MAX,
+    };
+}
+
+impl Default for CollisionGroups {
+    fn default() -> Self {
+        Self::ALL
+    }
+}
+
+/// How a car is built and senses the ground, whichever engine runs it (the engine-neutral half
+/// of `gripline_rapier::CarOptions`, which the Rapier plugin converts it to).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CarOptions {
+    /// Wheel cast shape.
+    pub wheel_cast: WheelCast,
+    /// Surface friction source.
+    pub surface: SurfaceFriction,
+    /// Chassis collider friction (the body sliding on the ground or a wall).
+    pub body_friction: f32,
+    /// Ground clearance under the chassis collider at rest (m).
+    pub ground_clearance: f32,
+    /// Approach and departure angle (degrees): beyond the axles the collider's underside rises
+    /// at this angle toward the bumpers. Road cars 12–20°; 0 gives a plain box.
+    pub overhang_angle_deg: f32,
+    /// Continuous collision detection on the chassis (so a fast car does not tunnel into walls).
+    pub ccd: bool,
+    /// Collision groups of the chassis collider; wheel casts use the same filter.
+    pub groups: CollisionGroups,
+    /// Tyre width for [`WheelCast::Cylinder`] (m).
+    pub tyre_width: f32,
+    /// Rapier only: steps the wheel casts may reuse the colliders found around the car
+    /// (`gripline_rapier::CarOptions::query_reuse_steps`); 0 queries every step.
+    pub query_reuse_steps: u32,
+    /// Let a parked car rest: once the core is at rest its body is put to sleep and its
+    /// updates are skipped until it is driven, touched or its ground moves. Default `true`.
+    pub rest: bool,
+}
+
+impl Default for CarOptions {
+    fn default() -> Self {
+        Self {
+            wheel_cast: WheelCast::Ray,
+            surface: SurfaceFriction::Uniform,
+            body_friction: 0.5,
+            ground_clearance: 0.13,
+            overhang_angle_deg: 15.0,
+            ccd: true,
+            groups: CollisionGroups::ALL,
+            tyre_width: 0.22,
+            query_reuse_steps: 0,
+            rest: true,
+        }
+    }
+}
+
+impl CarOptions {
+    /// The chassis collider as boxes, each (centre, half extents) in the body frame
+    /// ([`gripline::host::chassis_boxes`]): both engines' plugins build the same compound.
+    pub fn chassis_boxes(&self, spec: &ValidCarSpec) -> Vec<(Vec3, Vec3)> {
+        gripline::host::chassis_boxes(spec, self.ground_clearance, self.overhang_angle_deg)
+    }
+}
+
+/// What one wheel's cast hit at the last sense, whichever engine: the contact the core read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CarWheelHit {
+    /// The collider entity under the wheel, where the engine names it (`None` for a Rapier
+    /// collider bevy_rapier did not create).
+    pub collider: Option<Entity>,
+    /// The contact handed to the core.
+    pub contact: WheelContact,
+}
+
+/// What a car's wheels hit at the last sense: one optional hit per wheel, in `Corner` order
+/// (index it by the corner's index).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CarHits {
+    /// One optional hit per wheel.
+    pub wheels: [Option<CarWheelHit>; gripline::MAX_WHEELS],
+}
+
+impl std::ops::Index<usize> for CarHits {
+    type Output = Option<CarWheelHit>;
+    fn index(&self, i: usize) -> &Self::Output {
+        &self.wheels[i]
+    }
+}
+
 /// A gripline car, as you configure it. Spawn it with a [`Transform`] at the ground point
 /// under the car; once its spec is available the plugin lifts it to ride height and adds the
 /// rigid body, mass properties, the chassis collider (a child entity) and the car's runtime,
@@ -292,76 +377,110 @@ impl GriplineCar {
 }
 
 /// A built car's runtime, added by the plugin next to its [`GriplineCar`]: the core car and
-/// what its last step sensed and produced.
+/// what its last step sensed and produced, the same type on either engine.
 #[derive(Component, Debug, Clone)]
 pub struct GriplineCarState {
-    /// The core car and what it sensed and produced: the same runtime as
-    /// [`gripline_rapier::RapierCar`]'s.
-    rt: CarRuntime,
+    /// The core car with the engine's half of its runtime.
+    engine: EngineRuntime,
     /// What the sense stage found, for this update's step.
     sensed: Option<Sensed>,
     collider: Entity,
 }
 
+/// The runtime of a car as its engine's plugin keeps it.
+#[derive(Debug, Clone)]
+enum EngineRuntime {
+    #[cfg(feature = "rapier")]
+    Rapier(rapier::RapierSide),
+    #[cfg(feature = "avian")]
+    Avian(avian::AvianSide),
+}
+
+/// What the shared half asks of an engine's runtime.
+trait EngineSide {
+    fn car(&self) -> &Car;
+    fn car_mut(&mut self) -> &mut Car;
+    fn reset(&mut self);
+    fn was_dormant(&self) -> bool;
+    fn hits(&self) -> CarHits;
+    fn step(&mut self, input: &DriverInput, sensed: &Sensed, dt: f32) -> &StepOutput;
+}
+
+impl EngineRuntime {
+    fn side(&self) -> &dyn EngineSide {
+        match self {
+            #[cfg(feature = "rapier")]
+            Self::Rapier(s) => s,
+            #[cfg(feature = "avian")]
+            Self::Avian(s) => s,
+        }
+    }
+    fn side_mut(&mut self) -> &mut dyn EngineSide {
+        match self {
+            #[cfg(feature = "rapier")]
+            Self::Rapier(s) => s,
+            #[cfg(feature = "avian")]
+            Self::Avian(s) => s,
+        }
+    }
+}
+
 impl GriplineCarState {
+    fn new(engine: EngineRuntime, collider: Entity) -> Self {
+        Self {
+            engine,
+            sensed: None,
+            collider,
+        }
+    }
     /// The core car.
     pub fn core(&self) -> &Car {
-        self.rt.car()
+        self.engine.side().car()
     }
     /// Replaces the spec of the running car (e.g. from a tuning panel), keeping its state. (Its
     /// mass and collider stay as built; a reloaded car file updates those too.)
     pub fn set_spec(&mut self, spec: impl Into<Arc<ValidCarSpec>>) {
-        self.rt.car_mut().set_spec(spec);
+        self.engine.side_mut().car_mut().set_spec(spec);
     }
     /// Resets the core state (neutral, idle, wheels still); move the body yourself.
     pub fn reset_state(&mut self) {
-        self.rt.reset();
+        self.engine.side_mut().reset();
     }
     /// The last step's output (forces at points, velocities, telemetry).
     pub fn output(&self) -> &StepOutput {
-        self.rt.output()
+        self.engine.side().car().output()
     }
     /// What the wheels hit at the last sense.
-    pub fn hits(&self) -> &WheelHits {
-        self.rt.hits()
+    pub fn hits(&self) -> CarHits {
+        self.engine.side().hits()
     }
     /// The chassis collider's entity (a child of the car).
     pub fn collider(&self) -> Entity {
         self.collider
     }
     /// Whether the last update skipped the car as dormant: at rest, its body asleep, on ground
-    /// that is fixed or asleep (see [`CarRuntime::is_dormant`]). Its body keeps the forces of
-    /// its last applied step, and [`CarTelemetry`] the telemetry of its last step.
+    /// that is fixed or asleep. Its body keeps the forces of its last applied step, and
+    /// [`CarTelemetry`] the telemetry of its last step.
     pub fn was_dormant(&self) -> bool {
-        self.rt.was_dormant()
+        self.engine.side().was_dormant()
     }
     /// Leaves the rest state: the next update senses and steps the car in full (for what the
     /// plugin cannot see, such as a change of gravity).
     pub fn wake(&mut self) {
-        self.rt.car_mut().wake();
+        self.engine.side_mut().car_mut().wake();
     }
-}
-
-/// Beside each built car: what lets an update pass over it while it stays dormant without
-/// reading its 5 kB runtime (see [`Dormancy`]), with the input it went dormant with. The
-/// record is cleared in effect whenever the car's state or options are changed (Bevy's change
-/// detection) or its input differs.
-#[derive(Component, Debug, Clone, Copy)]
-struct Parked {
-    record: Dormancy,
-    input: DriverInput,
-}
-
-impl Parked {
-    /// The record of `rt` (chassis `body`) as the last update left it, with its `input`.
-    fn of(
-        rt: &CarRuntime,
-        body: bevy_rapier3d::rapier::prelude::RigidBodyHandle,
-        input: DriverInput,
-    ) -> Self {
-        Self {
-            record: Dormancy::of(rt, body),
-            input,
+    /// Sets every wheel rolling at `v` (m/s) forward, for a car whose body you give that speed
+    /// (a spawn at speed, a test): otherwise its wheels start still and skid.
+    pub fn roll_wheels(&mut self, v: f32) {
+        self.engine.side_mut().car_mut().roll_wheels(v);
+    }
+    /// Which engine runs the car: `"rapier"` or `"avian"`.
+    pub fn engine(&self) -> &'static str {
+        match self.engine {
+            #[cfg(feature = "rapier")]
+            EngineRuntime::Rapier(_) => "rapier",
+            #[cfg(feature = "avian")]
+            EngineRuntime::Avian(_) => "avian",
         }
     }
 }
@@ -404,15 +523,6 @@ pub struct CarTelemetry(pub Telemetry);
 #[derive(Component, Debug, Clone, Copy)]
 pub struct WheelVisual(pub Corner);
 
-fn mass_properties(spec: &ValidCarSpec) -> AdditionalMassProperties {
-    AdditionalMassProperties::MassProperties(MassProperties {
-        local_center_of_mass: Vec3::ZERO,
-        mass: spec.mass(),
-        principal_inertia_local_frame: Quat::IDENTITY,
-        principal_inertia: spec.inertia(),
-    })
-}
-
 fn spec_of(car: &GriplineCar, specs: &Assets<CarAsset>) -> Option<Arc<ValidCarSpec>> {
     match &car.source {
         CarSource::Spec(s) => Some(s.clone()),
@@ -420,179 +530,24 @@ fn spec_of(car: &GriplineCar, specs: &Assets<CarAsset>) -> Option<Arc<ValidCarSp
     }
 }
 
-/// The chassis collider of a car, as a child of `car`: the same boxes as the Rapier adapter's,
-/// with the overhangs raised.
-fn spawn_collider(
-    commands: &mut Commands,
-    car: Entity,
-    spec: &ValidCarSpec,
-    options: &CarOptions,
-) -> Entity {
-    let shape = Collider::compound(
-        chassis_boxes(spec, options)
-            .into_iter()
-            .map(|(c, h)| (c, Quat::IDENTITY, Collider::cuboid(h.x, h.y, h.z)))
-            .collect(),
-    );
-    let groups = CollisionGroups::new(
-        Group::from_bits_truncate(options.groups.memberships.bits()),
-        Group::from_bits_truncate(options.groups.filter.bits()),
-    );
-    commands
-        .spawn((
-            shape,
-            Transform::default(),
-            ColliderMassProperties::Density(0.0),
-            Friction::coefficient(options.body_friction),
-            groups,
-            ChildOf(car),
-        ))
-        .id()
-}
-
-/// Builds the bodies of cars whose spec became available; marks cars whose car file failed
-/// with a [`CarLoadError`] and sends a [`CarLoadFailed`].
-#[allow(clippy::type_complexity)]
-fn build_cars(
-    mut commands: Commands,
-    mut cars: Query<
-        (Entity, &GriplineCar, &mut Transform, Option<&CarLoadError>),
-        Without<GriplineCarState>,
-    >,
-    specs: Res<Assets<CarAsset>>,
-    server: Res<AssetServer>,
-    mut failed: MessageWriter<CarLoadFailed>,
-) {
-    for (entity, car, mut transform, had_error) in &mut cars {
-        let Some(spec) = spec_of(car, &specs) else {
-            if let CarSource::Asset(h) = &car.source {
-                if let (LoadState::Failed(err), None) = (server.load_state(h), had_error) {
-                    let error = err.to_string();
-                    error!("gripline: car not built: {error}");
-                    commands.entity(entity).insert(CarLoadError(error.clone()));
-                    failed.write(CarLoadFailed { entity, error });
-                }
-            }
-            continue;
-        };
-        let up = transform.rotation * Vec3::Y;
-        transform.translation += up * spec.cg_height();
-        let collider = spawn_collider(&mut commands, entity, &spec, &car.options);
-        let mass = mass_properties(&spec);
-        let rt = CarRuntime::new(spec);
-        let mut e = commands.entity(entity);
-        e.insert((
-            RigidBody::Dynamic,
-            mass,
-            Velocity::default(),
-            Sleeping::disabled(),
-            Ccd {
-                enabled: car.options.ccd,
-            },
-            Parked::of(
-                &rt,
-                bevy_rapier3d::rapier::prelude::RigidBodyHandle::invalid(),
-                DriverInput::default(),
-            ),
-            GriplineCarState {
-                rt,
-                sensed: None,
-                collider,
-            },
-        ));
-        if had_error.is_some() {
-            e.remove::<CarLoadError>();
-        }
-    }
-}
-
-/// [`GriplineSet::Sense`]: wheel casts against the Rapier world.
-fn sense(
-    mut cars: Query<(
-        Ref<GriplineCar>,
-        &mut GriplineCarState,
-        &RapierRigidBodyHandle,
-        &CarInput,
-        &mut Parked,
-    )>,
-    ctx: WriteRapierContext,
-    config: Query<&RapierConfiguration>,
-) {
-    let Ok(ctx) = ctx.single() else {
-        return;
-    };
-    let gravity = config
-        .iter()
-        .next()
-        .map_or(Vec3::new(0.0, -9.81, 0.0), |c| c.gravity);
-    let sim = ctx.simulation;
-    let bodies = &ctx.rigidbody_set.bodies;
-    let colliders = &ctx.colliders.colliders;
-    let q = sim.broad_phase.as_query_pipeline(
-        sim.narrow_phase.query_dispatcher(),
-        bodies,
-        colliders,
-        bevy_rapier3d::rapier::prelude::QueryFilter::default(),
-    );
-    for (config, mut car, handle, input, mut parked) in &mut cars {
-        // A parked car nothing has disturbed costs nothing: no casts, no step, no apply. While
-        // its state and options are untouched (not even borrowed mutably) and its input is the
-        // one it went dormant with, its record alone says so: its runtime is not read.
-        if parked.record.is_dormant()
-            && !car.is_changed()
-            && !config.is_changed()
-            && input.0 == parked.input
-            && parked.record.stays(bodies, colliders)
-        {
-            continue;
-        }
-        let car = &mut *car;
-        let dormant = car
-            .rt
-            .begin_update(handle.0, &config.options, &input.0, bodies, colliders);
-        *parked = Parked::of(&car.rt, handle.0, input.0);
-        if dormant {
-            car.sensed = None;
-            continue;
-        }
-        let mut sensed = car
-            .rt
-            .sense(handle.0, &config.options, bodies, colliders, &q, gravity);
-        hold_jointed_grounds(
-            &mut sensed,
-            car.rt.hits(),
-            colliders,
-            &ctx.joints.impulse_joints,
-            &ctx.joints.multibody_joints,
-        );
-        car.sensed = Some(sensed);
-    }
-}
-
-/// [`GriplineSet::Step`]: the core step.
+/// [`GriplineSet::Step`]: the core step of every car its engine's Sense set sensed.
 fn step(
-    mut cars: Query<(
-        Entity,
-        &mut GriplineCarState,
-        &CarInput,
-        &mut CarTelemetry,
-        &Parked,
-    )>,
+    mut cars: Query<(Entity, &mut GriplineCarState, &CarInput, &mut CarTelemetry)>,
     time: Res<Time>,
     mut events: MessageWriter<CarEventMessage>,
 ) {
     let dt = time.delta_secs();
-    for (entity, mut car, input, mut telemetry, parked) in &mut cars {
+    for (entity, mut car, input, mut telemetry) in &mut cars {
         // (A dormant car was not sensed; passed over without borrowing its state mutably, so
         // the next sense finds it unchanged.)
-        if parked.record.is_dormant() || car.sensed.is_none() {
+        if car.sensed.is_none() {
             continue;
         }
         let car = &mut *car;
         let Some(sensed) = car.sensed.take() else {
             continue;
         };
-        let out = car.rt.step(&input.0, &sensed, dt);
+        let out = car.engine.side_mut().step(&input.0, &sensed, dt);
         telemetry.0 = out.telemetry;
         events.write_batch(
             out.events
@@ -602,165 +557,77 @@ fn step(
     }
 }
 
-/// [`GriplineSet::Apply`]: forces onto the chassis (with the user's own `ExternalForce`, which
-/// bevy_rapier wrote into the body only when it changed, and which gripline's reset would
-/// otherwise erase), reactions onto dynamic ground.
-fn apply(
-    mut cars: Query<(
-        &GriplineCar,
-        &mut GriplineCarState,
-        &RapierRigidBodyHandle,
-        Option<&ExternalForce>,
-        &Parked,
-    )>,
-    mut ctx: WriteRapierContext,
-    time: Res<Time>,
-) {
-    let Ok(mut ctx) = ctx.single_mut() else {
-        return;
-    };
-    let dt = time.delta_secs();
-    let colliders = &ctx.colliders.colliders;
-    let bodies = &mut ctx.rigidbody_set.bodies;
-    for (config, mut car, handle, user, parked) in &mut cars {
-        // A dormant car, or one that was at rest and stayed so, has its forces (the user's
-        // included) on its body already (read without borrowing the state mutably).
-        if parked.record.is_dormant()
-            || car.rt.was_dormant()
-            || !car.rt.needs_apply(&config.options)
-        {
-            continue;
-        }
-        let car = &mut *car;
-        car.rt.apply(handle.0, bodies, colliders, dt);
-        if let (Some(f), Some(rb)) = (user, bodies.get_mut(handle.0)) {
-            if f.force != Vec3::ZERO {
-                rb.add_force(f.force, true);
-            }
-            if f.torque != Vec3::ZERO {
-                rb.add_torque(f.torque, true);
+/// The spec a car not built yet can be built from, once its source has one; a car whose file
+/// failed gets a [`CarLoadError`] and a [`CarLoadFailed`] (once), and loses the error when its
+/// file loads.
+#[allow(clippy::too_many_arguments)]
+fn spec_to_build(
+    entity: Entity,
+    car: &GriplineCar,
+    had_error: Option<&CarLoadError>,
+    specs: &Assets<CarAsset>,
+    server: &AssetServer,
+    commands: &mut Commands,
+    failed: &mut MessageWriter<CarLoadFailed>,
+) -> Option<Arc<ValidCarSpec>> {
+    let Some(spec) = spec_of(car, specs) else {
+        if let CarSource::Asset(h) = &car.source {
+            if let (bevy::asset::LoadState::Failed(err), None) = (server.load_state(h), had_error) {
+                let error = err.to_string();
+                error!("gripline: car not built: {error}");
+                commands.entity(entity).insert(CarLoadError(error.clone()));
+                failed.write(CarLoadFailed { entity, error });
             }
         }
-        // At rest: Rapier stops integrating the body, and the next updates skip the car until
-        // something wakes it (a touch, a joint, a new input, the user's velocity or transform).
-        car.rt.sleep_if_at_rest(handle.0, &config.options, bodies);
-    }
-}
-
-/// After bevy_rapier's `SyncBackend` (so Rapier has the new and moved colliders, and the next
-/// frame's casts see them): a collider added, reshaped or moved near a resting car makes it
-/// sense once more at its next update, where a changed contact wakes it. Colliders of dynamic
-/// bodies are left out: one that touches the car wakes it through Rapier, and a wheel standing
-/// on an awake dynamic body keeps the car from being dormant. A removed collider needs nothing:
-/// a wheel that stood on it finds it gone and the car wakes.
-#[allow(clippy::type_complexity)]
-fn recheck_resting_cars(
-    changed: Query<
-        &RapierColliderHandle,
-        Or<(
-            Added<RapierColliderHandle>,
-            Changed<Collider>,
-            Changed<GlobalTransform>,
-        )>,
-    >,
-    mut cars: Query<(&GriplineCar, &mut GriplineCarState, &RapierRigidBodyHandle)>,
-    ctx: WriteRapierContext,
-) {
-    let Ok(ctx) = ctx.single() else {
-        return;
+        return None;
     };
-    let (bodies, colliders) = (&ctx.rigidbody_set.bodies, &ctx.colliders.colliders);
-    let mut boxes = Vec::new();
-    for handle in &changed {
-        let Some(co) = colliders.get(handle.0) else {
-            continue;
-        };
-        if co
-            .parent()
-            .and_then(|p| bodies.get(p))
-            .is_some_and(|b| b.is_dynamic())
-        {
-            continue;
-        }
-        boxes.push(co.compute_aabb());
+    if had_error.is_some() {
+        commands.entity(entity).remove::<CarLoadError>();
     }
-    if boxes.is_empty() {
-        return;
-    }
-    for (config, mut car, body) in &mut cars {
-        if !car.rt.car().is_at_rest() {
-            continue;
-        }
-        let Some(rb) = bodies.get(body.0) else {
-            continue;
-        };
-        // Everything the car's casts can reach: its body's length and its longest cast
-        // around the centre of gravity, with half a metre to spare.
-        let spec = car.rt.car().spec();
-        let reach = 0.5
-            + 0.5
-                * spec
-                    .spec()
-                    .chassis
-                    .length_m
-                    .max(spec.spec().chassis.width_m)
-            + Corner::ALL
-                .iter()
-                .map(|&c| spec.ray_length(c) + spec.wheel_radius(c))
-                .fold(0.0, f32::max);
-        let centre = rb.translation();
-        let near = boxes.iter().any(|b| {
-            let closest = centre.clamp(b.mins, b.maxs);
-            (closest - centre).length() <= reach
-        });
-        if near {
-            car.rt.recheck(&config.options);
-        }
-    }
+    Some(spec)
 }
 
-/// A car going away (despawned, or its runtime removed) takes back the forces its last step
-/// left on the dynamic bodies under its wheels.
-fn release_ground_forces(
-    removed: On<Remove, GriplineCarState>,
-    mut cars: Query<&mut GriplineCarState>,
-    mut ctx: WriteRapierContext,
-) {
-    let (Ok(mut car), Ok(mut ctx)) = (cars.get_mut(removed.entity), ctx.single_mut()) else {
-        return;
-    };
-    car.rt.release_ground_forces(&mut ctx.rigidbody_set.bodies);
+/// Lifts a car spawned at the ground point under it to its centre of gravity at ride height.
+fn lift_to_ride_height(transform: &mut Transform, spec: &ValidCarSpec) {
+    let up = transform.rotation * Vec3::Y;
+    transform.translation += up * spec.cg_height();
 }
 
-/// Re-applies an edited car file to the cars built from it: spec, mass and collider.
-fn reload_cars(
-    mut commands: Commands,
-    mut events: MessageReader<AssetEvent<CarAsset>>,
-    specs: Res<Assets<CarAsset>>,
-    mut cars: Query<(
-        Entity,
-        &GriplineCar,
-        &mut GriplineCarState,
-        &mut AdditionalMassProperties,
-    )>,
-) {
-    for ev in events.read() {
-        let AssetEvent::Modified { id } = ev else {
-            continue;
-        };
-        let Some(asset) = specs.get(*id) else {
-            continue;
-        };
-        for (entity, config, mut car, mut mass) in &mut cars {
-            if matches!(&config.source, CarSource::Asset(h) if h.id() == *id) {
-                info!("gripline: reloaded {}", asset.0.name());
-                car.set_spec(asset.0.clone());
-                *mass = mass_properties(&asset.0);
-                commands.entity(car.collider).despawn();
-                car.collider = spawn_collider(&mut commands, entity, &asset.0, &config.options);
-            }
-        }
-    }
+/// Whether any of the world boxes `(lowest, highest)` lies within what a car of `spec` with its
+/// centre at `centre` can reach: its body's length and its longest cast, with half a metre to
+/// spare (a resting car near a collider that changed senses once more).
+fn near_any(spec: &ValidCarSpec, centre: Vec3, boxes: &[(Vec3, Vec3)]) -> bool {
+    let chassis = &spec.spec().chassis;
+    let reach = 0.5
+        + 0.5 * chassis.length_m.max(chassis.width_m)
+        + Corner::ALL
+            .iter()
+            .map(|&c| spec.ray_length(c) + spec.wheel_radius(c))
+            .fold(0.0, f32::max);
+    boxes.iter().any(|(lo, hi)| {
+        let closest = centre.clamp(*lo, *hi);
+        (closest - centre).length() <= reach
+    })
+}
+
+/// The spec of the cars built from an edited car file, for each engine's reload: the asset's
+/// id and spec for every `Modified` event.
+fn modified_specs(
+    events: &mut MessageReader<AssetEvent<CarAsset>>,
+    specs: &Assets<CarAsset>,
+) -> Vec<(AssetId<CarAsset>, Arc<ValidCarSpec>)> {
+    events
+        .read()
+        .filter_map(|ev| match ev {
+            AssetEvent::Modified { id } => specs.get(*id).map(|a| (*id, a.0.clone())),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Whether `car` was built from the asset `id`.
+fn built_from(car: &GriplineCar, id: AssetId<CarAsset>) -> bool {
+    matches!(&car.source, CarSource::Asset(h) if h.id() == id)
 }
 
 /// Moves wheel visuals to their suspension length, steer angle and spin.

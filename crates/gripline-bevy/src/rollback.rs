@@ -59,7 +59,8 @@ use bevy_rapier3d::rapier::prelude::{
     CCDSolver, DefaultBroadPhase, IntegrationParameters, IslandManager, NarrowPhase,
 };
 
-use crate::{CarInput, CarTelemetry, GriplineCar, GriplineCarState, Parked};
+use crate::rapier::Parked;
+use crate::{CarInput, CarTelemetry, GriplineCar, GriplineCarState};
 
 /// Registers gripline's and bevy_rapier's state with bevy_ggrs (see the [module](self)). Add it
 /// after `GgrsPlugin`, with `RapierPhysicsPlugin` and [`GriplinePlugin`](crate::GriplinePlugin)
