@@ -49,8 +49,10 @@
 //!   negative), since only the core knows when a car is at rest. While the body sleeps Avian does
 //!   not integrate it, so it needs no forces; a touch, a changed `Transform` or velocity, or a
 //!   force wakes it.
-//! - No soft CCD and no wall probe: Avian's speculative contacts and [`SweptCcd`] (on when
-//!   [`CarOptions::ccd`] is) keep a fast chassis out of walls.
+//! - The chassis' speculative margin plays the Rapier backend's soft CCD: a few millimetres
+//!   ([`MIN_SPECULATIVE_MARGIN`]), widened to 1.25 steps of travel while the car is fast on four
+//!   wheels with a wall ahead (the same wall probe); [`SweptCcd`] is on when
+//!   [`CarOptions::ccd`] is.
 //! - [`CarOptions::query_reuse_steps`] is Rapier's and is ignored; jointed ground bodies (a
 //!   seesaw) are not held still in the tyre rows as the Rapier backend holds them.
 //! - As on Rapier, a collider added, reshaped or moved near a resting car (not a dynamic
@@ -60,8 +62,9 @@ use avian3d::prelude::{
     AngularInertia, AngularVelocity, CenterOfMass, Collider, ColliderDensity, ColliderOf,
     CollisionLayers, ComputedAngularInertia, ComputedCenterOfMass, ComputedMass, Forces, Friction,
     Gravity, LayerMask, LinearVelocity, Mass, NoAutoAngularInertia, NoAutoCenterOfMass, NoAutoMass,
-    PhysicsSystems, Position, RigidBody, Rotation, Sensor, ShapeCastConfig, SleepThreshold,
-    Sleeping, SpatialQuery, SpatialQueryFilter, SweptCcd, WriteRigidBodyForces,
+    PhysicsSystems, Position, ReadRigidBodyForces, RigidBody, Rotation, Sensor, ShapeCastConfig,
+    SleepThreshold, Sleeping, SpatialQuery, SpatialQueryFilter, SpeculativeMargin, SweptCcd,
+    WriteRigidBodyForces,
 };
 use bevy::ecs::query::QueryData;
 use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
@@ -140,6 +143,8 @@ struct AvianHit {
 pub(crate) struct AvianSide {
     car: Car,
     hits: [Option<AvianHit>; MAX_WHEELS],
+    /// A wall lies in the chassis' path within the coming step (`host::wall_probe`).
+    wall_ahead: bool,
     gate: RestGate,
 }
 
@@ -207,13 +212,17 @@ impl AvianParked {
     }
 }
 
-/// The chassis collider of a car, as a child of `car`: the same boxes as the Rapier backend's.
-fn spawn_collider(
+/// The chassis collider of a car, on the car's own entity: the same boxes as the Rapier
+/// backend's. (Not a child as on Rapier: Avian 0.7 moves a child collider to its body at the
+/// start of its step but sweeps its box for the broad phase from where it was, so the box
+/// missed the coming step's travel and a Mustang drove 0.73 m into a wall at 100 km/h at 1/30 s;
+/// on the body's entity it stops at the wall's face.)
+fn insert_collider(
     commands: &mut Commands,
     car: Entity,
     spec: &ValidCarSpec,
     options: &CarOptions,
-) -> Entity {
+) {
     let parts = options
         .chassis_boxes(spec)
         .into_iter()
@@ -223,16 +232,12 @@ fn spawn_collider(
             (c, Quat::IDENTITY, Collider::cuboid(full.x, full.y, full.z))
         })
         .collect();
-    commands
-        .spawn((
-            Collider::compound(parts),
-            Transform::default(),
-            ColliderDensity(0.0),
-            Friction::new(options.body_friction),
-            layers(options),
-            ChildOf(car),
-        ))
-        .id()
+    commands.entity(car).insert((
+        Collider::compound(parts),
+        ColliderDensity(0.0),
+        Friction::new(options.body_friction),
+        layers(options),
+    ));
 }
 
 fn layers(options: &CarOptions) -> CollisionLayers {
@@ -274,10 +279,11 @@ fn build_cars(
             continue;
         };
         lift_to_ride_height(&mut transform, &spec);
-        let collider = spawn_collider(&mut commands, entity, &spec, &car.options);
+        insert_collider(&mut commands, entity, &spec, &car.options);
         let side = AvianSide {
             car: Car::new(spec.clone()),
             hits: [None; MAX_WHEELS],
+            wall_ahead: false,
             gate: RestGate::default(),
         };
         let parked = AvianParked::of(&side, entity, DriverInput::default());
@@ -288,13 +294,14 @@ fn build_cars(
             (NoAutoMass, NoAutoAngularInertia, NoAutoCenterOfMass),
             Position(transform.translation),
             Rotation(transform.rotation),
+            SpeculativeMargin(MIN_SPECULATIVE_MARGIN),
             // Only the core knows when a car is at rest: the plugin puts it to sleep.
             SleepThreshold {
                 linear: -1.0,
                 angular: -1.0,
             },
             parked,
-            GriplineCarState::new(EngineRuntime::Avian(side), collider),
+            GriplineCarState::new(EngineRuntime::Avian(side), entity),
         ));
         if car.options.ccd {
             e.insert(SweptCcd::default());
@@ -383,6 +390,7 @@ fn sense(
     colliders: Query<ColliderView>,
     bodies: Query<BodyView>,
     gravity: Option<Res<Gravity>>,
+    mut commands: Commands,
 ) {
     let gravity = gravity.map_or(Vec3::new(0.0, -9.81, 0.0), |g| g.0);
     for (entity, config, mut state, input, mut parked) in &mut cars {
@@ -418,6 +426,10 @@ fn sense(
             state.sensed = None;
             continue;
         }
+        if body.sleeping {
+            // Driven, or its ground moved: awake before Avian's step (see `wake`).
+            wake(&mut commands, entity);
+        }
         let chassis = ChassisState {
             position_world: body.position.0,
             rotation: body.rotation.0,
@@ -431,6 +443,31 @@ fn sense(
         *parked = AvianParked::of(car, entity, input.0);
         state.sensed = Some(sensed);
     }
+}
+
+/// Wakes a car's body (and its island) before Avian's step, by taking its `Sleeping` away:
+/// Avian 0.7 wakes a sleeping body that was given forces only at the end of its step, which
+/// it does not integrate, so a parked car driven off would lose its first step's forces.
+fn wake(commands: &mut Commands, entity: Entity) {
+    commands.entity(entity).try_remove::<Sleeping>();
+}
+
+/// Puts a car's body to sleep (and its island): at rest, as Rapier's `sleep` leaves a body,
+/// with no velocity. The core's rest state has none; the body's last few mm/s are set aside
+/// without Avian's change detection, which would read them as a user's and wake the body.
+fn sleep(commands: &mut Commands, entity: Entity) {
+    commands.queue(move |world: &mut World| {
+        let Ok(mut e) = world.get_entity_mut(entity) else {
+            return;
+        };
+        if let Some(mut v) = e.get_mut::<LinearVelocity>() {
+            v.bypass_change_detection().0 = Vec3::ZERO;
+        }
+        if let Some(mut w) = e.get_mut::<AngularVelocity>() {
+            w.bypass_change_detection().0 = Vec3::ZERO;
+        }
+        e.insert(Sleeping);
+    });
 }
 
 /// Casts a car's wheels (`options.wheel_cast`) and returns what the core needs, keeping the
@@ -455,6 +492,11 @@ fn sense_wheels(
     };
     let spec = car.car.spec();
     let probes = host::wheel_probes(spec, chassis);
+    let wall = if options.ccd {
+        host::wall_probe(spec, chassis, options.ground_clearance)
+    } else {
+        None
+    };
     let shape = match options.wheel_cast {
         WheelCast::Ray => None,
         WheelCast::Sphere => Some((Collider::sphere(probes[0].radius), chassis.rotation)),
@@ -501,12 +543,36 @@ fn sense_wheels(
         });
         contacts[i] = car.hits[i].map(|h| h.contact);
     }
+    car.wall_ahead = wall.is_some_and(|w| {
+        Dir3::new(w.dir_world).ok().is_some_and(|dir| {
+            spatial
+                .cast_ray_predicate(w.origin_world, dir, w.reach, true, &filter, &predicate)
+                .is_some_and(|h| host::is_wall(h.normal, chassis.rotation * Vec3::Y))
+        })
+    });
     Sensed {
         chassis: *chassis,
         contacts,
         gravity_world: gravity,
     }
 }
+
+/// The chassis' speculative margin for the coming step (m): the Rapier backend's soft-CCD
+/// look-ahead (`host::soft_ccd_prediction`: on four wheels, fast, with a wall ahead), else
+/// [`MIN_SPECULATIVE_MARGIN`]. Avian's default margin is unbounded, and its speculative
+/// contacts with bumps passing under the body (5 cm below an 8 cm bump's crest) kicked a car
+/// crossing them square on into a 7° roll and an 85° yaw at 1/30 s.
+fn speculative_margin(car: &AvianSide, speed: f32, dt: f32) -> f32 {
+    if host::soft_ccd_prediction(car.car.output(), car.wall_ahead, speed, dt) > 0.0 {
+        f32::MAX
+    } else {
+        MIN_SPECULATIVE_MARGIN
+    }
+}
+
+/// The chassis' speculative margin when no wall is ahead (m): Rapier's default prediction
+/// distance is 2 mm; a few millimetres keep a body resting on its collider steady.
+pub const MIN_SPECULATIVE_MARGIN: f32 = 0.005;
 
 /// One wheel's cast: a ray, or the wheel's shape swept along the suspension (falling back to
 /// the ray where the shape cast misses ground its axis ray hits): the collider hit, the point,
@@ -596,10 +662,19 @@ fn exact_normal(c: &ColliderViewItem, point: Vec3, normal: Vec3) -> Vec3 {
 /// car at rest put to sleep.
 fn apply(
     mut commands: Commands,
-    mut cars: Query<(Entity, &GriplineCar, &GriplineCarState, &AvianParked)>,
+    mut cars: Query<(
+        Entity,
+        &GriplineCar,
+        &GriplineCarState,
+        &AvianParked,
+        Has<Sleeping>,
+    )>,
     mut forces: Query<Forces>,
+    mut margins: Query<&mut SpeculativeMargin>,
+    time: Res<Time>,
 ) {
-    for (entity, config, state, parked) in &mut cars {
+    let dt = time.delta_secs();
+    for (entity, config, state, parked, asleep) in &mut cars {
         let Some(car) = state.avian() else {
             continue;
         };
@@ -611,13 +686,32 @@ fn apply(
         // A car that was at rest and stayed so: asleep already, nothing to integrate.
         if car.gate.needs_apply(&car.car, rest) {
             if let Ok(mut body) = forces.get_mut(entity) {
+                let want = speculative_margin(car, body.linear_velocity().length(), dt);
+                if let Ok(mut m) = margins.get_mut(entity) {
+                    if (m.0 - want).abs() > 0.01 {
+                        m.0 = want;
+                    }
+                }
+                // Through Avian's waking forces, except in the step that puts the car to sleep:
+                // they reset its sleep timer, which Avian reads as a wake-up in the very step
+                // the car would sleep. (Non-waking forces in every step are not an option: a car
+                // woken from sleep by a change of its velocity and then driven only by them
+                // drove through a wall at 100 km/h, 0.8 m deep at 1/30 s, where with waking
+                // forces it stops at the wall's face.)
+                let waking = asleep || !car.gate.should_sleep(&car.car, rest);
+                let mut push = |f: Vec3, at: Option<Vec3>| match (waking, at) {
+                    (true, Some(p)) => body.apply_force_at_point(f, p),
+                    (true, None) => body.apply_torque(f),
+                    (false, Some(p)) => body.non_waking().apply_force_at_point(f, p),
+                    (false, None) => body.non_waking().apply_torque(f),
+                };
                 for f in out.forces.iter() {
                     if f.force_world != Vec3::ZERO {
-                        body.apply_force_at_point(f.force_world, f.point_world);
+                        push(f.force_world, Some(f.point_world));
                     }
                 }
                 if out.torque_world != Vec3::ZERO {
-                    body.apply_torque(out.torque_world);
+                    push(out.torque_world, None);
                 }
             }
             // What each dynamic body under a wheel takes: `host::ground_push`'s force at the
@@ -634,8 +728,8 @@ fn apply(
                 }
             }
         }
-        if car.gate.should_sleep(&car.car, rest) {
-            commands.entity(entity).try_insert(Sleeping);
+        if car.gate.should_sleep(&car.car, rest) && !asleep {
+            sleep(&mut commands, entity);
         }
     }
 }
@@ -692,8 +786,7 @@ fn reload_cars(
                 info!("gripline: reloaded {}", spec.name());
                 car.set_spec(spec.clone());
                 commands.entity(entity).insert(mass_properties(&spec));
-                commands.entity(car.collider).despawn();
-                car.collider = spawn_collider(&mut commands, entity, &spec, &config.options);
+                insert_collider(&mut commands, entity, &spec, &config.options);
             }
         }
     }

@@ -454,7 +454,8 @@ impl GriplineCarState {
     pub fn hits(&self) -> CarHits {
         self.engine.side().hits()
     }
-    /// The chassis collider's entity (a child of the car).
+    /// The chassis collider's entity: a child of the car on Rapier, the car's own entity on
+    /// Avian.
     pub fn collider(&self) -> Entity {
         self.collider
     }
