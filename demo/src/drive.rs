@@ -2,10 +2,10 @@
 //! autodrive, reset onto the road, cycling car files.
 
 use bevy::prelude::*;
-use bevy_rapier3d::prelude::*;
 use gripline::{DriverInput, Selector};
 use gripline_bevy::{CarInput, CarTelemetry, GriplineCar, GriplineCarState, GriplineSet};
 
+use crate::physics::{stop, Stoppable};
 use crate::scene::{Road, START};
 use crate::Args;
 
@@ -396,20 +396,17 @@ fn reset_and_cycle(
     assets: Res<AssetServer>,
     road: Option<Res<Road>>,
     mut driver: ResMut<Driver>,
-    mut cars: Query<
-        (Entity, &mut Transform, &mut Velocity, &mut GriplineCarState),
-        With<PlayerCar>,
-    >,
+    mut cars: Query<(Entity, &mut Transform, &mut GriplineCarState, Stoppable), With<PlayerCar>>,
 ) {
     if input.just_pressed(KeyCode::KeyR) {
-        if let (Ok((_, mut t, mut v, mut car)), Some(road)) = (cars.single_mut(), road) {
+        if let (Ok((_, mut t, mut car, v)), Some(road)) = (cars.single_mut(), road) {
             // Back onto the nearest road point, facing along the road, at rest.
             let i = road.nearest(t.translation);
             let p = road.points[i];
             let dir = road.tangent(i);
             let h = car.core().spec().cg_height();
             *t = Transform::from_translation(p + Vec3::Y * (h + 0.3)).looking_to(dir, Vec3::Y);
-            *v = Velocity::zero();
+            stop(v);
             car.reset_state();
             driver.reverse = false;
         }

@@ -12,6 +12,7 @@ mod drive;
 mod effects;
 mod ghost;
 mod panels;
+mod physics;
 mod scene;
 mod view;
 #[cfg(target_arch = "wasm32")]
@@ -29,8 +30,6 @@ use bevy::prelude::*;
 use bevy::render::view::screenshot::{save_to_disk, Screenshot};
 use bevy::time::TimeUpdateStrategy;
 use bevy::window::WindowResolution;
-use bevy_rapier3d::prelude::*;
-use gripline_bevy::GriplinePlugin;
 
 /// The tests' heap counter (the effects' ten-minute memory test reads it).
 #[cfg(test)]
@@ -63,6 +62,8 @@ pub struct Args {
     /// Record the first this many seconds of the drive and replay them as the ghost car from
     /// then on (what G does by hand; for a screenshot with the ghost).
     pub ghost: Option<f32>,
+    /// The physics engine: Rapier (the default) or Avian (native builds).
+    pub physics: physics::Physics,
 }
 
 /// The scripted drives.
@@ -76,7 +77,7 @@ pub enum Autodrive {
 
 const USAGE: &str = "usage: gripline-demo [--car FILE.toml] [--frames N] [--screenshot FILE.png] \
                      [--autodrive [road|handbrake]] [--no-effects] [--size WxH] [--steps-per-frame N] \
-                     [--ghost SECONDS]";
+                     [--ghost SECONDS] [--physics rapier|avian]";
 
 fn parse_args(args: impl IntoIterator<Item = String>) -> Result<Args, String> {
     let mut a = Args::default();
@@ -128,6 +129,10 @@ fn parse_args(args: impl IntoIterator<Item = String>) -> Result<Args, String> {
                     return Err(format!("--steps-per-frame: {n} is outside 1..=8"));
                 }
                 a.steps_per_frame = Some(n);
+            }
+            "--physics" => {
+                let v = it.next().ok_or("--physics needs rapier or avian")?;
+                a.physics = physics::Physics::parse(&v)?;
             }
             "--ghost" => {
                 let v = it.next().ok_or("--ghost needs a number of seconds")?;
@@ -311,26 +316,22 @@ fn main() {
                 ..default()
             }),
     )
-    .insert_resource(Time::<Fixed>::from_hz(60.0))
-    .insert_resource(TimestepMode::Fixed {
-        dt: 1.0 / 60.0,
-        substeps: 1,
-    })
-    .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
-    .add_plugins(GriplinePlugin::default())
-    .add_plugins(bevy_egui::EguiPlugin::default())
-    .insert_resource(ClearColor(Color::srgb(0.55, 0.72, 0.92)))
-    .insert_resource(args.clone())
-    .add_plugins((
-        drive::DrivePlugin,
-        view::ViewPlugin,
-        panels::PanelsPlugin,
-        ghost::GhostPlugin,
-        effects::EffectsPlugin {
-            enabled: !args.no_effects,
-        },
-    ))
-    .add_systems(Startup, setup_world);
+    .insert_resource(Time::<Fixed>::from_hz(60.0));
+    args.physics.add_plugins(&mut app);
+    app.insert_resource(args.physics)
+        .add_plugins(bevy_egui::EguiPlugin::default())
+        .insert_resource(ClearColor(Color::srgb(0.55, 0.72, 0.92)))
+        .insert_resource(args.clone())
+        .add_plugins((
+            drive::DrivePlugin,
+            view::ViewPlugin,
+            panels::PanelsPlugin,
+            ghost::GhostPlugin,
+            effects::EffectsPlugin {
+                enabled: !args.no_effects,
+            },
+        ))
+        .add_systems(Startup, setup_world);
     #[cfg(feature = "audio")]
     app.add_plugins(audio::AudioPlugin);
     #[cfg(target_arch = "wasm32")]
@@ -397,8 +398,10 @@ pub(crate) fn setup_world(
     mut commands: Commands,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
+    physics: Option<Res<physics::Physics>>,
 ) {
-    let road = scene::build(&mut commands, &mut meshes, &mut materials);
+    let physics = physics.map_or(physics::Physics::default(), |p| *p);
+    let road = scene::build(&mut commands, &mut meshes, &mut materials, physics);
     commands.insert_resource(road);
     commands.spawn((
         DirectionalLight {
@@ -538,7 +541,7 @@ fn headless_frames(
             hud.sort();
             let hud: Vec<String> = hud.into_iter().map(|(_, t)| t).collect();
             report(&format!(
-                "{{\"frames\":{},\"forward_m\":{:.3},\"distance_m\":{:.3},\"yaw_deg\":{:.2},\"speed_kmh\":{:.2},\"gear\":{},\"rpm\":{:.0},\"events\":{{{}}},\"skid_mark_segments\":{},\"skid_marks_laid\":{},\"rear_slide_samples\":{},\"rear_slide_marked\":{},\"smoke_puffs\":{},\"smoke_emitted\":{},\"wheels_px\":[{}],\"frame_ms\":{:.1},\"reference_drive_hash\":\"{:#018x}\",\"hud\":[{}]}}",
+                "{{\"frames\":{},\"forward_m\":{:.3},\"distance_m\":{:.3},\"yaw_deg\":{:.2},\"speed_kmh\":{:.2},\"gear\":{},\"rpm\":{:.0},\"events\":{{{}}},\"skid_mark_segments\":{},\"skid_marks_laid\":{},\"rear_slide_samples\":{},\"rear_slide_marked\":{},\"smoke_puffs\":{},\"smoke_emitted\":{},\"wheels_px\":[{}],\"frame_ms\":{:.1},\"reference_drive_hash\":\"{:#018x}\",\"hud\":[{}],\"physics\":\"{}\"}}",
                 total,
                 d.dot(f0),
                 Vec3::new(d.x, 0.0, d.z).length(),
@@ -556,7 +559,8 @@ fn headless_frames(
                 wheels_px.join(","),
                 shot.frame_ms,
                 reference_drive_hash(),
-                hud.join(",")
+                hud.join(","),
+                states.iter().next().map_or("none", |s| s.engine())
             ));
         } else {
             report(&format!("{{\"frames\":{total},\"error\":\"no car\"}}"));

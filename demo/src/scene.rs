@@ -4,7 +4,8 @@
 use bevy::asset::RenderAssetUsages;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
-use bevy_rapier3d::prelude::*;
+
+use crate::physics::Physics;
 
 /// Terrain size (m) and grid resolution.
 const SIZE: f32 = 800.0;
@@ -145,6 +146,7 @@ pub fn build(
     commands: &mut Commands,
     meshes: &mut Assets<Mesh>,
     materials: &mut Assets<StandardMaterial>,
+    physics: Physics,
 ) -> Road {
     let road = road_line();
     let base = road.first().map_or(0.0, |p| p.y);
@@ -181,15 +183,8 @@ pub fn build(
             heights[iz * n + ix] = h;
         }
     }
-    // Rapier heightfield: column-major, rows along z.
-    let mut hf = vec![0.0f32; n * n];
-    for iz in 0..n {
-        for ix in 0..n {
-            hf[ix * n + iz] = heights[iz * n + ix];
-        }
-    }
     let terrain_mesh = grid_mesh(&heights, n, cell);
-    commands.spawn((
+    let mut terrain = commands.spawn((
         Mesh3d(meshes.add(terrain_mesh)),
         MeshMaterial3d(materials.add(StandardMaterial {
             base_color: Color::srgb(0.30, 0.45, 0.22),
@@ -197,15 +192,13 @@ pub fn build(
             ..default()
         })),
         Transform::default(),
-        Collider::heightfield(hf, n, n, Vec3::new(SIZE, 1.0, SIZE)),
-        Friction::coefficient(0.6),
     ));
+    physics.terrain(&mut terrain, &heights, n, SIZE, 0.6);
 
     // The road ribbon, banked in the corners, as mesh and trimesh collider.
     let (verts, idx) = ribbon(&road);
     let mut mesh = triangle_mesh(&verts, &idx);
     mesh.compute_smooth_normals();
-    let collider = Collider::trimesh(verts.clone(), idx.clone());
     let mut e = commands.spawn((
         Mesh3d(meshes.add(mesh)),
         MeshMaterial3d(materials.add(StandardMaterial {
@@ -214,13 +207,9 @@ pub fn build(
             ..default()
         })),
         Transform::default(),
-        Friction::coefficient(1.0),
     ));
-    match collider {
-        Ok(c) => {
-            e.insert(c);
-        }
-        Err(err) => error!("road collider: {err}"),
+    if let Err(err) = physics.fixed_trimesh(&mut e, verts.clone(), idx.clone(), 1.0) {
+        error!("road collider: {err}");
     }
 
     // Centre-line dashes.
@@ -270,27 +259,26 @@ pub fn build(
         if turn.abs() > 0.02 {
             let side = if turn > 0.0 { right } else { -right };
             let p = b + side * (ROAD_HALF + 0.6) + Vec3::Y * 0.35;
-            commands.spawn((
+            let mut e = commands.spawn((
                 Mesh3d(rail.clone()),
                 MeshMaterial3d(rail_mat.clone()),
                 Transform::from_translation(p).looking_to(t, Vec3::Y),
-                Collider::cuboid(0.1, 0.35, 1.1),
-                Friction::coefficient(0.3),
             ));
+            physics.fixed_cuboid(&mut e, Vec3::new(0.1, 0.35, 1.1), 0.3);
         } else if i % 23 == 0 {
             let s = 0.6 + (i % 7) as f32 * 0.15;
             let side = if i % 2 == 0 { right } else { -right };
             let p = b + side * (ROAD_HALF + 2.5 + s);
-            commands.spawn((
+            let mut e = commands.spawn((
                 Mesh3d(rock.clone()),
                 MeshMaterial3d(rock_mat.clone()),
                 Transform::from_translation(p).with_scale(Vec3::splat(s)),
-                Collider::ball(1.0),
             ));
+            physics.fixed_ball(&mut e, 1.0);
         }
     }
 
-    test_area(commands, meshes, materials);
+    test_area(commands, meshes, materials, physics);
     Road { points: road }
 }
 
@@ -396,8 +384,9 @@ fn test_area(
     commands: &mut Commands,
     meshes: &mut Assets<Mesh>,
     materials: &mut Assets<StandardMaterial>,
+    physics: Physics,
 ) {
-    commands.spawn((
+    let mut pad = commands.spawn((
         Mesh3d(meshes.add(Cuboid::new(120.0, 0.2, 120.0))),
         MeshMaterial3d(materials.add(StandardMaterial {
             base_color: Color::srgb(0.42, 0.42, 0.44),
@@ -405,9 +394,8 @@ fn test_area(
             ..default()
         })),
         Transform::from_translation(START + Vec3::new(0.0, -0.1, -10.0)),
-        Collider::cuboid(60.0, 0.1, 60.0),
-        Friction::coefficient(1.0),
     ));
+    physics.fixed_cuboid(&mut pad, Vec3::new(60.0, 0.1, 60.0), 1.0);
     let cone = meshes.add(Cone::new(0.25, 0.7));
     let orange = materials.add(StandardMaterial {
         base_color: Color::srgb(1.0, 0.45, 0.05),
@@ -415,14 +403,12 @@ fn test_area(
     });
     for i in 0..8 {
         let p = START + Vec3::new(-25.0, 0.35, -10.0 - 8.0 * i as f32);
-        commands.spawn((
+        let mut e = commands.spawn((
             Mesh3d(cone.clone()),
             MeshMaterial3d(orange.clone()),
             Transform::from_translation(p),
-            RigidBody::Dynamic,
-            Collider::cone(0.35, 0.25),
-            ColliderMassProperties::Mass(4.0),
         ));
+        physics.dynamic_cone(&mut e, 0.35, 0.25, 4.0);
     }
     let crate_mesh = meshes.add(Cuboid::new(1.0, 1.0, 1.0));
     let wood = materials.add(StandardMaterial {
@@ -436,14 +422,12 @@ fn test_area(
                 0.5 + (i / 2) as f32 * 1.0,
                 -30.0,
             );
-        commands.spawn((
+        let mut e = commands.spawn((
             Mesh3d(crate_mesh.clone()),
             MeshMaterial3d(wood.clone()),
             Transform::from_translation(p),
-            RigidBody::Dynamic,
-            Collider::cuboid(0.5, 0.5, 0.5),
-            ColliderMassProperties::Mass(60.0),
         ));
+        physics.dynamic_cuboid(&mut e, Vec3::splat(0.5), 60.0);
     }
     // Speed bumps across the test area's right lane.
     let bump = meshes.add(Cylinder::new(0.5, 8.0));
@@ -453,13 +437,13 @@ fn test_area(
     });
     for i in 0..4 {
         let p = START + Vec3::new(35.0, -0.42, -5.0 - 6.0 * i as f32);
-        commands.spawn((
+        let mut e = commands.spawn((
             Mesh3d(bump.clone()),
             MeshMaterial3d(yellow.clone()),
             Transform::from_translation(p)
                 .with_rotation(Quat::from_rotation_z(std::f32::consts::FRAC_PI_2)),
-            Collider::cylinder(4.0, 0.5),
         ));
+        physics.fixed_cylinder(&mut e, 4.0, 0.5);
     }
     // A ramp to jump.
     let (verts, idx) = gripline_rapier::wedge(START + Vec3::new(-45.0, 0.0, -20.0), 6.0, 10.0, 1.2);
@@ -474,7 +458,7 @@ fn test_area(
         })),
         Transform::default(),
     ));
-    if let Ok(c) = Collider::trimesh(verts, idx) {
-        e.insert(c);
+    if let Err(err) = physics.fixed_trimesh(&mut e, verts, idx, 1.0) {
+        error!("ramp collider: {err}");
     }
 }

@@ -12,6 +12,23 @@ use std::process::Command;
 
 #[test]
 fn the_demo_renders_a_car_on_a_mountain_road() {
+    if let Some(line) = render(&[]) {
+        assert!(line.contains("\"physics\":\"rapier\""), "{line}");
+    }
+}
+
+/// The same drive on Avian (`--physics avian`): the same checks of the handbrake turn, the HUD
+/// and the picture.
+#[test]
+fn the_demo_renders_the_same_drive_on_avian() {
+    if let Some(line) = render(&["--physics", "avian"]) {
+        assert!(line.contains("\"physics\":\"avian\""), "{line}");
+    }
+}
+
+/// Runs the headless handbrake drive with `extra` arguments and checks what it printed and
+/// drew; the telemetry line, or `None` where xvfb-run is missing (the test is then skipped).
+fn render(extra: &[&str]) -> Option<String> {
     let required = std::env::var("GRIPLINE_RENDER_TEST").is_ok_and(|v| v == "1");
     if !common::have("xvfb-run") {
         assert!(
@@ -19,10 +36,11 @@ fn the_demo_renders_a_car_on_a_mountain_road() {
             "GRIPLINE_RENDER_TEST=1 but xvfb-run is not installed"
         );
         eprintln!("skipped: xvfb-run is not installed (apt-get install xvfb mesa-vulkan-drivers)");
-        return;
+        return None;
     }
-    let shot = std::env::temp_dir().join(format!("gripline-demo-{}.png", std::process::id()));
-    let runtime = std::env::temp_dir().join(format!("gripline-demo-xdg-{}", std::process::id()));
+    let tag = format!("{}-{}", std::process::id(), extra.join("-"));
+    let shot = std::env::temp_dir().join(format!("gripline-demo-{tag}.png"));
+    let runtime = std::env::temp_dir().join(format!("gripline-demo-xdg-{tag}"));
     std::fs::create_dir_all(&runtime).unwrap();
     #[cfg(unix)]
     {
@@ -46,6 +64,7 @@ fn the_demo_renders_a_car_on_a_mountain_road() {
             "--screenshot",
         ])
         .arg(&shot)
+        .args(extra)
         .env("WGPU_BACKEND", "vulkan")
         // Without a runtime directory the X client libraries complain on stderr.
         .env("XDG_RUNTIME_DIR", &runtime)
@@ -81,4 +100,5 @@ fn the_demo_renders_a_car_on_a_mountain_road() {
     }
     std::fs::remove_file(&shot).ok();
     std::fs::remove_dir_all(&runtime).ok();
+    Some(line.to_string())
 }

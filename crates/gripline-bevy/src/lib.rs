@@ -387,8 +387,10 @@ pub struct GriplineCarState {
     collider: Entity,
 }
 
-/// The runtime of a car as its engine's plugin keeps it.
+/// The runtime of a car as its engine's plugin keeps it. (Both sides are a few kB, the core
+/// car; an app runs its cars on one engine, so nothing is gained by boxing the larger.)
 #[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)]
 enum EngineRuntime {
     #[cfg(feature = "rapier")]
     Rapier(rapier::RapierSide),
