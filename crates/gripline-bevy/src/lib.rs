@@ -2,7 +2,7 @@
 //!
 //! One API for both engines. Add the plugin for yours — [`GriplinePlugin`] next to bevy_rapier's
 //! `RapierPhysicsPlugin` (feature `rapier`, on by default), or
-//! [`GriplineAvianPlugin`](avian::GriplineAvianPlugin) next to Avian's `PhysicsPlugins` (feature
+//! `GriplineAvianPlugin` (module `avian`) next to Avian's `PhysicsPlugins` (feature
 //! `avian`) — each in its engine's schedule, spawn an entity with a [`GriplineCar`] and a
 //! [`Transform`] at the ground point under it, and drive it through its [`CarInput`]. The
 //! plugin builds the chassis rigid body and collider from the car file, and every step runs
@@ -67,7 +67,7 @@
 //! features = ["avian"] }`): `avian3d::prelude::*`'s `Collider::cuboid(200.0, 1.0, 200.0)` and
 //! `RigidBody::Static` for the ground, `PhysicsPlugins::default()` and
 //! `GriplineAvianPlugin::default()` in place of the two Rapier plugins (both run in
-//! `FixedPostUpdate`, so `drive` can stay in `FixedUpdate`); see [`avian`].
+//! `FixedPostUpdate`, so `drive` can stay in `FixedUpdate`); see the module `avian`.
 #![warn(missing_docs)]
 
 #[cfg(not(any(feature = "rapier", feature = "avian")))]

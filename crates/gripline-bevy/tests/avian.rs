@@ -573,3 +573,77 @@ fn full_throttle_0_100_kmh_on_avian_is_within_2_percent_of_rapier() {
         }
     }
 }
+
+/// The ground reactions reach a dynamic body under the wheels: a car accelerating on a free
+/// raft (on frictionless ground) pushes it back, and the two momenta cancel (nothing else acts
+/// along the ground) — by hand, m_car·v_car + m_raft·v_raft = 0.
+#[test]
+fn a_car_accelerating_on_a_free_raft_pushes_it_back_with_equal_momentum() {
+    let dt = 1.0 / 60.0;
+    let mut app = app(dt);
+    app.world_mut().spawn((
+        RigidBody::Static,
+        Collider::cuboid(400.0, 2.0, 400.0),
+        Transform::from_xyz(0.0, -1.0, 0.0),
+        Friction::new(0.0).with_combine_rule(CoefficientCombine::Min),
+    ));
+    let raft_mass = 3000.0;
+    let raft = app
+        .world_mut()
+        .spawn((
+            RigidBody::Dynamic,
+            Collider::cuboid(20.0, 0.2, 40.0),
+            ColliderDensity(raft_mass / (20.0 * 0.2 * 40.0)),
+            Transform::from_xyz(0.0, 0.1, 0.0),
+            Friction::new(0.0).with_combine_rule(CoefficientCombine::Min),
+        ))
+        .id();
+    let spec = car("mustang-gt-2015");
+    let car = spawn(&mut app, &spec, Vec3::new(0.0, 0.2, 10.0), Quat::IDENTITY);
+    run(&mut app, 1.0, dt);
+    set_input(&mut app, car, full_throttle());
+    run(&mut app, 2.0, dt);
+    let raft_v = app.world().get::<LinearVelocity>(raft).unwrap().0;
+    let car_v = velocity(&app, car);
+    let (p_car, p_raft) = (spec.mass() * car_v.z, raft_mass * raft_v.z);
+    println!(
+        "car {:.2} m/s forward, raft {:.2} m/s back: momenta {p_car:.0} and {p_raft:.0} kg·m/s",
+        -car_v.z, raft_v.z
+    );
+    assert!(car_v.z < -3.0, "the car did not pull away: {car_v}");
+    assert!(raft_v.z > 0.5, "the raft was not pushed back: {raft_v}");
+    assert!(
+        (p_car + p_raft).abs() < 0.1 * p_car.abs(),
+        "momenta {p_car} and {p_raft} do not cancel"
+    );
+}
+
+/// A user's own force (Avian's `ConstantForce`) adds to gripline's: a car rolling in neutral
+/// with 2 kN pushing it gains F/m, less its rolling resistance and drag, by hand.
+#[test]
+fn a_users_constant_force_adds_to_the_cars_own() {
+    let dt = 1.0 / 60.0;
+    let mut app = app(dt);
+    flat(&mut app, 400.0);
+    let spec = car("mustang-gt-2015");
+    let car = spawn(&mut app, &spec, Vec3::ZERO, Quat::IDENTITY);
+    run(&mut app, 1.0, dt);
+    set_input(
+        &mut app,
+        car,
+        DriverInput {
+            selector: gripline::Selector::Neutral,
+            ..Default::default()
+        },
+    );
+    app.world_mut().entity_mut(car).remove::<Sleeping>();
+    app.world_mut()
+        .entity_mut(car)
+        .insert(ConstantForce::new(0.0, 0.0, -2000.0));
+    run(&mut app, 2.0, dt);
+    let v = -velocity(&app, car).z;
+    let by_hand = 2000.0 / spec.mass() * 2.0;
+    println!("after 2 s of 2 kN: {v:.3} m/s (F/m·t = {by_hand:.3})");
+    // Rolling resistance (about 1 % of the weight) and the wheels' inertia take a little.
+    assert!(v > 0.85 * by_hand && v <= by_hand, "{v} against {by_hand}");
+}
