@@ -206,8 +206,12 @@ fn expand(token: &str) -> Vec<String> {
 }
 
 /// Names from other projects the docs compare with, not gripline's.
-const ELSEWHERE: [&str; 5] = [
+const ELSEWHERE: [&str; 8] = [
     "Transform::",
+    // bevy_rapier3d's and avian3d's own.
+    "Collider::",
+    "RapierPhysicsPlugin::",
+    "PhysicsPlugins::",
     "VehicleEngineSettings::",
     "PhysicsSet::",
     "PhysicsStepSystems::",
