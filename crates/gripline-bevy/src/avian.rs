@@ -54,11 +54,13 @@
 //!   wheels with a wall ahead (the same wall probe). Not Avian's swept CCD (`SweptCcd`): it
 //!   made Avian's step cost 31.5 µs a car instead of 2.9 µs (100 Mustangs driving, this
 //!   project's 2-core machine) and the margin alone stops a 100 km/h car at a wall's face.
-//! - [`CarOptions::query_reuse_steps`] is Rapier's and is ignored; jointed ground bodies (a
-//!   seesaw) are not held still in the tyre rows as the Rapier backend holds them.
+//! - [`CarOptions::query_reuse_steps`] is Rapier's and is ignored. A dynamic body on joints
+//!   under a wheel (a seesaw) is held still in the tyre rows, as on Rapier (Avian solves joints
+//!   with its `xpbd_joints` feature, in its defaults; without it a joint holds nothing).
 //! - As on Rapier, a collider added, reshaped or moved near a resting car (not a dynamic
 //!   body's) makes it sense once more at its next update.
 
+use avian3d::dynamics::solver::joint_graph::JointGraph;
 use avian3d::prelude::{
     AngularInertia, AngularVelocity, CenterOfMass, Collider, ColliderDensity, ColliderOf,
     CollisionLayers, ComputedAngularInertia, ComputedCenterOfMass, ComputedMass, Forces, Friction,
@@ -146,6 +148,10 @@ pub(crate) struct AvianSide {
     hits: [Option<AvianHit>; MAX_WHEELS],
     /// A wall lies in the chassis' path within the coming step (`host::wall_probe`).
     wall_ahead: bool,
+    /// Per wheel: the dynamic body it stood on at the last sense, that body's pose then, and
+    /// the step since (for `host::ground_motion`).
+    grounds: [Option<(Entity, Vec3, Quat)>; MAX_WHEELS],
+    step_dt: f32,
     gate: RestGate,
 }
 
@@ -173,6 +179,7 @@ impl EngineSide for AvianSide {
         }
     }
     fn step(&mut self, input: &DriverInput, sensed: &Sensed, dt: f32) -> &StepOutput {
+        self.step_dt = if dt > 0.0 && dt.is_finite() { dt } else { 0.0 };
         self.car.update(input, sensed, dt)
     }
 }
@@ -285,6 +292,8 @@ fn build_cars(
             car: Car::new(spec.clone()),
             hits: [None; MAX_WHEELS],
             wall_ahead: false,
+            grounds: [None; MAX_WHEELS],
+            step_dt: 0.0,
             gate: RestGate::default(),
         };
         let parked = AvianParked::of(&side, entity, DriverInput::default());
@@ -388,6 +397,7 @@ fn sense(
     colliders: Query<ColliderView>,
     bodies: Query<BodyView>,
     gravity: Option<Res<Gravity>>,
+    joints: Option<Res<JointGraph>>,
     mut commands: Commands,
 ) {
     let gravity = gravity.map_or(Vec3::new(0.0, -9.81, 0.0), |g| g.0);
@@ -434,9 +444,12 @@ fn sense(
             linear_velocity_world: body.linear.0,
             angular_velocity_world: body.angular.0,
         };
-        let sensed = sense_wheels(
+        let mut sensed = sense_wheels(
             car, entity, &chassis, options, &spatial, &colliders, &bodies, gravity,
         );
+        if let Some(joints) = &joints {
+            hold_jointed_grounds(&mut sensed, car, joints);
+        }
         car.gate.sensed();
         *parked = AvianParked::of(car, entity, input.0);
         state.sensed = Some(sensed);
@@ -466,6 +479,24 @@ fn sleep(commands: &mut Commands, entity: Entity) {
         }
         e.insert(Sleeping);
     });
+}
+
+/// Makes every dynamic ground body that hangs on joints (a seesaw, a hinged deck) immovable in
+/// the car's tyre rows, its reactions still applied to it: the Rapier adapter's rule
+/// (`gripline_rapier::hold_jointed_grounds`, where a car parked on a 100 kg seesaw slid down it
+/// when the rows read the seesaw as a free 100 kg body).
+fn hold_jointed_grounds(sensed: &mut Sensed, car: &AvianSide, joints: &JointGraph) {
+    for (contact, hit) in sensed.contacts.iter_mut().zip(&car.hits) {
+        let (Some(c), Some(body)) = (contact.as_mut(), hit.and_then(|h| h.dynamic_body)) else {
+            continue;
+        };
+        if let Some(g) = c.ground_body.as_mut() {
+            if joints.joints_of(body).next().is_some() {
+                g.inv_mass = 0.0;
+                g.inv_inertia_world = Mat3::ZERO;
+            }
+        }
+    }
 }
 
 /// Casts a car's wheels (`options.wheel_cast`) and returns what the core needs, keeping the
@@ -504,6 +535,8 @@ fn sense_wheels(
         )),
     };
     let mut contacts = [None; MAX_WHEELS];
+    let (grounds_before, dt) = (car.grounds, car.step_dt);
+    let mut grounds_now = [None; MAX_WHEELS];
     for (i, probe) in probes.iter().enumerate() {
         let hit = cast_wheel(probe, shape.as_ref(), spatial, &filter, &predicate);
         car.hits[i] = hit.map(|(collider, point, normal, distance)| {
@@ -523,15 +556,33 @@ fn sense_wheels(
                     .map_or(1.0, |f| f.dynamic_coefficient),
                 SurfaceFriction::Table(t) => t.get(&collider).copied().unwrap_or(1.0),
             };
+            let mut velocity = body
+                .as_ref()
+                .map_or(Vec3::ZERO, |(_, b)| b.velocity_at(point));
+            let mut ground_body = body.as_ref().and_then(|(e, b)| b.ground_body(*e));
+            if let (Some((e, b)), Some(g)) = (&body, ground_body.as_mut()) {
+                if b.rb.is_dynamic() {
+                    // A dynamic body's velocity as it moved since the last sense, as on Rapier
+                    // (`host::ground_motion`): Avian's stored velocity of a seesaw pressed onto
+                    // its end by a car let the car creep down it at 7.7 mm/s.
+                    let now = (b.position.0, b.rotation.0);
+                    if let Some((was, p0, r0)) = grounds_before[i] {
+                        let motion = host::ground_motion((p0, r0), now, point, dt);
+                        if let (true, Some((v, w))) = (was == *e, motion) {
+                            velocity = v;
+                            g.angular_velocity_world = w;
+                        }
+                    }
+                    grounds_now[i] = Some((*e, now.0, now.1));
+                }
+            }
             let contact = WheelContact {
                 point_world: point,
                 normal_world: normal,
                 distance_m: distance,
-                ground_velocity_world: body
-                    .as_ref()
-                    .map_or(Vec3::ZERO, |(_, b)| b.velocity_at(point)),
+                ground_velocity_world: velocity,
                 friction,
-                ground_body: body.as_ref().and_then(|(e, b)| b.ground_body(*e)),
+                ground_body,
             };
             AvianHit {
                 collider,
@@ -541,6 +592,7 @@ fn sense_wheels(
         });
         contacts[i] = car.hits[i].map(|h| h.contact);
     }
+    car.grounds = grounds_now;
     car.wall_ahead = wall.is_some_and(|w| {
         Dir3::new(w.dir_world).ok().is_some_and(|dir| {
             spatial

@@ -647,3 +647,69 @@ fn a_users_constant_force_adds_to_the_cars_own() {
     // Rolling resistance (about 1 % of the weight) and the wheels' inertia take a little.
     assert!(v > 0.85 * by_hand && v <= by_hand, "{v} against {by_hand}");
 }
+
+/// A car set down on the raised half of a 100 kg seesaw (an 8 × 2.6 m plank hinged 0.65 m up,
+/// resting on its +Z end) tips it and parks on it with the handbrake: it does not creep down
+/// the plank.
+#[test]
+fn a_car_set_down_on_a_seesaw_tips_it_and_parks_on_it() {
+    for name in CARS {
+        let spec = car(name);
+        for dt in STEPS {
+            let mut app = app(dt);
+            flat(&mut app, 400.0);
+            let (pivot_y, half_len, half_thick) = (0.65f32, 4.0f32, 0.05f32);
+            let tilt = ((pivot_y - half_thick) / half_len).asin();
+            let plank = app
+                .world_mut()
+                .spawn((
+                    RigidBody::Dynamic,
+                    Collider::cuboid(2.6, 2.0 * half_thick, 2.0 * half_len),
+                    ColliderDensity(100.0 / (2.6 * 2.0 * half_thick * 2.0 * half_len)),
+                    Friction::new(1.0),
+                    Transform::from_xyz(0.0, pivot_y, 0.0)
+                        .with_rotation(Quat::from_rotation_x(tilt)),
+                ))
+                .id();
+            let pivot = app
+                .world_mut()
+                .spawn((RigidBody::Static, Transform::from_xyz(0.0, pivot_y, 0.0)))
+                .id();
+            app.world_mut()
+                .spawn(RevoluteJoint::new(pivot, plank).with_hinge_axis(Vec3::X));
+            let car = spawn(&mut app, &spec, Vec3::new(0.0, 1.0, -1.5), Quat::IDENTITY);
+            set_input(&mut app, car, handbrake());
+            run(&mut app, 10.0, dt);
+            let local = |app: &App| {
+                let (p, r) = (position(app, plank), rotation(app, plank));
+                r.inverse() * (position(app, car) - p)
+            };
+            let start = local(&app);
+            run(&mut app, 20.0, dt);
+            let creep = (local(&app) - start).length();
+            let tipped = (rotation(&app, plank) * Vec3::Z).y;
+            println!(
+                "{name} 1/{:.0} s: the seesaw tipped to {tipped:.3}, the car crept {:.3} mm in 20 s, plank at y {:.3}",
+                1.0 / dt,
+                creep * 1e3,
+                position(&app, plank).y
+            );
+            assert!(
+                (position(&app, plank).y - pivot_y).abs() < 0.01,
+                "{name} dt {dt}: the plank left its pivot"
+            );
+            assert!(
+                tipped > 0.1,
+                "{name} dt {dt}: the seesaw did not tip ({tipped})"
+            );
+            assert!(
+                creep < 0.01,
+                "{name} dt {dt}: crept {creep} m down the seesaw"
+            );
+            assert!(
+                (rotation(&app, car) * Vec3::Y).y > 0.95,
+                "{name} dt {dt}: tipped"
+            );
+        }
+    }
+}
