@@ -462,8 +462,9 @@ impl GriplineCarState {
         self.collider
     }
     /// Whether the last update skipped the car as dormant: at rest, its body asleep, on ground
-    /// that is fixed or asleep. Its body keeps the forces of its last applied step, and
-    /// [`CarTelemetry`] the telemetry of its last step.
+    /// that is fixed or asleep. On Rapier its body keeps the forces of its last applied step (on
+    /// Avian a sleeping body needs none), and [`CarTelemetry`] keeps the telemetry of its last
+    /// step.
     pub fn was_dormant(&self) -> bool {
         self.engine.side().was_dormant()
     }
